@@ -1,0 +1,40 @@
+"""The `motionduet-lite` command. Each subcommand lives in the module that does the work; this file only
+lists them. A module registers itself by exposing `add_arguments(parser)` and `run(args)`.
+
+    motionduet-lite data build --profile lite --out DIR
+    motionduet-lite render --profile lite [--shard k/N]
+    motionduet-lite <command> --help
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# (command, module, one-line help). Modules are imported only when their command runs.
+COMMANDS: list[tuple[str, str, str]] = [
+    ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="motionduet-lite", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, module, help_text in COMMANDS:
+        p = sub.add_parser(name, help=help_text)
+        p.set_defaults(_module=module)
+        importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except (ValueError, FileNotFoundError) as e:   # bad input: say what is wrong, no traceback
+        print(f"motionduet-lite {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
