@@ -1,0 +1,197 @@
+"""One resumable training loop for every model in the project.
+
+    history = train(model, step_loss, steps=3000, lr=1e-4, ckpt_dir="runs/vae", config=cfg.vae)
+
+`step_loss(step)` returns a scalar loss or a dict of losses with a "loss" entry (the one optimised; the others
+are logged). Checkpoints are a folder: `model.safetensors`, `optimizer.safetensors` + the optimiser's scalar
+state in `state.json` (step, loss history, learning-rate schedule), and `config.json`; all written
+atomically, so an interrupted run resumes from its last checkpoint and, because each step reseeds torch's RNG
+from (seed, step), continues exactly as an uninterrupted run would. Losses also go to `losses.csv`.
+
+Multi-process training: launch with `torchrun --nproc_per_node=N` (gloo on CPU, nccl on GPUs). `train`
+broadcasts rank 0's weights, averages gradients across processes after each backward pass (what
+DistributedDataParallel does, written out so `step_loss` may call the plain model), and only rank 0 writes
+checkpoints; `step_loss` should draw the rank's share of the batch (`rank_and_world()`). Paper: AdamW, learning rate 1e-4.
+Walkthrough: notebooks/08_training.ipynb
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import torch
+from safetensors.torch import load_file, save as st_save, save_file
+from torch import nn
+from tqdm.auto import tqdm
+
+from . import io as mio
+
+
+def rank_and_world() -> tuple[int, int]:
+    """(rank, world size) of this process; (0, 1) when torch.distributed is not initialised."""
+    if torch.distributed.is_available() and torch.distributed.is_initialized():
+        return torch.distributed.get_rank(), torch.distributed.get_world_size()
+    return 0, 1
+
+
+def init_distributed() -> bool:
+    """Initialise torch.distributed from torchrun's environment variables; False when not launched by torchrun."""
+    if "RANK" not in os.environ or "WORLD_SIZE" not in os.environ:
+        return False
+    if not torch.distributed.is_initialized():
+        backend = "nccl" if torch.cuda.is_available() else "gloo"
+        torch.distributed.init_process_group(backend)
+    return True
+
+
+def lr_at(step: int, steps: int, lr: float, schedule: str = "constant", warmup: int = 0) -> float:
+    """Learning rate at `step`: linear warm-up, then constant (the paper's fixed 1e-4) or cosine decay."""
+    if warmup and step < warmup:
+        return lr * (step + 1) / warmup
+    if schedule == "constant":
+        return lr
+    if schedule == "cosine":
+        return 0.5 * lr * (1 + math.cos(math.pi * (step - warmup) / max(1, steps - warmup)))
+    raise ValueError(f"unknown learning-rate schedule {schedule!r}; expected constant or cosine")
+
+
+def _bare(model: nn.Module) -> nn.Module:
+    return model.module if isinstance(model, nn.parallel.DistributedDataParallel) else model
+
+
+def save_weights(model: nn.Module, path: str | Path) -> Path:
+    """Model weights as safetensors (atomic). Shared tensors are cloned so safetensors accepts them."""
+    state = {k: v.detach().contiguous().clone() for k, v in _bare(model).state_dict().items()}
+    return mio.atomic_write_bytes(path, st_save(state))
+
+
+def load_weights(model: nn.Module, path: str | Path, strict: bool = True) -> nn.Module:
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no weights at {path} (expected a .safetensors file written by save_weights)")
+    try:
+        state = load_file(str(path))
+    except Exception as e:  # safetensors raises its own error types for truncated files
+        raise ValueError(f"{path} is not a readable safetensors file ({e}); delete it and retrain") from e
+    _bare(model).load_state_dict(state, strict=strict)
+    return model
+
+
+def _optimizer_to_files(opt: torch.optim.Optimizer) -> tuple[bytes, dict]:
+    sd = opt.state_dict()
+    tensors, scalars = {}, {}
+    for pid, st in sd["state"].items():
+        for k, v in st.items():
+            if isinstance(v, torch.Tensor):
+                tensors[f"{pid}.{k}"] = v.detach().contiguous().clone()
+            else:
+                scalars[f"{pid}.{k}"] = v
+    return st_save(tensors), {"param_groups": sd["param_groups"], "scalars": scalars}
+
+
+def _optimizer_from_files(opt: torch.optim.Optimizer, tensors: dict, meta: dict) -> None:
+    state: dict[int, dict] = {}
+    for key, v in list(tensors.items()) + list(meta["scalars"].items()):
+        pid, k = key.split(".", 1)
+        state.setdefault(int(pid), {})[k] = v
+    opt.load_state_dict({"state": state, "param_groups": meta["param_groups"]})
+
+
+def save_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Optimizer, step: int,
+                    history: dict, config: Any = None) -> Path:
+    ckpt_dir = Path(ckpt_dir)
+    ckpt_dir.mkdir(parents=True, exist_ok=True)
+    opt_bytes, opt_meta = _optimizer_to_files(opt)
+    save_weights(model, ckpt_dir / "model.safetensors")
+    mio.atomic_write_bytes(ckpt_dir / "optimizer.safetensors", opt_bytes)
+    if config is not None:
+        mio.save_json(ckpt_dir / "config.json", config)
+    # state.json last: a checkpoint counts only once its step is recorded
+    mio.save_json(ckpt_dir / "state.json", {"step": step, "history": history, "optimizer": opt_meta}, indent=None)
+    return ckpt_dir
+
+
+def load_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Optimizer | None = None) -> tuple[int, dict]:
+    """Restore model (and optimiser) from a checkpoint folder; returns (step, history)."""
+    ckpt_dir = Path(ckpt_dir)
+    state = mio.load_json(ckpt_dir / "state.json")
+    load_weights(model, ckpt_dir / "model.safetensors")
+    if opt is not None:
+        _optimizer_from_files(opt, load_file(str(ckpt_dir / "optimizer.safetensors")), state["optimizer"])
+    return int(state["step"]), state["history"]
+
+
+def _write_csv(path: Path, history: dict) -> None:
+    keys = [k for k in history if k != "seconds"]
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(keys)
+    w.writerows(zip(*(history[k] for k in keys)))
+    mio.atomic_write_text(path, buf.getvalue())
+
+
+def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], steps: int, lr: float = 1e-4,
+          ckpt_dir: str | Path | None = None, config: Any = None, save_every: int = 200, seed: int = 0,
+          weight_decay: float = 0.0, betas: tuple[float, float] = (0.9, 0.999), schedule: str = "constant",
+          warmup: int = 0, clip_grad: float | None = 1.0, log_every: int = 1, desc: str = "train",
+          params=None, progress: bool = True) -> dict:
+    """Run optimiser steps [resumed step, steps) of `step_loss`; returns the loss history.
+
+    history = {"step": [...], "loss": [...], <other logged losses>: [...], "seconds": float}.
+    Stops early and returns the saved history when the checkpoint already reached `steps`.
+    """
+    if steps < 0:
+        raise ValueError(f"steps must be >= 0, got {steps}")
+    rank, world = rank_and_world()
+    params = [p for p in (params if params is not None else model.parameters()) if p.requires_grad]
+    opt = torch.optim.AdamW(params, lr=lr, betas=betas, weight_decay=weight_decay)
+    start, history = 0, {"step": [], "loss": [], "seconds": 0.0}
+    ckpt_dir = Path(ckpt_dir) if ckpt_dir else None
+    if ckpt_dir is not None and (ckpt_dir / "state.json").is_file():
+        start, history = load_checkpoint(ckpt_dir, model, opt)
+    if world > 1:                                        # every rank starts from rank 0's weights
+        for p in _bare(model).state_dict().values():
+            torch.distributed.broadcast(p.data if isinstance(p, nn.Parameter) else p, src=0)
+    model.train()
+    t0 = time.perf_counter() - history["seconds"]
+    bar = tqdm(range(start, steps), desc=desc, initial=start, total=steps, leave=False,
+               disable=not progress or rank != 0)
+    for step in bar:
+        torch.manual_seed(seed * 1_000_003 + step)      # same randomness whether resumed or not
+        for g in opt.param_groups:
+            g["lr"] = lr_at(step, steps, lr, schedule, warmup)
+        out = step_loss(step)
+        losses = out if isinstance(out, dict) else {"loss": out}
+        loss = losses["loss"]
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"{desc}: loss became {loss.item()} at step {step}; lower the learning rate "
+                                     "or check the inputs for NaN")
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if world > 1:                                    # gradient of the mean loss over all ranks' data
+            for p in params:
+                if p.grad is not None:
+                    torch.distributed.all_reduce(p.grad)
+                    p.grad /= world
+        if clip_grad:
+            torch.nn.utils.clip_grad_norm_(params, clip_grad)
+        opt.step()
+        if step % log_every == 0 or step == steps - 1:
+            history["step"].append(step)
+            for k, v in losses.items():
+                history.setdefault(k, [None] * (len(history["step"]) - 1)).append(float(v.detach()))
+            if progress and rank == 0:
+                bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
+        done = step + 1
+        if ckpt_dir is not None and rank == 0 and (done % save_every == 0 or done == steps):
+            history["seconds"] = time.perf_counter() - t0
+            save_checkpoint(ckpt_dir, model, opt, done, history, config)
+            _write_csv(ckpt_dir / "losses.csv", history)
+    history["seconds"] = time.perf_counter() - t0
+    model.eval()
+    return history
