@@ -1,5 +1,6 @@
-"""The `motionduet-lite` command. Each subcommand lives in the module that does the work; this file only
-lists them. A module registers itself by exposing `add_arguments(parser)` and `run(args)`.
+"""The `motionduet-lite` command: one subcommand per pipeline stage.
+
+Each subcommand lives in the module that does the work; this file only lists them. A module registers itself by exposing `add_arguments(parser)` and `run(args)`.
 
     motionduet-lite data build --profile lite --out DIR
     motionduet-lite render --profile lite [--shard k/N]
@@ -13,27 +14,37 @@ import sys
 
 # (command, module, one-line help). Modules are imported only when their command runs.
 COMMANDS: list[tuple[str, str, str]] = [
+    ("reproduce", "motionduet_lite.reproduce", "run every stage in order, skipping what is cached"),
+    ("encoders", "motionduet_lite.encoders.cli", "train the lite video encoders, build the video feature cache"),
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser; only `command`'s module is imported (so one stage's heavy imports never slow
+    or break another's)."""
     parser = argparse.ArgumentParser(prog="motionduet-lite", description=__doc__.split("\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module, help_text in COMMANDS:
         p = sub.add_parser(name, help=help_text)
         p.set_defaults(_module=module)
-        importlib.import_module(module).add_arguments(p)
+        if name == command:
+            importlib.import_module(module).add_arguments(p)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    args = build_parser(command).parse_args(argv)
     try:
         return int(importlib.import_module(args._module).run(args) or 0)
     except (ValueError, FileNotFoundError) as e:   # bad input: say what is wrong, no traceback
         print(f"motionduet-lite {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"motionduet-lite {args.command}: interrupted; rerun the same command to resume", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
