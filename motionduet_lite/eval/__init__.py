@@ -1,0 +1,10 @@
+"""Evaluation per the T2M protocol (REFERENCE §2): the text-motion evaluator and the metrics.
+
+    evaluator.py  T2M architecture (official checkpoint layout), contrastive loss, save/load
+    training.py   movement autoencoder pretraining + contrastive training, then freeze
+    words.py      word vectors (MiniLM input embeddings) and T2M's POS one-hots for captions
+    metrics.py    R-precision, MM-Dist, FID, Diversity, MultiModality, intervals (numpy)
+    protocol.py   generators x replications over a test loader -> JSON-able results with a "Real" row
+
+Modules are imported on use (`from motionduet_lite.eval import metrics`), so importing the package is cheap.
+"""

@@ -1,0 +1,364 @@
+"""Every table of the paper, rebuilt from stored run results, our rows beside the paper's (eval/paper.py).
+
+Results format: one JSON file per evaluated model/setting, anywhere under a results folder:
+
+    {"name": "ours_filtered",                        # the key tables look up (keys: eval/paper.py)
+     "aliases": ["loss:dash", "lambda_dash:0.1"],    # optional: other keys this same run stands for
+     "setting": {"fusion": "duet", "dash": true},    # optional, free-form: what was run
+     "replications": 3,
+     "metrics": {"R_precision_top1": {"mean": 0.47, "interval": 0.003, "values": [0.46, 0.47, 0.48]},
+                 "R_precision_top2": ..., "R_precision_top3": ..., "FID": ..., "MM_Dist": ...,
+                 "Diversity": ..., "MultiModality": ...}}
+
+Metric names and "mean" / "interval" (1.96 std / sqrt(n)) are those eval/protocol.py's `evaluate` writes;
+"values" is optional. MultiModality may be missing (Real rows); every other metric is required.
+`save_protocol_results(dir, evaluate(...), names={"Real": "real_filtered", "DUET": "fusion:duet"})` writes one
+file per row of a protocol result. Two more kinds feed the parameter and inference-time tables:
+
+    {"kind": "params", "name": "params", "modules": [{"module": "denoiser", "component": "Denoiser",
+                                                      "params": 301234, "trainable": true}, ...]}
+    {"kind": "inference", "name": "inference", "aits_s": 0.41, "poses_per_s": 480.0, "device": "CPU, 2 cores",
+     "gflops": null, "gmacs": null}
+
+Keys (which run fills which paper row; eval/paper.py has the helpers):
+    real, real_filtered                      the test motions themselves, full / filtered test set
+    baseline, baseline_filtered              MLD, text only (fusion "none")
+    ours, ours_text_only                     full model on the unfiltered data; † = no video at test time
+    ours_filtered, ours_filtered_text_only   the same on the filtered data (= "+ DASH Loss")
+    fusion:<name>                            a models/fusion.py FUSIONS variant, filtered data, no DASH
+                                             (fusion:concat = "+ Video", fusion:duet = "+ DUET")
+    encoder:big_finetuned | big_zeroshot | small_distilled     the video encoder study
+    guidance_key(kind, p, omega), guidance:cfg                  e.g. guidance:dropout0.05:omega1.25
+    lambda_key(lam) = lambda_dash:<lam>;  loss:infonce | loss:token | loss:dash
+One run often stands for several keys: ours_filtered usually has aliases loss:dash, lambda_dash:0.1 and
+guidance:dropout0.05:omega1.25 (its own settings). Module names that match the paper's (vae, denoiser, text_encoder, ...) sit beside its rows. Parsing and
+checking live in eval/results.py (re-exported here); the claims and their verdicts in eval/claims.py.
+    results = load_results("runs/results"); t = comparison_table(results); write_table(t, "figures", "x")
+    regenerate_all("runs/results", "figures")        # every table with results + figures/tables.md
+Walkthrough: notebooks/09_ablation_tables.ipynb.
+"""
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import io as mio
+from .. import paths
+from . import paper
+from .results import (REQUIRED, Result, as_results, load_results, parse_result, save_protocol_results,  # noqa: F401
+                      save_result)
+
+METRICS = paper.METRICS
+LABELS = {"R_precision_top1": "R@1", "R_precision_top2": "R@2", "R_precision_top3": "R@3", "FID": "FID",
+          "MM_Dist": "MM Dist", "Diversity": "Diversity", "MultiModality": "MM"}
+ARROWS = {"R_precision_top1": "↑", "R_precision_top2": "↑", "R_precision_top3": "↑", "FID": "↓",
+          "MM_Dist": "↓", "Diversity": "→", "MultiModality": "↑"}          # →: closer to Real is better
+LATEX_ARROWS = {"↑": r"$\uparrow$", "↓": r"$\downarrow$", "→": r"$\rightarrow$", "": ""}
+REAL_KEYS = ("real", "real_filtered")
+
+
+# ---- tables -------------------------------------------------------------------------------------------------
+@dataclass
+class Cell:
+    mean: float | None = None
+    interval: float | None = None
+    text: str | None = None          # printed as is (component names, "953 M")
+
+
+@dataclass
+class Column:
+    key: str
+    label: str
+    arrow: str = ""
+    digits: int = 3
+
+
+@dataclass
+class Row:
+    label: str
+    source: str                      # "paper" | "ours"
+    key: str | None
+    cells: dict[str, Cell]
+    replications: int | None = None
+
+
+@dataclass
+class Table:
+    name: str
+    title: str
+    where: str                       # the paper's table it mirrors
+    columns: list[Column]
+    rows: list[Row]
+    notes: list[str] = field(default_factory=list)          # about our rows (missing runs, ...)
+    paper_notes: list[str] = field(default_factory=list)    # the paper's own inconsistencies
+
+
+def _fmt(cell: Cell | None, col: Column, latex: bool = False) -> str:
+    if cell is None or (cell.text is None and cell.mean is None):
+        return "--" if latex else "—"
+    if cell.text is not None:
+        return _tex(cell.text) if latex else cell.text
+    m = f"{cell.mean:.{col.digits}f}"
+    if cell.interval is None:
+        return f"${m}$" if latex else m
+    h = f"{cell.interval:.{col.digits}f}"
+    return f"${m}^{{\\pm {h}}}$" if latex else f"{m} ± {h}"
+
+
+def _source(row: Row) -> str:
+    return row.source if row.replications is None else f"{row.source} (n={row.replications})"
+
+
+def _tex(s: str) -> str:
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
+                 ("†", r"$\dagger$"), ("ω", r"$\omega$"), ("λ", r"$\lambda$"), ("ε", r"$\epsilon$")):
+        s = s.replace(a, b)
+    return s
+
+
+def to_markdown(t: Table) -> str:
+    head = ["Row", "Source"] + [f"{c.label} {c.arrow}".strip() for c in t.columns]
+    lines = [f"### {t.title} ({t.where})", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in t.rows:
+        cells = [r.label, _source(r)] + [_fmt(r.cells.get(c.key), c) for c in t.columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines += [f"- {n}" for n in t.notes]
+    if t.paper_notes:
+        lines += ["", "Paper notes (kept as printed):"] + [f"- {n}" for n in t.paper_notes]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def to_latex(t: Table) -> str:
+    head = ["Row", "Source"] + [f"{_tex(c.label)} {LATEX_ARROWS[c.arrow]}".strip() for c in t.columns]
+    out = [f"% {t.title} ({t.where}); generated by motionduet_lite.eval.tables, do not edit",
+           *[f"% paper note: {n}" for n in t.paper_notes], *[f"% note: {n}" for n in t.notes],
+           r"\begin{tabular}{ll" + "c" * len(t.columns) + "}", r"\toprule", " & ".join(head) + r" \\", r"\midrule"]
+    for r in t.rows:
+        cells = [_tex(r.label), _tex(_source(r))] + [_fmt(r.cells.get(c.key), c, latex=True) for c in t.columns]
+        out.append(" & ".join(cells) + r" \\")
+    out += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(out) + "\n"
+
+
+def to_csv(t: Table) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["row", "source", "key", "replications"] + [x for c in t.columns for x in (c.key, c.key + "_interval")])
+    for r in t.rows:
+        vals = []
+        for c in t.columns:
+            cell = r.cells.get(c.key)
+            if cell is None:
+                vals += ["", ""]
+            elif cell.text is not None:
+                vals += [cell.text, ""]
+            else:
+                vals += [repr(cell.mean), "" if cell.interval is None else repr(cell.interval)]
+        w.writerow([r.label, r.source, r.key or "", r.replications or ""] + vals)
+    return buf.getvalue()
+
+
+def to_json(t: Table) -> dict:
+    return {"name": t.name, "title": t.title, "where": t.where,
+            "columns": [{"key": c.key, "label": c.label, "arrow": c.arrow} for c in t.columns],
+            "rows": [{"label": r.label, "source": r.source, "key": r.key, "replications": r.replications,
+                      "cells": {k: {"mean": v.mean, "interval": v.interval, "text": v.text}
+                                for k, v in r.cells.items()}} for r in t.rows],
+            "notes": t.notes, "paper_notes": t.paper_notes}
+
+
+def write_table(t: Table, out_dir, name: str | None = None) -> dict[str, Path]:
+    """Write <name>.md, .tex, .csv, .json atomically into out_dir; returns {format: path}."""
+    name = name or t.name
+    out = Path(out_dir)
+    return {"md": mio.atomic_write_text(out / f"{name}.md", to_markdown(t)),
+            "tex": mio.atomic_write_text(out / f"{name}.tex", to_latex(t)),
+            "csv": mio.atomic_write_text(out / f"{name}.csv", to_csv(t)),
+            "json": mio.save_json(out / f"{name}.json", to_json(t))}
+
+
+# ---- one function per paper table ---------------------------------------------------------------------------
+def _ours_row(label: str, key: str, r: Result, metrics) -> Row:
+    return Row(label, "ours", key, {m: Cell(*r.metrics[m]) for m in metrics if m in r.metrics}, r.replications)
+
+
+def metric_table(pt: paper.PaperTable, results: Mapping[str, Result]) -> Table | None:
+    """Paper rows, each followed by ours where a result exists; None when no non-Real row has a result."""
+    cols = [Column(m, LABELS[m], ARROWS[m]) for m in pt.metrics]
+    rows, missing, have = [], [], False
+    for pr in pt.rows:
+        rows.append(Row(pr.label, "paper", pr.key, {m: Cell(*v) for m, v in pr.values.items()}))
+        if pr.key is None:
+            continue
+        r = results.get(pr.key)
+        if r is None or r.kind != "metrics":
+            missing.append(pr.key)
+            continue
+        have |= pr.key not in REAL_KEYS
+        rows.append(_ours_row(pr.label, pr.key, r, pt.metrics))
+    known = {pr.key for pr in pt.rows}
+    if pt.extra_prefix:                     # sweep points we ran that the paper did not
+        for key in sorted(k for k in results if k.startswith(pt.extra_prefix) and k not in known):
+            if results[key].kind == "metrics":
+                rows.append(_ours_row(key, key, results[key], pt.metrics))
+                have = True
+    if not have:
+        return None
+    notes = [f"not run (no result): {', '.join(dict.fromkeys(missing))}"] if missing else []
+    return Table(pt.name, pt.title, f"{pt.where}, {pt.latex_label}", cols, rows, notes,
+                 list(paper.PAPER_NOTES.get(pt.name, [])))
+
+
+def comparison_table(results): return metric_table(paper.COMPARISON, results)
+def fusion_table(results): return metric_table(paper.FUSION, results)
+def fusion_full_table(results): return metric_table(paper.FUSION_FULL, results)
+def components_table(results): return metric_table(paper.COMPONENTS, results)
+def components_full_table(results): return metric_table(paper.COMPONENTS_FULL, results)
+def video_encoders_table(results): return metric_table(paper.VIDEO_ENCODERS, results)
+def video_encoders_full_table(results): return metric_table(paper.VIDEO_ENCODERS_FULL, results)
+def guidance_table(results): return metric_table(paper.GUIDANCE, results)
+def guidance_full_table(results): return metric_table(paper.GUIDANCE_FULL, results)
+def lambda_dash_table(results): return metric_table(paper.LAMBDA_DASH, results)
+def loss_table(results): return metric_table(paper.LOSS, results)
+
+
+def _special(results: Mapping[str, Result], kind: str) -> Result | None:
+    found = list({id(r): r for r in results.values() if r.kind == kind}.values())   # aliases share a Result
+    if len(found) > 1:
+        raise ValueError(f"more than one {kind} result: {', '.join(r.source or r.name for r in found)}")
+    return found[0] if found else None
+
+
+def params_table(results: Mapping[str, Result]) -> Table | None:
+    """App. D.8: parameter count per module, paper beside ours (matched by module name)."""
+    r = _special(results, "params")
+    if r is None:
+        return None
+    cols = [Column("component", "Component"), Column("params", "Param. Count"), Column("trainable", "Trainable")]
+    ours = {m["module"]: m for m in r.extra["modules"]}
+
+    def our_row(m):
+        return Row(m["module"], "ours", m["module"], {
+            "component": Cell(text=str(m.get("component", ""))), "params": Cell(text=f"{m['params'] / 1e6:.3g} M"),
+            "trainable": Cell(text={True: "yes", False: "no"}.get(m.get("trainable"), "?"))})
+    rows = []
+    for module, component, printed, _ in paper.PARAMS:
+        rows.append(Row(module, "paper", module, {"component": Cell(text=component), "params": Cell(text=printed)}))
+        if module in ours:
+            rows.append(our_row(ours.pop(module)))
+    rows += [our_row(m) for m in ours.values()]
+    trainable = sum(m["params"] for m in r.extra["modules"] if m.get("trainable"))
+    frozen = sum(m["params"] for m in r.extra["modules"] if m.get("trainable") is False)
+    notes = [f"paper prose: {paper.PARAMS_TEXT['trainable'] / 1e6:.1f} M trainable, "
+             f"{paper.PARAMS_TEXT['frozen'] / 1e9:.1f} B frozen; ours: {trainable / 1e6:.3g} M trainable, "
+             f"{frozen / 1e6:.3g} M frozen"]
+    return Table("params", "Parameters per module", "App. D.8, tab:params", cols, rows, notes,
+                 list(paper.PAPER_NOTES["params"]))
+
+
+def inference_table(results: Mapping[str, Result]) -> Table | None:
+    """App. D.7: average inference time per sample, poses per second, operation counts."""
+    r = _special(results, "inference")
+    if r is None:
+        return None
+    cols = [Column("aits_s", "AITS (s)", "↓"), Column("poses_per_s", "poses/s", "↑", 2),
+            Column("gflops", "GFLOPs", "", 0), Column("gmacs", "GMACs", "", 0), Column("device", "Device")]
+
+    def row(src, d):
+        cells = {k: Cell(d[k]) for k in ("aits_s", "poses_per_s", "gflops", "gmacs") if d.get(k) is not None}
+        if "aits_interval" in d:
+            cells["aits_s"].interval = d["aits_interval"]
+        return Row("MotionDuet", src, None if src == "paper" else r.name,
+                   cells | {"device": Cell(text=str(d.get("device", "?")))})
+    return Table("inference", "Inference time", "App. D.7 (text)", cols, [row("paper", paper.INFERENCE),
+                 row("ours", r.extra)], [], list(paper.PAPER_NOTES["inference"]))
+
+
+BUILDERS = {"comparison": comparison_table, "fusion": fusion_table, "fusion_full": fusion_full_table,
+            "components": components_table, "components_full": components_full_table,
+            "video_encoders": video_encoders_table, "video_encoders_full": video_encoders_full_table,
+            "guidance": guidance_table, "guidance_full": guidance_full_table, "lambda_dash": lambda_dash_table,
+            "loss": loss_table, "params": params_table, "inference": inference_table}
+
+
+def expected_keys(name: str) -> list[str]:
+    """The result keys (or kind) a table needs."""
+    if name in ("params", "inference"):
+        return [f"a result of kind {name!r}"]
+    pt = paper.table(name)
+    keys = [r.key for r in pt.rows if r.key is not None]
+    return list(dict.fromkeys(keys)) + ([f"{pt.extra_prefix}*"] if pt.extra_prefix else [])
+
+
+def regenerate_all(results_dir, out_dir) -> dict:
+    """Build every table that has results, the claim verdicts, and the index <out_dir>/tables.md."""
+    from . import claims                      # claims builds on this module
+    if Path(results_dir).resolve() in (Path(out_dir).resolve(), *Path(out_dir).resolve().parents):
+        raise ValueError(f"out_dir {out_dir} must not be inside results_dir {results_dir} (tables would be read "
+                         f"back as results)")
+    results = load_results(results_dir)
+    built, skipped, used = {}, {}, set()
+    for name, build in BUILDERS.items():
+        t = build(results)
+        if t is None:
+            skipped[name] = expected_keys(name)
+            for ext in ("md", "tex", "csv", "json"):          # a table from an earlier run would be stale
+                Path(out_dir, f"table_{name}.{ext}").unlink(missing_ok=True)
+            continue
+        write_table(t, out_dir, f"table_{name}")
+        built[name] = t
+        used |= {r.key for r in t.rows if r.source == "ours"}
+    verdicts = claims.evaluate_claims(results)
+    mio.save_json(Path(out_dir) / "claims.json", verdicts)
+    unused = sorted(k for k, r in results.items() if r.kind == "metrics" and k not in used)
+    src = Path(results_dir).resolve()
+    src = src.relative_to(paths.REPO_ROOT) if src.is_relative_to(paths.REPO_ROOT) else src
+    lines = ["# Tables regenerated from stored results", "",
+             f"Generated by `motionduet_lite.eval.tables.regenerate_all` from `{src}`; do not edit.",
+             "Each table shows the paper's rows (as printed) and ours beneath them, mean ± 95% interval.", "",
+             "## Tables", ""]
+    for name, t in built.items():
+        n_ours = sum(r.source == "ours" for r in t.rows)
+        lines.append(f"- [{t.title}](table_{name}.md) ({t.where}): {n_ours} rows of ours"
+                     + (f"; {t.notes[0]}" if t.notes else ""))
+    for name, keys in skipped.items():
+        shown = ", ".join(keys[:6]) + (f", … ({len(keys) - 6} more, see eval/paper.py)" if len(keys) > 6 else "")
+        lines.append(f"- **skipped** `{name}`: no results yet (needs {shown})")
+    lines += ["", "## Claims", "", "| Claim | Paper | Paper's own numbers | Ours | Verdict | Why |",
+              "|---|---|---|---|---|---|"]
+    for v in verdicts:
+        lines.append(f"| {v['claim']} | {v['paper_says']} | {v['paper_verdict']} | {v['ours']} | "
+                     f"**{v['verdict']}**{' (not run)' if v['ours'] == 'not run' else ''} | {v['why']} |")
+    lines += ["", "Verdict rule: reproduced when ours differs in the claimed direction with non-overlapping 95% "
+              "intervals, not reproduced when it differs the other way beyond them, inconclusive otherwise "
+              "(or when the runs are missing or have fewer than 2 replications). 'Paper's own numbers' applies "
+              "the same rule to the paper's printed values."]
+    if unused:
+        lines += ["", f"Results in no table: {', '.join(unused)}"]
+    mio.atomic_write_text(Path(out_dir) / "tables.md", "\n".join(lines) + "\n")
+    return {"built": sorted(built), "skipped": skipped, "claims": verdicts, "unused": unused}
+
+
+# ---- CLI: motionduet-lite tables --------------------------------------------------------------------------
+def add_arguments(parser) -> None:
+    parser.add_argument("--profile", default="lite", help="smoke | lite | paper (picks the default folders)")
+    parser.add_argument("--results", default=None, help="folder of result JSONs (default: <cache>/<profile>/runs/results)")
+    parser.add_argument("--out", default=None, help="output folder (default: figures/ for lite, else <cache>/<profile>/runs/tables)")
+
+
+def run(args) -> int:
+    results = Path(args.results) if args.results else paths.stage_dir(args.profile, "runs") / "results"
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = paths.figures_dir() if args.profile == "lite" else paths.stage_dir(args.profile, "runs") / "tables"
+    summary = regenerate_all(results, out)
+    print(f"tables: built {len(summary['built'])} ({', '.join(summary['built']) or 'none'}), skipped "
+          f"{len(summary['skipped'])}; index {out / 'tables.md'}")
+    for v in summary["claims"]:
+        print(f"  {v['verdict'] if v['ours'] != 'not run' else 'not run':>15}  {v['claim']}")
+    return 0

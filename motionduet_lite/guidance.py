@@ -1,0 +1,117 @@
+"""Classifier-free guidance and auto-guidance over the fused condition H (paper Sec. 3.3, Eqs. 5 and 11-13).
+
+Both combine a strong and a weak noise prediction the same way (Eq. 13; Karras et al. 2024, REFERENCE §5):
+    eps = (1 + omega) eps_strong - omega eps_weak        (omega = 0 -> eps_strong)
+    CFG:  weak = the dropped condition H_null (T = 0, V = 0), learnt through condition dropout in training
+    auto: weak = the same network on a perturbed H~: feature dropout (Eq. 11) or Gaussian noise (Eq. 12)
+Strong and weak go through the network as ONE batch of 2B, so auto-guidance costs what CFG costs.
+The paper's CFG row omega = 6.5 in this form equals MLD's guidance scale 7.5 (uncond + 7.5 (cond - uncond)).
+`model` is anything called model(z_t, t, H) -> eps (the Denoiser, or the toy MLP of notebook 07).
+Walkthrough: notebooks/07_auto_guidance.ipynb.
+"""
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+MODES = ("none", "cfg", "auto")
+PERTURBATIONS = ("dropout", "noise")
+
+
+def drop_conditions(text: Tensor, video_mask: Tensor, cond_drop: float, video_drop: float,
+                    generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+    """Training-time condition dropout (MLD: p = 0.1): drop everything -> T = 0, V = 0; or the video alone.
+
+    text: (B, Dt); video_mask: (B,) bool, True where the sample has video. Returns text, video_mask after drops.
+    """
+    B = text.shape[0]
+    u = torch.rand(B, generator=generator).to(text.device)
+    w = torch.rand(B, generator=generator).to(text.device)
+    drop_all = u < cond_drop
+    text = text * (~drop_all)[:, None].to(text.dtype)
+    video_mask = video_mask.to(text.device) & ~drop_all & ~(w < video_drop)
+    return text, video_mask
+
+
+def perturb(H: Tensor, kind: str, p: float, generator: torch.Generator | None = None) -> Tensor:
+    """The weak condition H~ from H (B, N, D).
+
+    dropout (Eq. 11): zero a fraction p of the feature entries, rescale the rest by 1 / (1 - p) (torch Dropout);
+    noise (Eq. 12):   H + eps, eps ~ N(0, (p * scale)^2), scale = the per-sample std of H ("p x feature scale").
+    p = 0 returns H unchanged.
+    """
+    if not 0.0 <= p < 1.0:
+        raise ValueError(f"perturbation p must be in [0, 1), got {p}")
+    if p == 0:
+        return H
+    if kind == "dropout":
+        keep = torch.rand(H.shape, generator=generator).to(H.device) >= p
+        return H * keep.to(H.dtype) / (1.0 - p)
+    if kind == "noise":
+        scale = H.flatten(1).std(dim=1).reshape(-1, *[1] * (H.dim() - 1))      # (B, 1, 1)
+        return H + p * scale * torch.randn(H.shape, generator=generator).to(H.device)
+    raise ValueError(f"perturbation must be one of {PERTURBATIONS}, got {kind!r}")
+
+
+def combine(strong: Tensor, weak: Tensor, omega: float) -> Tensor:
+    """Eq. 13: (1 + omega) strong - omega weak."""
+    if omega == 0:
+        return strong
+    return (1.0 + omega) * strong - omega * weak
+
+
+def guided_eps(model, z_t: Tensor, t: Tensor, H: Tensor, mode: str = "auto", omega: float = 1.25,
+               kind: str = "dropout", p: float = 0.05, H_null: Tensor | None = None,
+               generator: torch.Generator | None = None, H_weak: Tensor | None = None) -> Tensor:
+    """One guided noise prediction; strong and weak share one forward pass of batch 2B.
+
+    z_t: (B, ...); t: (B,); H: (B, N, D); H_null: (B, N, D) for CFG; H_weak: a ready weak condition (else drawn).
+    """
+    if mode not in MODES:
+        raise ValueError(f"guidance mode must be one of {MODES}, got {mode!r}")
+    if mode == "none" or omega == 0:
+        return model(z_t, t, H)                                        # omega = 0: the strong prediction
+    if H_weak is None:
+        H_weak = weak_condition(H, mode, kind, p, H_null, generator)
+    B = z_t.shape[0]
+    eps = model(torch.cat([z_t, z_t]), torch.cat([t, t]), torch.cat([H, H_weak]))   # (2B, ...) one pass
+    return combine(eps[:B], eps[B:], omega)
+
+
+def weak_condition(H: Tensor, mode: str, kind: str = "dropout", p: float = 0.05, H_null: Tensor | None = None,
+                   generator: torch.Generator | None = None) -> Tensor:
+    """The weak branch's condition: H_null for CFG, the perturbed H~ for auto-guidance. (B, N, D)."""
+    if mode == "cfg":
+        if H_null is None:
+            raise ValueError("CFG needs H_null, the dropped condition (Denoiser.null_condition)")
+        return H_null
+    if mode == "auto":
+        return perturb(H, kind, p, generator)
+    raise ValueError(f"weak_condition: mode must be cfg | auto, got {mode!r}")
+
+
+def make_eps_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator: torch.Generator | None = None,
+                mode: str | None = None, omega: float | None = None):
+    """A closure eps_fn(z_t, t) for Diffusion.sample, from a GuidanceConfig (mode, omega, perturb, p, cfg_scale).
+
+    The weak condition is drawn once per run: one degraded model M_2 for the whole trajectory (Eq. 13).
+    For a Denoiser, the condition tokens of [H; H_weak] are also computed once (they do not depend on z_t, t),
+    so each step costs one transformer pass of batch B (no guidance) or 2B (CFG, auto).
+    """
+    mode = gcfg.mode if mode is None else mode
+    if mode not in MODES:
+        raise ValueError(f"guidance mode must be one of {MODES}, got {mode!r}")
+    if omega is None:
+        omega = gcfg.cfg_scale if mode == "cfg" else gcfg.omega
+    guided = mode != "none" and omega != 0
+    HH = torch.cat([H, weak_condition(H, mode, gcfg.perturb, gcfg.p, H_null, generator)]) if guided else H
+    fast = hasattr(model, "condition_tokens")
+    cond = model.condition_tokens(HH) if fast else None
+    B = H.shape[0]
+
+    def eps_fn(z_t: Tensor, t: Tensor) -> Tensor:
+        zz, tt = (torch.cat([z_t, z_t]), torch.cat([t, t])) if guided else (z_t, t)
+        eps = model(zz, tt, cond=cond) if fast else model(zz, tt, HH)
+        return combine(eps[:B], eps[B:], omega) if guided else eps
+
+    return eps_fn

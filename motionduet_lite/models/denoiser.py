@@ -1,0 +1,102 @@
+"""MLD denoiser with a fusion module in front: epsilon-prediction over [latent tokens; time; condition tokens].
+
+    H, info = den.encode_condition(text (B, Dt), video (B, Tv, Dv) | None)     # fusion, once per sample
+    eps = den(z_t (B, n, d), t (B,), H)                                        # every denoising step
+    eps, hidden = den(z_t, t, H, return_hidden=True)                           # hidden (B, D): layer d, for DASH
+
+The fused condition H (paper Eq. 3 / Eq. 10) has N_h tokens (2 Tv for DUET). A condition head flattens H and maps
+it to `cond_tokens` tokens, so the transformer's sequence (and its cost) is the baseline's plus cond_tokens - 1;
+auto-guidance perturbs H itself, before that head (paper Sec. 3.3). Missing video = V = 0, with no change of
+structure. Walkthrough: notebooks/05_duet.ipynb, 06_dash.ipynb.
+"""
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from .checks import check_tensor
+from .fusion import build_fusion
+from .skip_transformer import SkipTransformer, sinusoidal_embedding
+
+
+class Denoiser(nn.Module):
+    """The latent denoiser. cfg: DenoiserConfig; latent_shape: (n, d) from the VAE."""
+
+    def __init__(self, cfg, latent_shape: tuple[int, int]):
+        super().__init__()
+        self.cfg, self.latent_shape = cfg, tuple(latent_shape)
+        n, d = self.latent_shape
+        D = cfg.d_model
+        if not 1 <= cfg.dash_layer <= cfg.n_layers:
+            raise ValueError(f"denoiser.dash_layer must be in 1..{cfg.n_layers}, got {cfg.dash_layer}")
+        self.latent_in, self.latent_out = nn.Linear(d, D), nn.Linear(D, d)
+        self.time_mlp = nn.Sequential(nn.Linear(D, D), nn.SiLU(), nn.Linear(D, D))
+        self.fusion = build_fusion(cfg.fusion, cfg.text_dim, cfg.video_dim, cfg.video_tokens, D,
+                                   cfg.dmm_reading, cfg.n_heads)
+        self.has_video = cfg.fusion != "none"
+        self.n_cond = cfg.cond_tokens if self.has_video else 1
+        # condition head: H (B, N_h, D) -> (B, n_cond, D); the baseline's single text token passes through
+        self.cond_head = (nn.Linear(self.fusion.n_tokens * D, self.n_cond * D) if self.has_video else nn.Identity())
+        self.pos = nn.Parameter(torch.randn(n + 1 + self.n_cond, D) * 0.02)    # learned positions
+        self.transformer = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout)
+        # DASH projection head: denoiser width -> video feature width (REFERENCE §6: widths differ)
+        self.dash_head = nn.Sequential(nn.Linear(D, D), nn.GELU(), nn.Linear(D, cfg.video_dim))
+
+    @property
+    def cond_shape(self) -> tuple[int, int]:
+        """Shape of H per sample: (N_h, D)."""
+        return self.fusion.n_tokens, self.cfg.d_model
+
+    def encode_condition(self, text: Tensor, video: Tensor | None = None, video_mask: Tensor | None = None):
+        """Fuse text (B, Dt) and video (B, Tv, Dv) into H (B, N_h, D). video None or video_mask False -> V = 0."""
+        check_tensor("text features", text, (None, self.cfg.text_dim))
+        B = text.shape[0]
+        shape = (B, self.cfg.video_tokens, self.cfg.video_dim)
+        if video is None:
+            video = text.new_zeros(shape)                                     # missing video: V = 0
+        else:
+            check_tensor("video features", video, shape)
+        if video_mask is not None:
+            video = video * torch.as_tensor(video_mask, device=video.device).reshape(B, 1, 1).to(video.dtype)
+        return self.fusion(text, video)
+
+    def null_condition(self, batch_size: int, device=None) -> Tensor:
+        """H of the dropped condition (T = 0, V = 0), the unconditional branch of CFG. (B, N_h, D)."""
+        text = torch.zeros(batch_size, self.cfg.text_dim, device=device or self.pos.device)
+        return self.encode_condition(text)[0]
+
+    def condition_tokens(self, H: Tensor) -> Tensor:
+        """The condition head: H (B, N_h, D) -> the transformer's condition tokens (B, n_cond, D).
+
+        H does not depend on z_t or t, so a sampler computes this once per run, not once per step.
+        """
+        check_tensor("condition H", H, (None, *self.cond_shape))
+        B = H.shape[0]
+        return self.cond_head(H.reshape(B, -1)).reshape(B, self.n_cond, -1) if self.has_video else H
+
+    def forward(self, z_t: Tensor, t: Tensor, H: Tensor | None = None, return_hidden: bool = False,
+                cond: Tensor | None = None):
+        """Predict the noise. z_t: (B, n, d); t: (B,) or scalar; H: (B, N_h, D) -> eps (B, n, d) [, hidden (B, D)].
+
+        cond: (B, n_cond, D) from condition_tokens(H), instead of H (the samplers' fast path).
+        """
+        check_tensor("latent z_t", z_t, (None, *self.latent_shape))
+        B = z_t.shape[0]
+        if cond is None:
+            if H is None:
+                raise ValueError("Denoiser: pass the condition H (B, N_h, D) or its tokens cond (B, n_cond, D)")
+            check_tensor("condition H", H, (B, *self.cond_shape))
+            cond = self.condition_tokens(H)
+        else:
+            check_tensor("condition tokens cond", cond, (B, self.n_cond, self.cfg.d_model), finite=False)
+        t = torch.as_tensor(t, device=z_t.device)
+        t = t.expand(B) if t.dim() == 0 else t
+        if t.shape != (B,):
+            raise ValueError(f"timesteps t: expected shape ({B},) or a scalar, got {tuple(t.shape)}")
+        n = self.latent_shape[0]
+        time = self.time_mlp(sinusoidal_embedding(t, self.cfg.d_model))[:, None]      # (B, 1, D)
+        x = torch.cat([self.latent_in(z_t), time, cond], dim=1) + self.pos[None]       # (B, n + 1 + n_cond, D)
+        if return_hidden:
+            x, hidden = self.transformer(x, return_layer=self.cfg.dash_layer)
+            return self.latent_out(x[:, :n]), hidden[:, :n].mean(1)                      # (B, n, d), (B, D)
+        return self.latent_out(self.transformer(x)[:, :n])                               # first n tokens out

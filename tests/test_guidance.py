@@ -1,0 +1,96 @@
+"""CFG and auto-guidance: omega = 0 is the strong prediction, p = 0 makes weak = strong, one batched pass."""
+import pytest
+import torch
+
+from motionduet_lite import config
+from motionduet_lite.guidance import combine, drop_conditions, guided_eps, make_eps_fn, perturb
+from motionduet_lite.models import Denoiser
+
+
+def _setup():
+    torch.manual_seed(0)
+    c = config.load("smoke", {"denoiser": {"dropout": 0.0}}).denoiser
+    den = Denoiser(c, (1, 32)).eval()
+    H, _ = den.encode_condition(torch.randn(4, c.text_dim), torch.randn(4, c.video_tokens, c.video_dim))
+    return den, H, torch.randn(4, 1, 32), torch.tensor([981, 500, 21, 1])
+
+
+@torch.no_grad()
+@pytest.mark.parametrize("mode", ["cfg", "auto"])
+def test_omega_zero_gives_strong(mode):
+    den, H, z, t = _setup()
+    strong = den(z, t, H)
+    out = guided_eps(den, z, t, H, mode, omega=0.0, H_null=den.null_condition(4))
+    assert torch.equal(out, strong)
+    assert torch.equal(combine(strong, torch.randn_like(strong), 0.0), strong)
+
+
+@torch.no_grad()
+@pytest.mark.parametrize("kind", ["dropout", "noise"])
+def test_p_zero_makes_weak_equal_strong(kind):
+    den, H, z, t = _setup()
+    assert torch.equal(perturb(H, kind, 0.0), H)
+    strong = den(z, t, H)
+    assert torch.allclose(guided_eps(den, z, t, H, "auto", omega=1.25, kind=kind, p=0.0), strong, atol=1e-5)
+
+
+@torch.no_grad()
+@pytest.mark.parametrize("mode,kind", [("auto", "dropout"), ("auto", "noise"), ("cfg", "dropout")])
+def test_batched_equals_two_passes(mode, kind):
+    den, H, z, t = _setup()
+    H_null = den.null_condition(4)
+    out = guided_eps(den, z, t, H, mode, 1.25, kind, 0.1, H_null, torch.Generator().manual_seed(3))
+    weak_H = H_null if mode == "cfg" else perturb(H, kind, 0.1, torch.Generator().manual_seed(3))
+    strong, weak = den(z, t, H), den(z, t, weak_H)
+    assert torch.allclose(out, 2.25 * strong - 1.25 * weak, atol=1e-4)
+    assert not torch.allclose(out, strong, atol=1e-4)
+
+
+def test_one_forward_pass_per_step():
+    den, H, z, t = _setup()
+    calls = []
+    def model(zz, tt, hh):
+        calls.append(zz.shape[0])
+        return den(zz, tt, hh)
+    for mode in ("auto", "cfg"):
+        guided_eps(model, z, t, H, mode, 1.0, H_null=den.null_condition(4))
+    assert calls == [8, 8]
+    with pytest.raises(ValueError, match="H_null"):
+        guided_eps(den, z, t, H, "cfg", 1.0)
+    with pytest.raises(ValueError, match="mode"):
+        guided_eps(den, z, t, H, "classifier", 1.0)
+
+
+def test_perturbations_have_the_stated_size():
+    H = torch.randn(8, 16, 64) * 3
+    g = torch.Generator().manual_seed(0)
+    dropped = perturb(H, "dropout", 0.1, g)
+    assert abs(float((dropped == 0).float().mean()) - 0.1) < 0.02
+    noisy = perturb(H, "noise", 0.1, g)
+    assert abs(float((noisy - H).std()) - 0.3) < 0.02           # 10% of the feature scale (std 3)
+    with pytest.raises(ValueError, match="perturbation"):
+        perturb(H, "blur", 0.1)
+
+
+def test_condition_dropout_rates():
+    text = torch.ones(4000, 3)
+    t2, mask = drop_conditions(text, torch.ones(4000, dtype=torch.bool), 0.1, 0.2, torch.Generator().manual_seed(0))
+    dropped_all = t2[:, 0] == 0
+    assert abs(float(dropped_all.float().mean()) - 0.1) < 0.02
+    assert not mask[dropped_all].any()                           # dropping the condition drops the video too
+    assert abs(float((~mask).float().mean()) - (0.1 + 0.9 * 0.2)) < 0.03
+
+
+@torch.no_grad()
+@pytest.mark.parametrize("mode", ["none", "cfg", "auto"])
+def test_make_eps_fn_matches_guided_eps(mode):
+    den, H, z, t = _setup()
+    g = config.load("smoke").guidance
+    H_null = den.null_condition(4)
+    omega = {"none": 0.0, "cfg": g.cfg_scale, "auto": g.omega}[mode]
+    a = make_eps_fn(den, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)   # cached tokens
+    b = guided_eps(den, z, t, H, mode, omega, g.perturb, g.p, H_null, torch.Generator().manual_seed(5))
+    assert torch.allclose(a, b, atol=1e-5)
+    plain = lambda zz, tt, hh: den(zz, tt, hh)                          # any model(z, t, H) works too
+    c = make_eps_fn(plain, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)
+    assert torch.allclose(a, c, atol=1e-5)
