@@ -1,0 +1,69 @@
+"""The embedded default dataset: a procedural motion generator writing HumanML3D's exact folder layout.
+
+    from motionduet_lite import synth
+    root = synth.ensure_dataset("smoke")          # builds once into .cache/smoke/data, then reuses it
+    synth.build_dataset(cfg.data, "some/dir")     # any size: cfg = config.load("lite", ["data.n_base=500"])
+
+Modules: poses (pose channels -> joints, leg and arm IK), compose (gait planner, curves, sequencing),
+actions (the registry of 32 actions: samplers, durations) with locomotion / gestures / whole_body (their
+motions), captions (paraphrase grammar with POS tags), anomalies (labelled anomalies), clips (one clip from
+(seed, index)), build (layout, splits, metadata), checks (skating / ground / joint-angle measures),
+stats (dataset statistics), cli (`motionduet-lite data ...`). Walkthrough: notebooks/01_motion_data.ipynb
+"""
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from .actions import ACTION_NAMES, ACTIONS
+from .build import GENERATOR_VERSION, build_dataset, code_fingerprint, generation_config
+from .clips import action_example, make_clip
+
+__all__ = ["ACTIONS", "ACTION_NAMES", "action_example", "build_dataset", "dataset_matches", "ensure_dataset",
+           "make_clip"]
+
+
+def dataset_matches(root: Path, data_cfg) -> bool:
+    """True when `root` holds a complete dataset made by this generator code with the same settings."""
+    from ..io import load_json
+    meta_path = Path(root) / "metadata.json"
+    if not meta_path.is_file():
+        return False
+    try:
+        gen = load_json(meta_path).get("generator", {})
+    except ValueError:
+        return False
+    return (gen.get("version") == GENERATOR_VERSION and gen.get("code") == code_fingerprint()
+            and gen.get("generation") == generation_config(data_cfg))
+
+
+def ensure_dataset(profile: str = "smoke", overrides=None, progress: bool = False) -> Path:
+    """The dataset for a profile: cfg.data.root when set, else the cached build (made on first use).
+
+    The cache is paths.stage_dir(profile, "data"); a cache built with other generation settings or by other
+    generator code (build.code_fingerprint) is replaced: the new one is built beside it, then swapped in.
+    """
+    from .. import config, paths
+    cfg = config.load(profile, overrides)
+    if cfg.data.root:
+        root = Path(cfg.data.root).expanduser()
+        if not (root / "new_joint_vecs").is_dir():
+            raise FileNotFoundError(f"data.root={root}: expected a HumanML3D-layout folder with new_joint_vecs/")
+        return root
+    target = paths.stage_dir(profile, "data")
+    if dataset_matches(target, cfg.data):
+        return target
+    fresh = target.parent / f"{target.name}.new-{os.getpid()}"
+    if fresh.exists():
+        shutil.rmtree(fresh)
+    build_dataset(cfg.data, fresh, progress=progress)
+    if dataset_matches(target, cfg.data):                   # someone else finished first
+        shutil.rmtree(fresh, ignore_errors=True)
+        return target
+    old = target.parent / f"{target.name}.old-{os.getpid()}"
+    if target.exists():
+        os.rename(target, old)
+    os.rename(fresh, target)
+    shutil.rmtree(old, ignore_errors=True)
+    return target

@@ -1,0 +1,160 @@
+"""Labelled anomalies of the paper's three kinds (App. "Anomaly Data Analysis"), for scoring the cleaning.
+
+    skinning_error   wrong or inverted skin deformation. Only the tag is stored here ({"kind": swap | invert |
+                     collapse, "limb": arm | leg, "side": left | right}); render/ applies it when skinning, so
+                     the motion itself stays clean.
+    data_quality     the motion looks normal overall but one body part moves disproportionately over a window:
+                     an arm's excursion exaggerated, or a limb / the head jittering.
+    mild_deviation   subtle unnatural poses over a window: a twisted foot, a knee twisted sideways or
+                     backwards, an elbow bent the wrong way, a head tilted too far.
+
+data_quality and mild_deviation edit the PoseTrack (so bones keep their lengths and the feet their footprints)
+inside a window with smooth edges; params record the joints, the window (frames of the stored motion and
+seconds) and the magnitude. Magnitudes are drawn so that the paper's rules (head tilt > 30 deg, foot-knee angle
+outside [75, 180] deg, back-face consistency) catch some tagged clips and miss others, as they would in real
+data. Walkthrough: notebooks/01_motion_data.ipynb
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from .. import skeleton as sk
+from . import compose as C
+from . import poses as P
+
+TYPES = ("skinning_error", "data_quality", "mild_deviation")
+SWAP_JOINT = {a: b for a, b in zip(sk.LEFT_JOINTS + sk.RIGHT_JOINTS, sk.RIGHT_JOINTS + sk.LEFT_JOINTS)}
+ARM_JOINTS = {"left": [16, 18, 20], "right": [17, 19, 21]}
+LEG_JOINTS = {"left": [4, 7, 10], "right": [5, 8, 11]}
+
+
+def assign_types(n_base: int, rate: float, mix, seed: int) -> list[str | None]:
+    """Which base clips carry which anomaly: exactly round(rate * n_base) clips, split by `mix` (largest
+    remainder), on a seeded random subset. Returns a list of length n_base (None = clean)."""
+    if not 0.0 <= rate <= 1.0:
+        raise ValueError(f"anomaly_rate: expected a fraction in [0, 1], got {rate}")
+    mix = np.asarray(mix, dtype=np.float64)
+    if mix.shape != (3,) or (mix < 0).any() or mix.sum() <= 0:
+        raise ValueError(f"anomaly_mix: expected 3 non-negative weights (skinning, data quality, mild), got {mix.tolist()}")
+    total = int(round(rate * n_base))
+    share = mix / mix.sum() * total
+    counts = np.floor(share).astype(int)
+    for i in np.argsort(-(share - counts), kind="stable")[: total - counts.sum()]:
+        counts[i] += 1
+    rng = np.random.default_rng([seed, 7919])
+    chosen = rng.permutation(n_base)[:total]
+    out: list[str | None] = [None] * n_base
+    labels = [t for t, c in zip(TYPES, counts) for _ in range(c)]
+    for idx, lab in zip(chosen, labels):
+        out[int(idx)] = lab
+    return out
+
+
+def _window(rng, n: int, fps: int) -> tuple[int, int, np.ndarray]:
+    length = int(rng.uniform(0.3, 0.7) * n)
+    length = max(min(length, n - 2), 8)
+    a = int(rng.integers(0, max(n - length, 1)))
+    b = min(a + length, n - 1)
+    env = C.envelope(n, min(0.3 * fps, length / 3), None, a, b)
+    return a, b, env
+
+
+def _rotate(d: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    return (P.rodrigues(axis, angle) @ d[..., None])[..., 0]
+
+
+def apply(track: P.PoseTrack, kind: str, rng: np.random.Generator, fps: int = 20) -> tuple[P.PoseTrack, dict]:
+    """Give `track` an anomaly of type `kind`; returns the (new) track and its params for metadata.json."""
+    n = track.n
+    if kind == "skinning_error":
+        return track, {"kind": str(rng.choice(["swap", "invert", "collapse"])), "limb": str(rng.choice(["arm", "leg"])),
+                       "side": str(rng.choice(P.SIDES))}
+    t = track.copy()
+    a, b, env = _window(rng, n, fps)
+    side = str(rng.choice(P.SIDES))
+    k = P.SIDES.index(side)
+    params: dict = {"side": side, "window": [a, b - 1], "seconds": [round(a / fps, 2), round((b - 1) / fps, 2)]}
+    if kind == "data_quality":
+        sub = str(rng.choice(["exaggerate_arm", "jitter_arm", "jitter_leg", "jitter_head"]))
+        if sub == "exaggerate_arm":
+            m = float(rng.uniform(1.8, 3.0))
+            rest_u, rest_f = P.REST_UPPER[side], P.REST_FORE[side]
+            for name, rest in (("upper", rest_u), ("fore", rest_f)):
+                d = getattr(t, name)[k]
+                th = np.radians(P.angle_between(d, np.broadcast_to(rest, d.shape)))
+                w = 1 + (m - 1) * env
+                w = np.minimum(w, np.where(th > 1e-3, 2.8 / np.maximum(th, 1e-3), w))   # stay short of pi
+                getattr(t, name)[k] = P.slerp_dir(np.broadcast_to(rest, d.shape), d, w)
+                # a still arm has nothing to exaggerate: add a swinging excursion that grows with m
+            swing = np.radians(25.0) * (m - 1) * env * np.sin(2 * np.pi * 1.5 * np.arange(n) / fps)
+            t.upper[k] = _rotate(t.upper[k], np.tile([1.0, 0, 0], (n, 1)), swing)
+            params.update(kind=sub, limb="arm", joints=ARM_JOINTS[side], magnitude=round(m, 3))
+        else:
+            amp = float(rng.uniform(8.0, 25.0))                                      # degrees
+            noise = gaussian_filter1d(rng.standard_normal((n, 3)), 0.8, axis=0)
+            noise = np.radians(amp) * noise / (np.abs(noise).max() + 1e-9) * env[:, None]
+            if sub == "jitter_arm":
+                for name in ("upper", "fore"):
+                    d = getattr(t, name)[k]
+                    d = _rotate(d, np.tile([1.0, 0, 0], (n, 1)), noise[:, 0])
+                    getattr(t, name)[k] = _rotate(d, np.tile([0, 0, 1.0], (n, 1)), noise[:, 1])
+                params.update(limb="arm", joints=ARM_JOINTS[side])
+            elif sub == "jitter_leg":
+                t.knee_out[k] += noise[:, 0] * 3.0
+                params.update(limb="leg", joints=LEG_JOINTS[side][:1])
+            else:
+                t.neck += noise * 1.5
+                params.update(limb="head", side="none", joints=[12, 15])
+            params.update(kind=sub, magnitude=round(amp, 2))
+        return t, params
+    if kind != "mild_deviation":
+        raise ValueError(f"anomaly kind: expected one of {TYPES}, got {kind!r}")
+    sub = str(rng.choice(["twisted_foot", "twisted_knee", "elbow_hyperextension", "head_tilt"]))
+    if sub == "twisted_foot":
+        twist = float(rng.uniform(40, 110)) * float(rng.choice([-1, 1]))             # degrees, + = outwards
+        raise_ = float(rng.uniform(0, 75))                                           # toe raised (degrees)
+        fy, fp = t.foot_yaw[k], t.foot_pitch[k]
+        bone = P.heading(fy) * np.cos(fp)[:, None] - np.array([0, 1.0, 0]) * np.sin(fp)[:, None]
+        ankle = t.toe[k] - bone * P.FOOT_LENGTH[k]
+        t.foot_yaw[k] = fy + P.SIDE_SIGN[side] * np.radians(twist) * env
+        t.foot_pitch[k] = fp - np.radians(raise_) * env
+        bone = P.heading(t.foot_yaw[k]) * np.cos(t.foot_pitch[k])[:, None] - np.array([0, 1.0, 0]) * np.sin(t.foot_pitch[k])[:, None]
+        t.toe[k] = ankle + bone * P.FOOT_LENGTH[k]                                   # turn about the ankle
+        params.update(kind=sub, joints=LEG_JOINTS[side][1:], magnitude=round(twist, 2), toe_raise_deg=round(raise_, 2))
+    elif sub == "twisted_knee":
+        ang = float(rng.uniform(60, 175))
+        t.knee_out[k] += np.radians(ang) * env
+        params.update(kind=sub, joints=LEG_JOINTS[side][:1], magnitude=round(ang, 2))
+    elif sub == "elbow_hyperextension":
+        over = float(rng.uniform(25, 70))
+        up, fo = t.upper[k], t.fore[k]
+        axis = np.cross(up, fo)
+        weak = np.linalg.norm(axis, axis=-1) < 1e-3
+        axis[weak] = np.array([1.0, 0, 0])
+        theta = np.radians(P.angle_between(up, fo))
+        t.fore[k] = _rotate(fo, axis, -(theta + np.radians(over)) * env)              # bend through straight
+        params.update(kind=sub, joints=[ARM_JOINTS[side][1]], magnitude=round(over, 2))
+    else:
+        tilt = float(rng.uniform(20, 70))
+        mode = str(rng.choice(["side", "forward", "back"]))
+        rad = np.radians(tilt) * env
+        if mode == "side":
+            t.neck[:, 1] += rad * P.SIDE_SIGN[side]
+        else:
+            t.neck[:, 0] += rad if mode == "forward" else -rad
+            params["side"] = "none"
+        params.update(kind=sub, direction=mode, joints=[15], magnitude=round(tilt, 2))
+    return t, params
+
+
+def mirror_anomaly(anomaly: dict | None) -> dict | None:
+    """The tag of a mirrored clip: sides and joint ids swapped."""
+    if anomaly is None:
+        return None
+    params = dict(anomaly["params"])
+    if params.get("side") in ("left", "right"):
+        params["side"] = "right" if params["side"] == "left" else "left"
+    if "joints" in params:
+        params["joints"] = [SWAP_JOINT.get(j, j) for j in params["joints"]]
+    return {"type": anomaly["type"], "params": params}

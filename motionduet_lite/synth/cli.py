@@ -1,0 +1,43 @@
+"""`motionduet-lite data ...`: build or inspect the embedded HumanML3D-format dataset.
+
+    motionduet-lite data build --profile lite --out DIR [--set data.n_base=500] [--workers 2]
+    motionduet-lite data build --profile smoke                  # into the cache (paths.stage_dir)
+    motionduet-lite data stats DIR [--json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="data_command", required=True)
+    b = sub.add_parser("build", help="generate the dataset (HumanML3D layout)")
+    b.add_argument("--profile", default="lite", help="smoke | lite | paper (default lite)")
+    b.add_argument("--out", default=None, help="an empty or missing folder (default: the profile's cache)")
+    b.add_argument("--set", action="append", default=[], metavar="data.FIELD=VALUE",
+                   help="config override, e.g. data.n_base=500 (repeatable)")
+    b.add_argument("--workers", type=int, default=None, help="generator processes (default data.workers)")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    s = sub.add_parser("stats", help="statistics of a HumanML3D-layout folder")
+    s.add_argument("root", help="dataset folder")
+    s.add_argument("--sample", type=int, default=200, help="clips measured for skating / penetration")
+    s.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def run(args) -> int:
+    from .. import config
+    if args.data_command == "build":
+        cfg = config.load(args.profile, args.set)
+        if args.out is None:
+            from . import ensure_dataset
+            root = ensure_dataset(args.profile, args.set, progress=not args.quiet)
+            print(f"dataset ready at {root}")
+            return 0
+        from .build import build_dataset
+        build_dataset(cfg.data, args.out, workers=args.workers, progress=not args.quiet)
+        return 0
+    from .stats import dataset_stats, format_stats
+    stats = dataset_stats(args.root, args.sample)
+    print(json.dumps(stats, indent=1) if args.json else format_stats(stats))
+    return 0
