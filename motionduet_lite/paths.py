@@ -27,8 +27,10 @@ def stage_dir(profile: str, stage: str) -> Path:
     return p
 
 
-def figures_dir() -> Path:
-    p = REPO_ROOT / "figures"
+def figures_dir(profile: str = "lite") -> Path:
+    """Where figures go: the committed <repo>/figures for the lite profile (the reported run), and
+    <cache>/<profile>/figures otherwise, so a smoke run in CI never overwrites the committed figures."""
+    p = REPO_ROOT / "figures" if profile == "lite" else cache_root() / profile / "figures"
     p.mkdir(parents=True, exist_ok=True)
     return p
 

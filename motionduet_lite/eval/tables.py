@@ -347,7 +347,7 @@ def regenerate_all(results_dir, out_dir) -> dict:
 def add_arguments(parser) -> None:
     parser.add_argument("--profile", default="lite", help="smoke | lite | paper (picks the default folders)")
     parser.add_argument("--results", default=None, help="folder of result JSONs (default: <cache>/<profile>/runs/results)")
-    parser.add_argument("--out", default=None, help="output folder (default: figures/ for lite, else <cache>/<profile>/runs/tables)")
+    parser.add_argument("--out", default=None, help="output folder (default: figures/ for lite, else <cache>/<profile>/figures)")
 
 
 def run(args) -> int:
@@ -355,7 +355,7 @@ def run(args) -> int:
     if args.out:
         out = Path(args.out)
     else:
-        out = paths.figures_dir() if args.profile == "lite" else paths.stage_dir(args.profile, "runs") / "tables"
+        out = paths.figures_dir(args.profile)
     summary = regenerate_all(results, out)
     print(f"tables: built {len(summary['built'])} ({', '.join(summary['built']) or 'none'}), skipped "
           f"{len(summary['skipped'])}; index {out / 'tables.md'}")
