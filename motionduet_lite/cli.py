@@ -17,6 +17,11 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("reproduce", "motionduet_lite.reproduce", "run every stage in order, skipping what is cached"),
     ("encoders", "motionduet_lite.encoders.cli", "train the lite video encoders, build the video feature cache"),
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
+    ("render", "motionduet_lite.render.job", "render every clip x 4 views (skinned body, headless pyvista)"),
+    ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
+    ("show", "motionduet_lite.viz", "export one clip as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
+    ("tables", "motionduet_lite.eval.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
+    ("generate", "motionduet_lite.pipeline", "generate motions (263 features + joints) from a saved MotionDuetPipeline folder"),
 ]
 
 

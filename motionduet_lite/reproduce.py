@@ -4,43 +4,87 @@
     motionduet-lite reproduce --profile smoke --only data render
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
 
-Each stage is a function `(cfg) -> dict` in the module that owns the work; it decides itself what is already
-done (caches are keyed by config) and returns a small summary. Stage wall times go to
+Each stage calls the module that owns the work with (profile, overrides); that module decides itself what is
+already done (caches are keyed by config and by input hashes) and the stage returns a small summary. Stage wall times go to
 <cache>/<profile>/reproduce/stages.json, so the cost of a lite run is measured, not guessed.
 """
 from __future__ import annotations
 
 import argparse
-import importlib
 import time
+from typing import Callable
 
 from . import config as C
 from . import io as mio
 from . import paths
 
-# (stage, module, function): run in this order
-STAGES: list[tuple[str, str, str]] = [
-    ("data", "motionduet_lite.synth", "stage"),
-]
 
 
-def run_stages(cfg: C.Config, only: list[str] | None = None) -> dict:
-    names = [s for s, _, _ in STAGES]
-    unknown = set(only or []) - set(names)
+def stage_data(profile: str, overrides: list[str]) -> dict:
+    from . import synth
+    root = synth.ensure_dataset(profile, overrides, progress=True)
+    return {"root": str(root), "clips": len((root / "all.txt").read_text().split())}
+
+
+def stage_render(profile: str, overrides: list[str]) -> dict:
+    from .render import job
+    return _small(job.run_job(profile, overrides))
+
+
+def stage_clean(profile: str, overrides: list[str]) -> dict:
+    from .clean import score
+    return _small(score.run_clean(profile, overrides))
+
+
+def stage_encoders(profile: str, overrides: list[str]) -> dict:
+    from .encoders import cli
+    ns = argparse.Namespace(step="all", profile=profile, set=list(overrides), render_root="", data_root="",
+                            out="", threads=0)
+    return {"exit": cli.run(ns)}
+
+
+def stage_tables(profile: str, overrides: list[str]) -> dict:
+    from .eval import tables
+    out = paths.figures_dir(profile)
+    summary = tables.regenerate_all(paths.stage_dir(profile, "runs") / "results", out)
+    return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
+
+
+def _small(obj, depth: int = 0):
+    """Keep a stage summary short enough for the log: scalars and shallow dicts only."""
+    if isinstance(obj, dict) and depth < 2:
+        return {k: _small(v, depth + 1) for k, v in obj.items() if not isinstance(v, (list, tuple)) or len(v) < 8}
+    return obj if not isinstance(obj, dict) else "..."
+
+
+# run in this order; the training/evaluation stages (VAE, evaluator, denoiser variants) join here
+STAGES: dict[str, Callable[[str, list[str]], dict]] = {
+    "data": stage_data,
+    "render": stage_render,
+    "clean": stage_clean,
+    "encoders": stage_encoders,
+    "tables": stage_tables,
+}
+
+
+def run_stages(profile: str, overrides: list[str] | None = None, only: list[str] | None = None) -> dict:
+    overrides = list(overrides or [])
+    C.load(profile, overrides)                      # fail fast on a bad profile or override
+    unknown = set(only or []) - set(STAGES)
     if unknown:
-        raise ValueError(f"unknown stage(s) {sorted(unknown)}; stages are: {', '.join(names)}")
-    log_path = paths.stage_dir(cfg.profile, "reproduce") / "stages.json"
+        raise ValueError(f"unknown stage(s) {sorted(unknown)}; stages are: {', '.join(STAGES)}")
+    log_path = paths.stage_dir(profile, "reproduce") / "stages.json"
     log = mio.load_json(log_path) if log_path.is_file() else {}
-    for name, module, fn in STAGES:
+    for name, fn in STAGES.items():
         if only and name not in only:
             continue
-        print(f"[reproduce] stage {name} ({cfg.profile})", flush=True)
+        print(f"[reproduce] stage {name} ({profile})", flush=True)
         t0 = time.perf_counter()
-        summary = getattr(importlib.import_module(module), fn)(cfg) or {}
+        summary = fn(profile, overrides) or {}
         seconds = time.perf_counter() - t0
-        log[name] = {"seconds": round(seconds, 2), "summary": summary, "config_hash": mio.config_hash(cfg)}
+        log[name] = {"seconds": round(seconds, 2), "overrides": overrides, "summary": summary}
         mio.save_json(log_path, log)
-        print(f"[reproduce] stage {name} done in {seconds:.1f} s: {summary}", flush=True)
+        print(f"[reproduce] stage {name} done in {seconds:.1f} s", flush=True)
     return log
 
 
@@ -51,6 +95,5 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    cfg = C.load(args.profile, args.set)
-    run_stages(cfg, args.only)
+    run_stages(args.profile, args.set, args.only)
     return 0

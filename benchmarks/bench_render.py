@@ -1,0 +1,141 @@
+"""Render and cleaning throughput, against a bare pyvista loop measured in the same process.
+
+    python benchmarks/bench_render.py [--clips 24] [--resolution 64] [--json out.json]
+
+Prints: images/s of a bare pyvista loop on the same mesh (set points, render, screenshot, nothing else);
+images/s of the render job with 1 worker (skinning, four cameras, saving, manifest included) and its ratio to
+the bare loop (goal >= 0.8); the job with 2 workers and its speed-up (goal >= 1.6x); peak memory; the
+projected time for the lite set; cleaning time per clip for each landmark source.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from motionduet_lite import config  # noqa: E402
+from motionduet_lite.render import demo, job  # noqa: E402
+
+
+def bare_loop(resolution: int, n_images: int) -> tuple[float, float]:
+    """(wall, CPU) images/s of the plainest pyvista loop on the same scene: move points and normals, render,
+    screenshot; one fixed camera, no skinning, no file writes. Checks that the body is really drawn."""
+    from motionduet_lite.render.body import build_body
+    from motionduet_lite.render.renderer import BACKGROUND, floor_mesh, floor_texture, headless
+    from motionduet_lite.render.skinning import skin_motion, skinning_weights
+    headless("egl")
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+    import pyvista as pv
+    body = build_body()
+    verts, normals = skin_motion(body, skinning_weights(body), demo.swing_motion(16), normals=True)
+    p = pv.Plotter(off_screen=True, window_size=(resolution, resolution))
+    p.set_background(BACKGROUND)
+    mesh = pv.PolyData(body.vertices.copy(), np.hstack([np.full((len(body.faces), 1), 3), body.faces]).ravel())
+    mesh.point_data["rgb"] = body.colors
+    mesh.point_data["Normals"] = body.normals.copy()
+    mesh.point_data.active_normals_name = "Normals"
+    p.add_mesh(mesh, scalars="rgb", rgb=True)
+    p.add_mesh(floor_mesh(pv, -0.02), texture=floor_texture(pv))
+    p.screenshot(return_img=True)            # the first render resets the camera to fit the scene: then set it
+    p.camera.position, p.camera.focal_point, p.camera.view_angle = (0, 0.9, 3.0), (0, 0.9, 0), 40.0
+    p.camera.up = (0.0, 1.0, 0.0)
+    p.camera.clipping_range = (0.1, 50.0)    # VTK does not reset it by itself: a stale range draws nothing
+    t, c = time.perf_counter(), time.process_time()
+    for i in range(n_images):
+        mesh.points[:] = verts[i % 16]
+        mesh.point_data["Normals"][:] = normals[i % 16]
+        mesh.Modified()
+        p.render()
+        img = p.screenshot(return_img=True)
+    wall, cpu = n_images / (time.perf_counter() - t), n_images / (time.process_time() - c)
+    fg = (np.abs(img.astype(float) - np.array(BACKGROUND) * 255).sum(-1) > 30).mean()
+    assert fg > 0.05, f"bare loop drew almost nothing ({fg:.1%} foreground): camera or clipping is wrong"
+    p.close()
+    return wall, cpu
+
+
+def job_rate(root: Path, n_clips: int, workers: int, resolution: int) -> tuple[float, float]:
+    """(wall, CPU) images/s of run_job on n_clips demo clips; CPU counts this process and its workers."""
+    cfg = config.load("lite")
+    over = [f"render.resolution={resolution}"]
+    images = n_clips * len(cfg.render.views) * cfg.render.n_frames
+    with tempfile.TemporaryDirectory() as out:
+        c0 = _cpu()
+        t = time.perf_counter()
+        job.run_job("lite", over, root=root, out=out, workers=workers, limit=n_clips, progress=False)
+        wall = time.perf_counter() - t
+        cpu = _cpu() - c0
+    return images / wall, images / cpu
+
+
+def _cpu() -> float:
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+def clean_rates(root: Path) -> dict:
+    from motionduet_lite.clean import landmarks as LM
+    from motionduet_lite.clean import score as SC
+    with tempfile.TemporaryDirectory() as out:
+        m = SC.run_clean("lite", root=root, sources=["projected", "skinned"], out=out, progress=False)
+        res = dict(m["timing_s_per_clip"])
+        if LM.mediapipe_available():
+            m = SC.run_clean("lite", root=root, sources=["mediapipe"], mediapipe_clips=8, out=out, progress=False)
+            res["mediapipe"] = m["timing_s_per_clip"]["mediapipe"]
+            res["mediapipe_inference_s_per_frame"] = m["mediapipe"]["seconds_per_frame"]
+    return res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--clips", type=int, default=24)
+    ap.add_argument("--resolution", type=int, default=config.load("lite").render.resolution)
+    ap.add_argument("--lite-clips", type=int, default=4000)
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args()
+    cfg = config.load("lite")
+    per_clip = len(cfg.render.views) * cfg.render.n_frames
+    with tempfile.TemporaryDirectory() as tmp:
+        root = demo.write_demo_dataset(Path(tmp) / "data", n=2 * a.clips, T=80)
+        bare = bare_loop(a.resolution, 4 * per_clip)
+        one = job_rate(root, a.clips, 1, a.resolution)
+        bare2 = bare_loop(a.resolution, 4 * per_clip)          # again, to bracket the load on a shared machine
+        two = job_rate(root, 2 * a.clips, 2, a.resolution)
+        cleaning = clean_rates(Path(root))
+    bare = tuple((x + y) / 2 for x, y in zip(bare, bare2))
+    peak_mb = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                  resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
+    r = {"resolution": a.resolution, "images_per_clip": per_clip,
+         "bare_loop_img_s": {"wall": bare[0], "cpu": bare[1]}, "job_1worker_img_s": {"wall": one[0], "cpu": one[1]},
+         "job_vs_bare": {"wall": one[0] / bare[0], "cpu": one[1] / bare[1]},
+         "job_2workers_img_s": {"wall": two[0], "cpu": two[1]}, "speedup_2workers_wall": two[0] / one[0],
+         "peak_rss_mb": peak_mb, "lite_set_minutes_2workers": a.lite_clips * per_clip / two[0] / 60,
+         "clean_s_per_clip": cleaning, "cpus": os.cpu_count(), "load_avg": os.getloadavg()}
+    print(f"images/s at {a.resolution} px            wall     CPU-time")
+    print(f"bare pyvista loop (same scene)   {bare[0]:7.1f}  {bare[1]:7.1f}")
+    print(f"render job, 1 worker             {one[0]:7.1f}  {one[1]:7.1f}   ratio to bare: wall {one[0] / bare[0]:.2f}, "
+          f"CPU {one[1] / bare[1]:.2f} (goal >= 0.80)")
+    print(f"render job, 2 workers            {two[0]:7.1f}  {two[1]:7.1f}   speed-up (wall) {two[0] / one[0]:.2f} x "
+          f"(goal >= 1.6)")
+    print(f"peak RSS {peak_mb:.0f} MB; lite set ({a.lite_clips} clips) ~{r['lite_set_minutes_2workers']:.1f} min "
+          f"with 2 workers at this rate")
+    for k, v in cleaning.items():
+        print(f"cleaning {k:24s} {v * 1000:8.1f} ms")
+    print(f"(machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}; other jobs share the CPUs, so "
+          f"wall-clock ratios move with the load, CPU-time ratios much less)")
+    if a.json:
+        Path(a.json).write_text(json.dumps(r, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,290 @@
+"""The render job: every clip x 4 views into videos/<ID>.npy (uint8, (4, F, H, W, 3)), resumable and shardable.
+
+    motionduet-lite render --profile lite                 # all clips, cfg.render.workers processes
+    motionduet-lite render --profile lite --shard 0/2     # this machine renders clips 0, 2, 4, ... of the sorted ids
+    motionduet-lite render --profile smoke --preview 4    # plus GIF previews of 4 clips (2 x 2 views)
+
+Each worker process owns one Renderer (one pyvista plotter) for its whole life, loads one clip at a time,
+writes its video atomically and returns only a small record, so memory stays bounded whatever the set size.
+The parent keeps the manifest ({"config", "clips": {ID: {"sha256", "frames", "shape", "source_sha256"}}}),
+written atomically every few seconds: an interrupted job rerun skips every clip already in the manifest whose
+file exists and whose inputs (joints file and anomaly tag: source_sha256) are unchanged, so a regenerated
+dataset re-renders only what changed; rendering is deterministic, so the result is byte-identical to an
+uninterrupted run.
+
+Skinning-error anomalies (metadata tag type "skinning_error") are applied here, at render time.
+Walkthrough: notebooks/02_render_skinned_videos.ipynb
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import io as _io
+import json
+import multiprocessing as mp
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import config as config_mod
+from .. import paths
+from ..io import atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
+
+_W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
+
+
+def sample_frames(T: int, F: int) -> np.ndarray:
+    """F frame indices spread uniformly over a T-frame motion (repeats when T < F). (F,) int."""
+    if T < 1:
+        raise ValueError(f"motion has {T} frames; expected at least 1")
+    return np.round(np.linspace(0, T - 1, F)).astype(np.int64)
+
+
+def dataset_root(profile: str, root: str | Path | None = None) -> Path:
+    """The HumanML3D-layout folder to render: `root`, else cfg.data.root, else synth.ensure_dataset(profile)."""
+    cfg = config_mod.load(profile)
+    root = root or cfg.data.root
+    if root:
+        root = Path(root)
+        if not (root / "new_joints").is_dir():
+            raise FileNotFoundError(f"{root}: expected a HumanML3D-layout folder with new_joints/")
+        return root
+    from .. import synth
+    return Path(synth.ensure_dataset(profile))
+
+
+def load_metadata(root: Path) -> dict:
+    """metadata.json's clips (anomaly tags); a user's own HumanML3D folder without one has no tags."""
+    p = Path(root) / "metadata.json"
+    return load_json(p).get("clips", {}) if p.is_file() else {}
+
+
+def clip_ids(root: Path) -> list[str]:
+    p = Path(root) / "all.txt"
+    ids = p.read_text().split() if p.is_file() else [q.stem for q in (Path(root) / "new_joints").glob("*.npy")]
+    return sorted(set(ids))
+
+
+def parse_shard(text: str | None) -> tuple[int, int]:
+    if not text:
+        return 0, 1
+    try:
+        k, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise ValueError(f"--shard: expected k/N with 0 <= k < N, e.g. 0/2; got {text!r}") from None
+    if not 0 <= k < n:
+        raise ValueError(f"--shard: expected k/N with 0 <= k < N, got {text!r}")
+    return k, n
+
+
+# ---------------------------------------------------------------------------------------------------- worker
+def init_worker(render_cfg: dict, root: str, out: str) -> None:
+    from .body import build_body
+    from .renderer import Renderer
+    from .skinning import skinning_weights
+    cfg = config_mod.RenderConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in render_cfg.items()})
+    body = build_body()
+    _W.update(cfg=cfg, body=body, weights=skinning_weights(body), root=Path(root), out=Path(out),
+              meta=load_metadata(Path(root)), renderer=Renderer(body, cfg.resolution, cfg.backend))
+
+
+def render_motion(joints: np.ndarray, anomaly: dict | None = None, state: dict | None = None):
+    """Render one motion (T, 22, 3) with the worker state: returns (video (C, F, H, W, 3) uint8, frames (F,))."""
+    from .. import skeleton as sk
+    from .cameras import make_cameras
+    from .skinning import skin_motion
+    s = state or _W
+    cfg = s["cfg"]
+    sk.check_joints(joints)
+    idx = sample_frames(len(joints), cfg.n_frames)
+    sub = joints[idx]
+    verts, normals = skin_motion(s["body"], s["weights"], sub, anomaly, normals=True)       # (F, V, 3) each
+    cams = make_cameras(sub[:, 0], cfg.views, cfg.camera_distance, cfg.camera_height, cfg.fov_deg, cfg.track_root)
+    s["renderer"].set_floor(float(joints[..., 1].min()) - cfg.sole)
+    return s["renderer"].render_clip(verts, cams, normals), idx
+
+
+def source_sha256(joints_bytes: bytes, anomaly) -> str:
+    """What a clip's video depends on besides the config: its joints file and its anomaly tag."""
+    return sha256_bytes(joints_bytes + json.dumps(anomaly, sort_keys=True).encode())
+
+
+def render_clip_id(cid: str) -> dict:
+    path = _W["root"] / "new_joints" / f"{cid}.npy"
+    if not path.is_file():
+        raise FileNotFoundError(f"clip {cid}: no joints at {path}")
+    raw = path.read_bytes()
+    joints = np.load(_io.BytesIO(raw), allow_pickle=False)
+    anomaly = (_W["meta"].get(cid) or {}).get("anomaly")
+    try:
+        video, idx = render_motion(joints, anomaly)
+    except ValueError as e:
+        raise ValueError(f"clip {cid}: {e}") from None
+    buf = _io.BytesIO()
+    np.save(buf, video, allow_pickle=False)
+    data = buf.getvalue()
+    atomic_write_bytes(_W["out"] / "videos" / f"{cid}.npy", data)
+    return {"id": cid, "sha256": sha256_bytes(data), "frames": idx.tolist(), "shape": list(video.shape),
+            "source_sha256": source_sha256(raw, anomaly)}
+
+
+# ---------------------------------------------------------------------------------------------------- parent
+def manifest_path(out: Path, shard: tuple[int, int]) -> Path:
+    return out / ("manifest.json" if shard[1] == 1 else f"manifest-{shard[0]}-of-{shard[1]}.json")
+
+
+def job_config(cfg, root: Path) -> dict:
+    """The settings every video depends on (per-clip inputs are tracked by source_sha256 instead)."""
+    render = {k: v for k, v in dataclasses.asdict(cfg.render).items() if k != "workers"}   # bytes don't depend on it
+    return json.loads(json.dumps({"render": render, "data_root": str(root)}))   # as read back (tuples -> lists)
+
+
+def current_sources(root: Path, ids: list[str], meta: dict) -> dict[str, str]:
+    """source_sha256 of each clip as the dataset is now (a regenerated dataset changes them)."""
+    out = {}
+    for c in ids:
+        p = Path(root) / "new_joints" / f"{c}.npy"
+        out[c] = source_sha256(p.read_bytes(), (meta.get(c) or {}).get("anomaly")) if p.is_file() else None
+    return out
+
+
+def run_job(profile: str = "lite", overrides=None, root=None, out=None, shard=(0, 1), workers=None,
+            limit: int | None = None, force: bool = False, progress: bool = True) -> dict:
+    """Render every clip of a shard that is not done yet. Returns the manifest dict.
+
+    A manifest made with another render config or dataset is an error unless `force`, which starts over;
+    with the same config the job resumes (finished clips skipped) whatever `force` says.
+    """
+    from tqdm.auto import tqdm
+    cfg = config_mod.load(profile, overrides)
+    root = dataset_root(profile, root)
+    out = Path(out) if out else paths.stage_dir(profile, "renders")
+    (out / "videos").mkdir(parents=True, exist_ok=True)
+    mpath = manifest_path(out, shard)
+    jcfg = job_config(cfg, root)
+    manifest = {"config": jcfg, "clips": {}}
+    if mpath.is_file():
+        old = load_json(mpath)
+        if old.get("config") != jcfg and not force:
+            raise ValueError(f"{mpath} was made with another render config or dataset; rerun with --force to "
+                             f"re-render, or choose another --out")
+        if old.get("config") == jcfg:
+            manifest["clips"] = old.get("clips", {})
+    ids = clip_ids(root)[shard[0]::shard[1]]
+    if limit is not None:
+        ids = ids[:limit]
+    sources = current_sources(root, ids, load_metadata(root))
+    done = manifest["clips"]
+    todo = [c for c in ids if c not in done or done[c].get("source_sha256") != sources[c]
+            or not (out / "videos" / f"{c}.npy").is_file()]       # new, changed (regenerated data) or lost
+    save_json(out / "render_config.json", cfg.render)
+    n_workers = max(1, min(workers or cfg.render.workers, len(todo) or 1))
+    bar = tqdm(total=len(todo), desc=f"render {profile} shard {shard[0]}/{shard[1]}", unit="clip",
+               disable=not progress, smoothing=0.05)
+    last = time.time()
+
+    def record(rec):
+        nonlocal last
+        manifest["clips"][rec.pop("id")] = rec
+        bar.update(1)
+        if time.time() - last > 5:
+            _flush(mpath, manifest)
+            last = time.time()
+
+    args = (dataclasses.asdict(cfg.render), str(root), str(out))
+    try:
+        if n_workers == 1:
+            init_worker(*args)
+            for cid in todo:
+                record(render_clip_id(cid))
+        else:
+            with mp.get_context("spawn").Pool(n_workers, initializer=init_worker, initargs=args) as pool:
+                for rec in pool.imap_unordered(render_clip_id, todo, chunksize=1):
+                    record(rec)
+    finally:
+        bar.close()
+        _flush(mpath, manifest)
+    changed = [c for c in todo if manifest["clips"].get(c, {}).get("source_sha256") != sources[c]]
+    if changed:   # the manifest says what was really rendered, so a rerun re-renders exactly these
+        raise ValueError(f"the dataset at {root} changed while rendering ({len(changed)} clips, e.g. {changed[0]}; "
+                         f"was it regenerated?); rerun the same command to re-render them")
+        if n_workers == 1 and "renderer" in _W:
+            _W.pop("renderer").close()
+    return manifest
+
+
+def _flush(mpath: Path, manifest: dict) -> None:
+    manifest["clips"] = dict(sorted(manifest["clips"].items()))
+    save_json(mpath, manifest)
+
+
+def merge_shards(out: Path) -> Path:
+    """Merge manifest-k-of-N.json files into manifest.json (after every shard finished)."""
+    parts = sorted(Path(out).glob("manifest-*-of-*.json"))
+    if not parts:
+        raise FileNotFoundError(f"{out}: no shard manifests (manifest-k-of-N.json) to merge")
+    merged = {"config": load_json(parts[0])["config"], "clips": {}}
+    for p in parts:
+        m = load_json(p)
+        if m["config"] != merged["config"]:
+            raise ValueError(f"{p} was rendered with another config than {parts[0]}")
+        merged["clips"].update(m["clips"])
+    _flush(Path(out) / "manifest.json", merged)
+    return Path(out) / "manifest.json"
+
+
+def write_previews(out: Path, ids: list[str], fmt: str = "gif", fps: int = 8) -> list[Path]:
+    """2 x 2 grids of the four views as GIF or MP4 in <out>/previews/."""
+    import imageio.v2 as imageio
+    written = []
+    for cid in ids:
+        v = load_npy(out / "videos" / f"{cid}.npy")                     # (C, F, H, W, 3)
+        if v.shape[0] < 4:
+            grid = np.concatenate(list(v), axis=2)
+        else:
+            grid = np.concatenate([np.concatenate([v[0], v[1]], 2), np.concatenate([v[2], v[3]], 2)], 1)
+        p = out / "previews" / f"{cid}.{fmt}"
+        p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_name(f".{p.name}.tmp{p.suffix}")   # ffmpeg writes to a path: write aside, then rename
+        if fmt == "gif":
+            imageio.mimwrite(tmp, list(grid), format="GIF", duration=1000 / fps, loop=0)
+        else:
+            imageio.mimwrite(tmp, list(grid), format="FFMPEG", fps=fps, macro_block_size=1)
+        os.replace(tmp, p)
+        written.append(p)
+    return written
+
+
+# ---------------------------------------------------------------------------------------------------- CLI
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--profile", default="lite", choices=config_mod.PROFILE_NAMES)
+    p.add_argument("--root", default=None, help="HumanML3D-layout folder (default: the embedded dataset)")
+    p.add_argument("--out", default=None, help="output folder (default: .cache/<profile>/renders)")
+    p.add_argument("--shard", default=None, help="k/N: render every N-th clip starting at k")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--limit", type=int, default=None, help="render at most this many clips (of the shard)")
+    p.add_argument("--force", action="store_true",
+                   help="re-render everything when the config or dataset changed (otherwise: an error); "
+                        "an unchanged job always resumes")
+    p.add_argument("--merge", action="store_true", help="merge shard manifests into manifest.json and exit")
+    p.add_argument("--preview", type=int, default=0, help="also write previews of this many clips")
+    p.add_argument("--preview-format", default="gif", choices=("gif", "mp4"))
+    p.add_argument("--set", action="append", default=[], metavar="render.FIELD=VALUE",
+                   help="config override, e.g. render.resolution=128 (repeatable)")
+
+
+def run(args) -> int:
+    out = Path(args.out) if args.out else paths.stage_dir(args.profile, "renders")
+    if args.merge:
+        print(merge_shards(out))
+        return 0
+    shard = parse_shard(args.shard)
+    t0 = time.time()
+    m = run_job(args.profile, args.set, args.root, out, shard, args.workers, args.limit, args.force)
+    print(f"{len(m['clips'])} clips in {manifest_path(out, shard)} ({time.time() - t0:.1f} s)")
+    if args.preview:
+        for p in write_previews(out, sorted(m["clips"])[:args.preview], args.preview_format):
+            print(p)
+    return 0
