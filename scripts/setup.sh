@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PY=${PYTHON:-python3}
-APT_PKGS="libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libglib2.0-0 libxrender1 ffmpeg"
+APT_PKGS="libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libglib2.0-0 libxrender1"   # MP4 previews use the ffmpeg binary that imageio-ffmpeg ships
 
 if command -v apt-get >/dev/null 2>&1; then
   missing=""
