@@ -1,0 +1,116 @@
+"""The encoder stages end to end, each resumable and skipped when already done:
+
+    pretrain  -> <dir>/pretrained/   masked pretraining of the teacher ("zero-shot": no motion supervision)
+    finetune  -> <dir>/finetuned/    teacher fine-tuned to regress motion features (paper: ViT-G fine-tuned)
+    distill   -> <dir>/distilled/    small student distilled from the fine-tuned teacher, then fine-tuned
+    features  -> <dir>/<tag>/features/<ID>.npy for every stage present; <dir>/features.json = {stage: tag}
+    probe     -> <dir>/probe.json    linear-probe and retrieval scores of motion from each stage's features
+
+<dir> = paths.stage_dir(profile, "encoders"). The functions take a VideoSet and motion targets, so the notebook
+runs them on toy clips and the CLI on the rendered dataset. Each stage saves its config beside its weights.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from safetensors.torch import load as st_load
+from safetensors.torch import save as st_save
+
+from .. import io as mio
+from . import cache, probe, store
+from .distill import Distiller, distill
+from .finetune import MotionRegressor, finetune
+from .pretrain import MaskedAutoencoder, build_mae, pretrain
+from .video import VideoViT
+
+
+def _meta(c, stage: str, hist: dict, **extra) -> dict:
+    return {"stage": stage, "video_config": c, "seconds": hist["seconds"], "final_loss": hist["loss"][-1],
+            "first_loss": hist["loss"][0], **extra}
+
+
+def run_pretrain(c, videos, folder, clips=None, seed: int = 0, on_log=None,
+                 mae: MaskedAutoencoder | None = None) -> tuple[MaskedAutoencoder, dict]:
+    """Masked pretraining; the encoder goes to folder/, the full MAE (for reconstructions) to folder/mae.*
+
+    mae: the (fresh) model to train, e.g. one an on_log callback also looks at; default build_mae(c).
+    """
+    folder = Path(folder)
+    mae = mae if mae is not None else build_mae(c)
+    if store.is_done(folder) and (folder / "mae.safetensors").is_file():
+        mae.load_state_dict(st_load((folder / "mae.safetensors").read_bytes()))
+        return mae.eval(), mio.load_json(folder / "history.json")
+    hist = pretrain(mae, videos, c, ckpt=folder / "ckpt.pt", seed=seed, clips=clips, on_log=on_log)
+    mio.atomic_write_bytes(folder / "mae.safetensors", st_save(dict(mae.state_dict())))
+    mio.save_json(folder / "history.json", hist)
+    store.save_encoder(folder, mae.encoder, _meta(c, "pretrained", hist))
+    (folder / "ckpt.pt").unlink(missing_ok=True)         # finished: the resume checkpoint is no longer needed
+    return mae.eval(), hist
+
+
+def run_finetune(c, videos, targets, folder, init_folder, clips=None, seed: int = 1,
+                 steps: int | None = None, stage: str = "finetuned") -> tuple[VideoViT, dict]:
+    """Fine-tune the encoder saved in init_folder on (video, motion) pairs; result in folder/."""
+    folder = Path(folder)
+    if store.is_done(folder):
+        return store.load_encoder(folder), mio.load_json(folder / "history.json")
+    reg = MotionRegressor(store.load_encoder(init_folder), np.asarray(targets).shape[-1])
+    hist = finetune(reg, videos, targets, c, steps=steps, ckpt=folder / "ckpt.pt", seed=seed, clips=clips)
+    mio.save_json(folder / "history.json", hist)
+    store.save_encoder(folder, reg.encoder, _meta(c, stage, hist, init=str(init_folder)))
+    (folder / "ckpt.pt").unlink(missing_ok=True)
+    return reg.encoder.eval(), hist
+
+
+def run_distill(c, videos, targets, folder, teacher_folder, clips=None, seed: int = 2) -> tuple[VideoViT, dict]:
+    """Distil a student from the teacher in teacher_folder, then fine-tune it like the teacher."""
+    folder = Path(folder)
+    if store.is_done(folder):
+        return store.load_encoder(folder), mio.load_json(folder / "history.json")
+    raw = folder / "student"
+    if not store.is_done(raw):
+        dis = Distiller(VideoViT.from_config(c, student=True), store.load_encoder(teacher_folder))
+        hist = distill(dis, videos, c, ckpt=raw / "ckpt.pt", seed=seed, clips=clips)
+        mio.save_json(raw / "history.json", hist)
+        store.save_encoder(raw, dis.student, _meta(c, "distilled-only", hist, teacher=str(teacher_folder)))
+        (raw / "ckpt.pt").unlink(missing_ok=True)
+    enc, hist = run_finetune(c, videos, targets, folder, raw, clips, seed + 1, c.student_finetune_steps,
+                             stage="distilled")
+    hist = {**hist, "distill": mio.load_json(raw / "history.json")}
+    mio.save_json(folder / "history.json", hist)
+    return enc, hist
+
+
+def run_features(root, videos, stages=store.STAGES, progress: bool = True) -> dict:
+    """Feature cache for every finished stage; writes root/features.json = {stage: tag}."""
+    root = Path(root)
+    index = mio.load_json(root / "features.json") if (root / "features.json").is_file() else {}
+    for stage in stages:
+        if not store.is_done(root / stage):
+            continue
+        enc = store.load_encoder(root / stage)
+        tag = cache.feature_tag(stage, enc, videos)
+        cache.build_features(enc, videos, root, tag, progress=progress)
+        index[stage] = tag
+        mio.save_json(root / "features.json", index)
+    return index
+
+
+def run_probe(root, train_ids, test_ids, targets_by_id: dict) -> dict:
+    """Probe scores of every stage in root/features.json; saved to root/probe.json."""
+    root = Path(root)
+    index = mio.load_json(root / "features.json")
+    ytr = np.stack([targets_by_id[i] for i in train_ids])
+    yte = np.stack([targets_by_id[i] for i in test_ids])
+    scores = {stage: probe.probe_scores(cache.load_features(root, tag, train_ids), ytr,
+                                        cache.load_features(root, tag, test_ids), yte)
+              for stage, tag in index.items()}
+    for stage in scores:
+        scores[stage]["params"] = sum(int(np.prod(s)) for s in _shapes(root / stage))
+    mio.save_json(root / "probe.json", scores)
+    return scores
+
+
+def _shapes(folder):
+    return [v.shape for v in st_load((Path(folder) / "model.safetensors").read_bytes()).values()]
