@@ -41,6 +41,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import skeleton as sk
+from .quaternion import swing_matrix
 
 FRAME_TIME = 0.05   # HumanML3D: 20 fps
 TORSO_ORDER = "YXZ"
@@ -65,26 +66,6 @@ def _branch_frame(joints: np.ndarray, j: int) -> np.ndarray:
     z = _normalize(np.cross(x, joints[:, up] - joints[:, j]))
     y = np.cross(z, x)
     return np.stack([x, y, z], axis=-1)                                  # columns = local axes in world
-
-
-def _rotation_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Smallest rotation matrices (T, 3, 3) taking unit vectors u (T, 3) to v (T, 3) (Rodrigues)."""
-    axis = np.cross(u, v)
-    c = (u * v).sum(-1)
-    K = np.zeros(u.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -axis[..., 2], axis[..., 1], -axis[..., 0]
-    K = K - np.swapaxes(K, -1, -2)
-    # R = I + K + K^2 / (1 + c); at c = -1 (exact reversal) fall back to a half turn about a perpendicular axis
-    safe = 1.0 / np.maximum(1.0 + c, 1e-12)
-    R = np.eye(3) + K + (K @ K) * safe[..., None, None]
-    flip = c < -1 + 1e-9
-    if flip.any():
-        perp = np.cross(u[flip], np.array([1.0, 0.0, 0.0]))
-        small = np.linalg.norm(perp, axis=-1) < 1e-6
-        perp[small] = np.cross(u[flip][small], np.array([0.0, 1.0, 0.0]))
-        perp = _normalize(perp)
-        R[flip] = 2 * perp[:, :, None] * perp[:, None, :] - np.eye(3)
-    return R
 
 
 def solve(joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -121,7 +102,7 @@ def solve(joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             (c,) = kids
             u = _normalize(np.einsum("tij,j->ti", world[:, p], offsets[c]))   # where the bone points unturned
             v = _normalize(joints[:, c] - joints[:, j])
-            world[:, j] = _rotation_between(u, v) @ world[:, p]
+            world[:, j] = swing_matrix(u, v) @ world[:, p]
     if not np.isfinite(world).all():
         raise ValueError("joints: a degenerate pose (hips or collars in line with the spine); cannot solve rotations")
     local = world.copy()

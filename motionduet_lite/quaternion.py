@@ -7,6 +7,7 @@ Walkthrough: notebooks/01_motion_data.ipynb
 """
 from __future__ import annotations
 
+import numpy as np
 import torch
 from kornia.geometry.conversions import quaternion_to_rotation_matrix, rotation_matrix_to_quaternion
 from torch import Tensor
@@ -92,3 +93,27 @@ def cont6d_to_matrix(c: Tensor) -> Tensor:
 
 def cont6d_to_quat(c: Tensor) -> Tensor:
     return matrix_to_quat(cont6d_to_matrix(c))
+
+
+def swing_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Minimal rotation matrices (..., 3, 3) taking directions a onto directions b (..., 3) (Rodrigues), numpy.
+
+    The matrix form of `qbetween`, used where whole bone frames are composed (skinning, BVH export). When b = -a
+    it returns a half turn about an axis perpendicular to a.
+    """
+    a = a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-12)
+    b = b / np.maximum(np.linalg.norm(b, axis=-1, keepdims=True), 1e-12)
+    v = np.cross(a, b)
+    c = (a * b).sum(-1)
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    R = np.eye(3) + K + (K @ K) / np.maximum(1 + c, 1e-8)[..., None, None]
+    anti = c < -1 + 1e-8
+    if anti.any():
+        alt = np.cross(a[anti], np.array([1.0, 0.0, 0.0]))
+        small = np.linalg.norm(alt, axis=-1) < 1e-6
+        alt[small] = np.cross(a[anti][small], np.array([0.0, 1.0, 0.0]))
+        axis = alt / np.linalg.norm(alt, axis=-1, keepdims=True)
+        R[anti] = 2 * axis[..., :, None] * axis[..., None, :] - np.eye(3)
+    return R

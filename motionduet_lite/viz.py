@@ -3,7 +3,7 @@
 
 Joints come as (T, 22, 3) in HumanML3D axes (Y up, facing +Z at frame 0, left = +X). Plots use matplotlib's
 Z-up 3-D axes through the proper rotation (x, y, z) -> (x, -z, y), so left stays left (no mirror image).
-Colours: left limbs blue, right limbs red, spine and head black; the root's path is drawn on the ground.
+Colours: left limbs red, right limbs blue (as on the rendered body), spine and head black; the root's path is drawn on the ground.
 
     anim = viz.animate(joints, caption="a person walks forward")   # FuncAnimation
     viz.show(anim)                                                 # inline HTML in a notebook
@@ -30,7 +30,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from . import skeleton as sk
 from .features import FEATURE_GROUPS, N_FEATURES, check_features
 
-LEFT, RIGHT, SPINE = "#1f5fbf", "#d62728", "#222222"
+LEFT, RIGHT, SPINE = "#d62728", "#1f5fbf", "#222222"   # as on the rendered body: left red, right blue
 # KINEMATIC_CHAIN order: right leg, left leg, spine + head, right arm, left arm
 CHAIN_COLORS = (RIGHT, LEFT, SPINE, RIGHT, LEFT)
 FPS = 20   # HumanML3D

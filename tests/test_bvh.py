@@ -72,15 +72,6 @@ def test_bvh_header_and_rest_offsets():
     np.testing.assert_allclose(offsets, sk.UNIFORM_OFFSETS, atol=1e-9)
 
 
-def test_rotation_between_handles_opposite_vectors():
-    u = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    v = np.array([[0.0, -1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
-    R = bvh._rotation_between(u, v)
-    np.testing.assert_allclose(np.einsum("tij,tj->ti", R, u), v, atol=1e-12)
-    np.testing.assert_allclose(R @ np.swapaxes(R, 1, 2), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
-    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
-
-
 def test_bvh_bad_inputs(tmp_path):
     joints = bent_motion(T=4)
     with pytest.raises(ValueError, match=r"\(\.\.\., 22, 3\)"):

@@ -83,3 +83,16 @@ def test_uniform_skeleton_rescales_bones():
 def test_bad_joints_raise_clear_error(bad):
     with pytest.raises(ValueError, match="joints"):
         sk.inverse_kinematics(bad)
+
+
+def test_swing_matrix_including_opposite_vectors():
+    u = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.3, -0.2, 0.9]])
+    v = np.array([[0.0, -1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-0.5, 0.1, 0.2]])
+    R = Q.swing_matrix(u, v)
+    unit = lambda x: x / np.linalg.norm(x, axis=-1, keepdims=True)
+    np.testing.assert_allclose(np.einsum("tij,tj->ti", R, unit(u)), unit(v), atol=1e-12)
+    np.testing.assert_allclose(R @ np.swapaxes(R, 1, 2), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
+    # the same rotation as the quaternion qbetween (away from the antipodal case)
+    qm = Q.quat_to_matrix(Q.qbetween(torch.from_numpy(u[1:]), torch.from_numpy(v[1:]))).numpy()
+    np.testing.assert_allclose(R[1:], qm, atol=1e-12)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import skeleton as sk
+from ..quaternion import swing_matrix
 from .body import PRIMARY_CHILD, Body, bone_segments
 
 SIGMA = 0.05   # metres: width of the blend zone around each joint
@@ -73,26 +74,7 @@ def _frame(across: np.ndarray, up: np.ndarray) -> np.ndarray:
     return np.stack([x, y, np.cross(x, y)], axis=-1)
 
 
-def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Minimal rotation matrices (..., 3, 3) taking unit vectors a onto unit vectors b (Rodrigues)."""
-    a, b = _normalize(a), _normalize(b)
-    v = np.cross(a, b)
-    c = (a * b).sum(-1)
-    # b == -a: rotate by 180 degrees about any axis perpendicular to a
-    anti = c < -1 + 1e-8
-    if anti.any():
-        alt = np.cross(a[anti], np.array([1.0, 0.0, 0.0]))
-        small = np.linalg.norm(alt, axis=-1) < 1e-6
-        alt[small] = np.cross(a[anti][small], np.array([0.0, 1.0, 0.0]))
-        axis = _normalize(alt)
-        R_anti = 2 * axis[..., :, None] * axis[..., None, :] - np.eye(3)
-    K = np.zeros(v.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
-    R = np.eye(3) + K + (K @ K) / np.maximum(1 + c, 1e-8)[..., None, None]
-    if anti.any():
-        R[anti] = R_anti
-    return R
+swing = swing_matrix   # minimal rotation a -> b; lives in quaternion.py (bvh.py uses it too)
 
 
 def bone_rotations(joints: np.ndarray, rest: np.ndarray) -> np.ndarray:
