@@ -12,6 +12,8 @@ Walkthrough: notebooks/04_video_encoder.ipynb
 """
 from __future__ import annotations
 
+import abc
+
 import hashlib
 import os
 from dataclasses import dataclass
@@ -42,7 +44,7 @@ def check_captions(captions) -> list[str]:
     return list(captions)
 
 
-class TextEncoder:
+class TextEncoder(abc.ABC):
     """Base: validation, the per-caption cache and batching; subclasses implement `_encode`."""
     dim: int
     name: str
@@ -51,8 +53,9 @@ class TextEncoder:
         self.max_tokens = max_tokens
         self._cache: dict[str, tuple[Tensor, Tensor]] = {}   # caption -> (pooled (D,), tokens (l, D))
 
+    @abc.abstractmethod
     def _encode(self, captions: list[str]) -> TextFeatures:
-        raise NotImplementedError
+        """Encode unique, validated captions (the batch a subclass actually runs its model on)."""
 
     @torch.no_grad()
     def encode(self, captions, batch_size: int = 256) -> TextFeatures:
