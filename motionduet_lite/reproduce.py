@@ -28,33 +28,33 @@ def stage_data(profile: str, overrides: list[str]) -> dict:
 
 def stage_render(profile: str, overrides: list[str]) -> dict:
     from .render import job
-    return _small(job.run_job(profile, overrides))
+    manifest = job.run_job(profile, overrides)
+    return {"clips": len(manifest["clips"])}
 
 
 def stage_clean(profile: str, overrides: list[str]) -> dict:
     from .clean import score
-    return _small(score.run_clean(profile, overrides))
+    return score.run_clean(profile, overrides)["split"]         # source, readings, kept, kept_fraction
 
 
 def stage_encoders(profile: str, overrides: list[str]) -> dict:
+    from . import io as mio
     from .encoders import cli
-    ns = argparse.Namespace(step="all", profile=profile, set=list(overrides), render_root="", data_root="",
-                            out="", threads=0)
-    return {"exit": cli.run(ns)}
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)                                    # the CLI's own defaults, so the two never drift
+    cli.run(parser.parse_args(["all", "--profile", profile, "--set", *overrides]))
+    probe = paths.stage_dir(profile, "encoders") / "probe.json"
+    return {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(probe).items()}
 
 
 def stage_tables(profile: str, overrides: list[str]) -> dict:
     from .eval import tables
+    results = paths.cache_root() / profile / "runs" / "results"
+    if not results.is_dir() or not any(results.glob("*.json")):
+        return {"built": [], "note": f"no evaluated runs in {results} yet: tables need the training stages"}
     out = paths.figures_dir(profile)
-    summary = tables.regenerate_all(paths.stage_dir(profile, "runs") / "results", out)
+    summary = tables.regenerate_all(results, out)
     return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
-
-
-def _small(obj, depth: int = 0):
-    """Keep a stage summary short enough for the log: scalars and shallow dicts only."""
-    if isinstance(obj, dict) and depth < 2:
-        return {k: _small(v, depth + 1) for k, v in obj.items() if not isinstance(v, (list, tuple)) or len(v) < 8}
-    return obj if not isinstance(obj, dict) else "..."
 
 
 # run in this order; the training/evaluation stages (VAE, evaluator, denoiser variants) join here

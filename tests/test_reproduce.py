@@ -1,0 +1,30 @@
+"""The README's main command, `motionduet-lite reproduce`, end to end in the smoke profile (about a minute)."""
+import json
+
+import pytest
+
+from motionduet_lite import cli, paths
+
+
+@pytest.mark.render
+def test_reproduce_smoke_runs_every_stage_and_resumes(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    assert cli.main(["reproduce", "--profile", "smoke"]) == 0
+    log = json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())
+    assert list(log) == ["data", "render", "clean", "encoders", "tables"]
+    assert log["data"]["summary"]["clips"] == log["render"]["summary"]["clips"] > 0
+    assert 0 < log["clean"]["summary"]["kept_fraction"] <= 1
+    assert set(log["encoders"]["summary"]) == {"pretrained", "finetuned", "distilled"}
+    first = {k: v["seconds"] for k, v in log.items()}
+    # a second run finds everything cached
+    assert cli.main(["reproduce", "--profile", "smoke", "--only", "data", "render", "encoders"]) == 0
+    log = json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())
+    assert log["render"]["seconds"] < first["render"] and log["encoders"]["seconds"] < first["encoders"]
+
+
+def test_reproduce_rejects_unknown_stage_and_bad_override(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    assert cli.main(["reproduce", "--profile", "smoke", "--only", "nosuchstage"]) == 2
+    assert "unknown stage" in capsys.readouterr().err
+    assert cli.main(["reproduce", "--profile", "smoke", "--set", "data.nope=1"]) == 2
+    assert "unknown field" in capsys.readouterr().err
