@@ -15,7 +15,6 @@ runs in about a minute. Walkthrough: notebooks/01_motion_data.ipynb
 from __future__ import annotations
 
 import os
-import tempfile
 import textwrap
 from pathlib import Path
 from typing import Sequence
@@ -27,6 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from . import io as mio
 from . import skeleton as sk
 from .features import FEATURE_GROUPS, N_FEATURES, check_features
 
@@ -178,17 +178,8 @@ def save(anim: FuncAnimation, path: str | os.PathLike, fps: float | None = None)
         writer = "ffmpeg"
     else:
         writer = "pillow"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=suffix)
-    os.close(fd)
-    try:
+    with mio.atomic_path(path) as tmp:
         anim.save(tmp, writer=writer, fps=fps)
-        os.chmod(tmp, 0o644)                       # mkstemp makes 0600; a figure is for everyone to read
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 
@@ -284,12 +275,9 @@ def feature_layout(feats, mean=None, std=None, fps: float = FPS, title: str = ""
 
 def save_figure(fig: Figure, path: str | os.PathLike, dpi: int | None = None) -> Path:
     """Write a static figure (png, pdf, svg) atomically."""
-    import io as _io
-    from .io import atomic_write_bytes
-    path = Path(path)
-    buf = _io.BytesIO()
-    fig.savefig(buf, format=path.suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
-    return atomic_write_bytes(path, buf.getvalue())
+    with mio.atomic_path(path) as tmp:
+        fig.savefig(tmp, format=Path(path).suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
+    return Path(path)
 
 
 # ------------------------------------------------------------------------------------------- CLI: `show`

@@ -22,7 +22,6 @@ import dataclasses
 import io as _io
 import json
 import multiprocessing as mp
-import os
 import time
 from pathlib import Path
 
@@ -30,7 +29,7 @@ import numpy as np
 
 from .. import config as config_mod
 from .. import paths
-from ..io import atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
+from ..io import atomic_path, atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
 
 _W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
 
@@ -246,13 +245,11 @@ def write_previews(out: Path, ids: list[str], fmt: str = "gif", fps: int = 8) ->
         else:
             grid = np.concatenate([np.concatenate([v[0], v[1]], 2), np.concatenate([v[2], v[3]], 2)], 1)
         p = out / "previews" / f"{cid}.{fmt}"
-        p.parent.mkdir(parents=True, exist_ok=True)
-        tmp = p.with_name(f".{p.name}.tmp{p.suffix}")   # ffmpeg writes to a path: write aside, then rename
-        if fmt == "gif":
-            imageio.mimwrite(tmp, list(grid), format="GIF", duration=1000 / fps, loop=0)
-        else:
-            imageio.mimwrite(tmp, list(grid), format="FFMPEG", fps=fps, macro_block_size=1)
-        os.replace(tmp, p)
+        with atomic_path(p) as tmp:                      # ffmpeg writes to a path: write aside, then rename
+            if fmt == "gif":
+                imageio.mimwrite(tmp, list(grid), format="GIF", duration=1000 / fps, loop=0)
+            else:
+                imageio.mimwrite(tmp, list(grid), format="FFMPEG", fps=fps, macro_block_size=1)
         written.append(p)
     return written
 
