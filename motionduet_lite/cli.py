@@ -21,6 +21,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
     ("show", "motionduet_lite.viz", "export one clip as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
     ("tables", "motionduet_lite.eval.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
+    ("train", "motionduet_lite.experiments", "train the VAE and one denoiser run of the grid (works under torchrun)"),
     ("generate", "motionduet_lite.pipeline", "generate motions (263 features + joints) from a saved MotionDuetPipeline folder"),
 ]
 

@@ -160,7 +160,10 @@ class VAEConfig:
     lr: float = 1e-4              # paper: AdamW 1e-4
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
-        "lite": dict(),
+        # lite (measured, 1 CPU thread): 5 layers at batch 64 x 196 frames cost 6.5 s a step, attention dropout
+        # alone 15% of it; 3 layers, no dropout, batch 32 of similar lengths ~0.6 s. 1500 steps ~15 min.
+        # lr 5e-4: ~1/100 of MLD's steps; the paper profile keeps AdamW 1e-4
+        "lite": dict(n_layers=3, dropout=0.0, steps=1500, batch_size=32, lr=5e-4),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256),
     }
 
@@ -192,7 +195,9 @@ class DenoiserConfig:
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, steps=20, batch_size=8, video_dim=48,
                       video_tokens=4, dash_layer=1),
-        "lite": dict(),
+        # lite: 70 ms a step at batch 64 on one thread; 27 runs x 2000 steps ~ 65 core-minutes. lr 5e-4 for the
+        # short runs (paper profile: AdamW 1e-4)
+        "lite": dict(steps=2000, lr=5e-4),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, steps=0, batch_size=256, text_dim=768,
                       video_dim=1408, dash_layer=4),
     }
@@ -207,7 +212,12 @@ class DiffusionConfig:
     beta_schedule: str = "scaled_linear"
     sample_steps: int = 50        # DDIM, eta = 0
     eta: float = 0.0
-    PROFILES: ClassVar[dict] = {"smoke": dict(sample_steps=4), "lite": dict(), "paper": dict()}
+    # what the denoiser outputs: epsilon (paper Eq. 14, MLD) | sample (the clean latent z0, MDM's choice; DDIM
+    # reads it through Diffusion.to_eps). Lite measured (baseline, 2,000 steps): epsilon leaves x0 errors of
+    # 10.5 at t = 999 (latent variance 0.47) and R-precision@3 0.14-0.25; a linear map text -> latent reaches
+    # 0.74. See experiments.py and notebook 09.
+    prediction: str = "epsilon"
+    PROFILES: ClassVar[dict] = {"smoke": dict(sample_steps=4), "lite": dict(prediction="sample"), "paper": dict()}
 
 
 @dataclass
@@ -263,6 +273,29 @@ class EvalConfig:
 
 
 @dataclass
+class ExperimentConfig:
+    """The experiment grid of the tables (experiments.py): which runs, how they are evaluated, on how many cores.
+
+    Lite sizing (2 CPU cores, measured; README "Stage times"): the test set is cut to `test_items` captioned
+    items, DDIM uses `sample_steps` at evaluation, and every denoiser trains `denoiser.steps`; together the
+    denoiser grid (27 runs) and its evaluation (50 rows x replications) fit in about an hour of 2 cores.
+    """
+    workers: int = 2              # processes for the denoiser grid (one torch thread each)
+    test_items: int = 512         # test-set items evaluated (a fixed random subset; 0 = all). Diversity needs > 300
+    sample_steps: int = 20        # DDIM steps at evaluation (the pipeline's own default stays diffusion.sample_steps)
+    lambdas: tuple[float, ...] = (0.5, 1.0, 10.0, 100.0)   # lambda_DASH sweep beside the default 0.1 (paper: 0.1..300)
+    sweep: tuple[str, ...] = ("dropout:0.05", "dropout:0.1", "noise:0.05", "noise:0.1")   # auto-guidance weak models
+    omegas: tuple[float, ...] = (0.75, 1.0, 1.25, 1.5, 1.75)   # paper App. D.2
+    baseline_guidance: str = "cfg"  # how text-only MLD baselines sample: cfg (MLD's recipe, cfg_scale) | auto | none
+    runs: str = ""                # comma-separated run names to restrict the grid to ("" = every run)
+    PROFILES: ClassVar[dict] = {"smoke": dict(workers=1, test_items=0, sample_steps=4, lambdas=(1.0,),
+                                              sweep=("dropout:0.05", "noise:0.1"), omegas=(1.0, 1.25)),
+                                "lite": dict(), "paper": dict(workers=1, test_items=0, sample_steps=50,
+                                                              lambdas=(0.3, 0.5, 0.7, 0.9, 1.0, 50.0, 100.0,
+                                                                       200.0, 300.0))}
+
+
+@dataclass
 class Config:
     profile: str = "lite"
     data: DataConfig = field(default_factory=DataConfig)
@@ -275,6 +308,7 @@ class Config:
     diffusion: DiffusionConfig = field(default_factory=DiffusionConfig)
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
+    exp: ExperimentConfig = field(default_factory=ExperimentConfig)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

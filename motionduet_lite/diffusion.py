@@ -15,6 +15,9 @@ import torch
 from torch import Tensor
 
 
+PREDICTIONS = ("epsilon", "sample")
+
+
 class Diffusion:
     """Noise schedule + DDIM sampler. cfg: DiffusionConfig (train_steps, beta_start, beta_end, ...)."""
 
@@ -31,6 +34,21 @@ class Diffusion:
         self.betas = betas.float()
         self.alphas_cumprod = torch.cumprod(1.0 - betas, dim=0).float()        # alpha_bar_t, (1000,)
         self.final_alpha_cumprod = self.alphas_cumprod[0]                      # set_alpha_to_one = False (MLD)
+        self.prediction = getattr(cfg, "prediction", "epsilon")
+        if self.prediction not in PREDICTIONS:
+            raise ValueError(f"diffusion.prediction must be one of {PREDICTIONS}, got {self.prediction!r}")
+
+    def target(self, z0: Tensor, noise: Tensor) -> Tensor:
+        """What the denoiser is trained to output: the noise (epsilon, Eq. 14) or the clean latent (sample)."""
+        return noise if self.prediction == "epsilon" else z0
+
+    def to_eps(self, out: Tensor, z_t: Tensor, t: Tensor) -> Tensor:
+        """The denoiser's output as a noise prediction: identity for epsilon; for sample (x0) prediction
+        eps = (z_t - sqrt(a_t) x0) / sqrt(1 - a_t). Affine in `out`, so guidance (Eq. 13) commutes with it."""
+        if self.prediction == "epsilon":
+            return out
+        a = self.alphas_cumprod.to(z_t.device)[t.to(z_t.device).long()].reshape(-1, *[1] * (z_t.dim() - 1))
+        return (z_t - a.sqrt() * out) / (1 - a).sqrt()
 
     # ---- training -------------------------------------------------------------------------------------
     def sample_timesteps(self, batch_size: int, generator: torch.Generator | None = None) -> Tensor:
@@ -74,7 +92,8 @@ class Diffusion:
 
     def sample(self, eps_fn, shape: tuple, generator: torch.Generator | None = None, n_steps: int | None = None,
                eta: float | None = None, z_T: Tensor | None = None, progress: bool = False) -> Tensor:
-        """Run DDIM from pure noise. eps_fn(z_t (B, ...), t (B,) long) -> eps; returns z_0 (shape)."""
+        """Run DDIM from pure noise. eps_fn(z_t (B, ...), t (B,) long) -> the denoiser's (guided) output, read
+        through `to_eps` (so an x0-predicting denoiser samples with the same DDIM); returns z_0 (shape)."""
         n_steps = self.cfg.sample_steps if n_steps is None else n_steps
         z = torch.randn(shape, generator=generator) if z_T is None else z_T
         steps = self.timesteps(n_steps)
@@ -83,5 +102,5 @@ class Diffusion:
             steps = tqdm(steps, desc="DDIM", leave=False)
         for t in steps:
             tt = torch.full((shape[0],), int(t), dtype=torch.long, device=z.device)
-            z = self.ddim_step(eps_fn(z, tt), int(t), z, n_steps, eta, generator)
+            z = self.ddim_step(self.to_eps(eps_fn(z, tt), z, tt), int(t), z, n_steps, eta, generator)
         return z

@@ -83,8 +83,8 @@ def denoiser_training_step(denoiser, diffusion, batch: dict, generator: torch.Ge
     H, _ = denoiser.encode_condition(text_in, video, mask_in)
     t = diffusion.sample_timesteps(B, generator).to(z0.device)
     noise = torch.randn(z0.shape, generator=generator).to(z0.device)
-    eps, hidden = denoiser(diffusion.add_noise(z0, noise, t), t, H, return_hidden=True)
-    mld = F.mse_loss(eps, noise)                                              # Eq. 14
+    out_, hidden = denoiser(diffusion.add_noise(z0, noise, t), t, H, return_hidden=True)
+    mld = F.mse_loss(out_, diffusion.target(z0, noise))                       # Eq. 14 (or its x0 form)
     out = {"mld": mld.detach()}
     use = has_video.to(z0.device)
     # the MLD baseline (fusion "none") has no video path, hence no DASH

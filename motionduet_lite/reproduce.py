@@ -1,6 +1,7 @@
 """`motionduet-lite reproduce`: run every stage of the pipeline in order, skipping what is cached.
 
     motionduet-lite reproduce --profile lite                 # everything (resumes where it stopped)
+    motionduet-lite reproduce --profile lite --only denoisers tables --set exp.runs=baseline,ours
     motionduet-lite reproduce --profile smoke --only data render
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
 
@@ -57,12 +58,36 @@ def stage_tables(profile: str, overrides: list[str]) -> dict:
     return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
 
 
-# run in this order; the training/evaluation stages (VAE, evaluator, denoiser variants) join here
+def stage_vae(profile: str, overrides: list[str]) -> dict:
+    from . import experiments
+    return experiments.stage_vae(profile, overrides)
+
+
+def stage_evaluator(profile: str, overrides: list[str]) -> dict:
+    from . import experiments
+    return experiments.stage_evaluator(profile, overrides)
+
+
+def stage_denoisers(profile: str, overrides: list[str]) -> dict:
+    from . import experiments
+    return experiments.stage_denoisers(profile, overrides)
+
+
+def stage_extras(profile: str, overrides: list[str]) -> dict:
+    from . import experiments
+    return experiments.stage_extras(profile, overrides)
+
+
+# run in this order (experiments.py owns the training / evaluation stages)
 STAGES: dict[str, Callable[[str, list[str]], dict]] = {
     "data": stage_data,
     "render": stage_render,
     "clean": stage_clean,
     "encoders": stage_encoders,
+    "vae": stage_vae,
+    "evaluator": stage_evaluator,
+    "denoisers": stage_denoisers,
+    "extras": stage_extras,
     "tables": stage_tables,
 }
 

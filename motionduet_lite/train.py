@@ -139,10 +139,11 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
           ckpt_dir: str | Path | None = None, config: Any = None, save_every: int = 200, seed: int = 0,
           weight_decay: float = 0.0, betas: tuple[float, float] = (0.9, 0.999), schedule: str = "constant",
           warmup: int = 0, clip_grad: float | None = 1.0, log_every: int = 1, desc: str = "train",
-          params=None, progress: bool = True) -> dict:
+          params=None, progress: bool = True, on_log: Callable[[int, float], None] | None = None) -> dict:
     """Run optimiser steps [resumed step, steps) of `step_loss`; returns the loss history.
 
     history = {"step": [...], "loss": [...], <other logged losses>: [...], "seconds": float}.
+    on_log(step, loss) is called at every logged step (notebooks use it for live plots).
     Stops early and returns the saved history when the checkpoint already reached `steps`.
     """
     if steps < 0:
@@ -187,6 +188,8 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
                 history.setdefault(k, [None] * (len(history["step"]) - 1)).append(float(v.detach()))
             if progress and rank == 0:
                 bar.set_postfix(loss=f"{history['loss'][-1]:.4f}")
+            if on_log is not None:
+                on_log(step, history["loss"][-1])
         done = step + 1
         if ckpt_dir is not None and rank == 0 and (done % save_every == 0 or done == steps):
             history["seconds"] = time.perf_counter() - t0

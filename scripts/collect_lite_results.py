@@ -2,6 +2,11 @@
 next session (or a reader without 4 hours) starts from them. Large artifacts (videos, features) stay in the cache.
 
     python scripts/collect_lite_results.py [--profile lite]
+
+Also: every result JSON of the denoiser grid (results/<profile>/runs/results, what the tables read), the loss
+curves of the VAE, the evaluator and each denoiser run (results/<profile>/runs/curves), and the shipped weights:
+the ours_filtered pipeline in weights/<profile>/ours_filtered plus the video features of a few test clips
+(weights/<profile>/test_clips.safetensors) for notebooks 00 and 09.
 """
 from __future__ import annotations
 
@@ -42,8 +47,72 @@ def main() -> int:
         shutil.copyfile(src, dst)
         copied += 1
         print(f"  {stage}/{rel} ({src.stat().st_size / 1e3:.1f} kB)")
+    copied += collect_runs(args.profile, out)
     print(f"copied {copied} files to {out}")
     return 0
+
+
+def _copy(src: Path, dst: Path) -> int:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(src, dst)
+    return 1
+
+
+def collect_runs(profile: str, out: Path) -> int:
+    import json
+
+    import numpy as np
+    import torch
+    from safetensors.torch import save_file
+
+    from motionduet_lite import config as C
+    from motionduet_lite import experiments as X
+
+    runs = paths.cache_root() / profile / "runs"
+    n = 0
+    for f in sorted((runs / "results").glob("*.json")):
+        n += _copy(f, out / "runs" / "results" / f.name)
+    for f in ("grid_log.json",):
+        if (runs / f).is_file():
+            n += _copy(runs / f, out / "runs" / f)
+    curves = out / "runs" / "curves"
+    cfg = C.load(profile)
+    root = X.data_root(cfg)
+    vae_ckpt, ev = X.vae_dir(cfg, root) / "ckpt", X.evaluator_dir(cfg, root)      # this config's folders
+    if (vae_ckpt / "losses.csv").is_file():
+        n += _copy(vae_ckpt / "losses.csv", curves / "vae.csv")
+    if (ev / "history.json").is_file():
+        n += _copy(ev / "history.json", curves / "evaluator.json")
+        n += _copy(ev / "evaluator.json", curves / "evaluator_config.json")
+    log = json.loads((runs / "grid_log.json").read_text()) if (runs / "grid_log.json").is_file() else {}
+    # the run folders the current results were evaluated from (older folders of other configs are ignored)
+    used = {}
+    for f in sorted((runs / "results").glob("*.json")):
+        setting = json.loads(f.read_text()).get("setting", {})
+        if setting.get("weights") and setting.get("run"):
+            used.setdefault(setting["run"], Path(setting["weights"]))
+    for name, folder in sorted(used.items()):
+        if (folder / "ckpt" / "losses.csv").is_file() and not name.startswith("sweep:"):
+            n += _copy(folder / "ckpt" / "losses.csv", curves / f"{name.replace(':', '__')}.csv")
+    if "ours_filtered" in used:
+        dst = REPO / "weights" / profile / "ours_filtered"
+        for f in (used["ours_filtered"] / "pipeline").iterdir():
+            n += _copy(f, dst / f.name)
+        # a few test clips' video features (first 12 whole-clip test items), for notebooks 00 and 09
+        rows, feats, tag = X.video_features(cfg, "finetuned")
+        ids = [i for i in (root / "test.txt").read_text().split() if i in rows][:12]
+        caps = [(root / "texts" / f"{i}.txt").read_text().split("\n")[0].split("#")[0] for i in ids]
+        lengths = [min(int(np.load(root / "new_joint_vecs" / f"{i}.npy", mmap_mode="r").shape[0]), 196) for i in ids]
+        joints = torch.zeros(len(ids), 196, 22, 3)                       # the real test motions, for comparison
+        for k, i in enumerate(ids):
+            joints[k, :lengths[k]] = torch.from_numpy(np.load(root / "new_joints" / f"{i}.npy")[:lengths[k]])
+        save_file({"video": feats[[rows[i] for i in ids]].contiguous(), "lengths": torch.tensor(lengths),
+                   "joints": joints},
+                  str(REPO / "weights" / profile / "test_clips.safetensors"),
+                  metadata={"ids": json.dumps(ids), "captions": json.dumps(caps), "tag": tag})
+        n += 1
+    print(f"  runs: {len(log)} logged; weights in weights/{profile}")
+    return n
 
 
 if __name__ == "__main__":

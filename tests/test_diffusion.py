@@ -55,3 +55,27 @@ def test_sample_runs_the_whole_loop():
     assert seen == ours.timesteps(50).tolist() and z.shape == (2, 1, 4)
     with pytest.raises(ValueError, match="DDIM steps"):
         ours.timesteps(0)
+
+
+def test_sample_prediction_reads_as_the_true_noise_and_samples_with_ddim():
+    """prediction="sample": the denoiser outputs z0; to_eps turns the true z0 into the true noise exactly."""
+    import dataclasses
+
+    from motionduet_lite import config
+    from motionduet_lite.diffusion import Diffusion
+
+    cfg = dataclasses.replace(config.load("smoke").diffusion, prediction="sample")
+    d = Diffusion(cfg)
+    g = torch.Generator().manual_seed(0)
+    z0, noise = torch.randn(8, 1, 16, generator=g), torch.randn(8, 1, 16, generator=g)
+    t = torch.tensor([0, 10, 100, 300, 500, 700, 900, 999])
+    z_t = d.add_noise(z0, noise, t)
+    torch.testing.assert_close(d.to_eps(z0, z_t, t), noise, rtol=1e-3, atol=1e-3)
+    assert d.target(z0, noise) is z0 and Diffusion(config.load("smoke").diffusion).target(z0, noise) is noise
+    # an oracle that always predicts the same z0 makes DDIM land on it, up to the last step's leftover noise:
+    # set_alpha_to_one = False (MLD) ends at alpha_bar_0 = 0.99915, i.e. 0.03 x the predicted noise
+    target = torch.full((2, 1, 16), 0.5)
+    out = d.sample(lambda z, tt: target, (2, 1, 16), torch.Generator().manual_seed(1), n_steps=10)
+    assert float((out - target).abs().max()) < 0.15 and float((out - target).abs().mean()) < 0.05
+    with pytest.raises(ValueError, match="prediction"):
+        Diffusion(dataclasses.replace(cfg, prediction="v"))

@@ -98,9 +98,9 @@ def test_training_resumes_identically(c, toy, tmp_path):
     resumed = build_mae(c)
     resumed.load_state_dict(init)
     with pytest.raises(KeyboardInterrupt):
-        pretrain(resumed, _Interrupting(videos, 7), c, steps=12, ckpt=tmp_path / "ckpt.pt", save_every=3)
+        pretrain(resumed, _Interrupting(videos, 7), c, steps=12, ckpt=tmp_path / "ckpt", save_every=3)
     resumed = build_mae(c)                                    # a fresh process: weights come from the checkpoint
-    h_res = pretrain(resumed, videos, c, steps=12, ckpt=tmp_path / "ckpt.pt", save_every=3)
+    h_res = pretrain(resumed, videos, c, steps=12, ckpt=tmp_path / "ckpt", save_every=3)
     assert h_res["step"] == list(range(12))
     np.testing.assert_allclose(h_res["loss"], h_full["loss"], rtol=1e-5, atol=1e-6)
     for k, v in full.state_dict().items():

@@ -1,4 +1,4 @@
-"""The README's main command, `motionduet-lite reproduce`, end to end in the smoke profile (about a minute)."""
+"""The README's main command, `motionduet-lite reproduce`, end to end in the smoke profile (about two minutes)."""
 import json
 
 import pytest
@@ -11,15 +11,23 @@ def test_reproduce_smoke_runs_every_stage_and_resumes(tmp_path, monkeypatch):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     assert cli.main(["reproduce", "--profile", "smoke"]) == 0
     log = json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())
-    assert list(log) == ["data", "render", "clean", "encoders", "tables"]
+    assert list(log) == ["data", "render", "clean", "encoders", "vae", "evaluator", "denoisers", "extras", "tables"]
     assert log["data"]["summary"]["clips"] == log["render"]["summary"]["clips"] > 0
     assert 0 < log["clean"]["summary"]["kept_fraction"] <= 1
     assert set(log["encoders"]["summary"]) == {"pretrained", "finetuned", "distilled"}
+    assert log["denoisers"]["summary"]["runs"] >= 27
+    built = log["tables"]["summary"]["built"]
+    for table in ("comparison", "fusion_full", "components", "video_encoders", "guidance_full", "lambda_dash",
+                  "loss", "params", "inference"):
+        assert table in built
+    index = (paths.figures_dir("smoke") / "tables.md").read_text()
+    assert "Baseline" in index and "ours" in index.lower()
     first = {k: v["seconds"] for k, v in log.items()}
     # a second run finds everything cached
-    assert cli.main(["reproduce", "--profile", "smoke", "--only", "data", "render", "encoders"]) == 0
+    assert cli.main(["reproduce", "--profile", "smoke", "--only", "data", "render", "encoders", "denoisers"]) == 0
     log = json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())
     assert log["render"]["seconds"] < first["render"] and log["encoders"]["seconds"] < first["encoders"]
+    assert log["denoisers"]["seconds"] < first["denoisers"]
 
 
 def test_reproduce_rejects_unknown_stage_and_bad_override(tmp_path, monkeypatch, capsys):

@@ -11,6 +11,8 @@ runs them on toy clips and the CLI on the rendered dataset. Each stage saves its
 """
 from __future__ import annotations
 
+import shutil
+
 from pathlib import Path
 
 import numpy as np
@@ -41,11 +43,11 @@ def run_pretrain(c, videos, folder, clips=None, seed: int = 0, on_log=None,
     if store.is_done(folder) and (folder / "mae.safetensors").is_file():
         mae.load_state_dict(st_load((folder / "mae.safetensors").read_bytes()))
         return mae.eval(), mio.load_json(folder / "history.json")
-    hist = pretrain(mae, videos, c, ckpt=folder / "ckpt.pt", seed=seed, clips=clips, on_log=on_log)
+    hist = pretrain(mae, videos, c, ckpt=folder / "ckpt", seed=seed, clips=clips, on_log=on_log)
     mio.atomic_write_bytes(folder / "mae.safetensors", st_save(dict(mae.state_dict())))
     mio.save_json(folder / "history.json", hist)
     store.save_encoder(folder, mae.encoder, _meta(c, "pretrained", hist))
-    (folder / "ckpt.pt").unlink(missing_ok=True)         # finished: the resume checkpoint is no longer needed
+    shutil.rmtree(folder / "ckpt", ignore_errors=True)         # finished: the resume checkpoint is no longer needed
     return mae.eval(), hist
 
 
@@ -56,10 +58,10 @@ def run_finetune(c, videos, targets, folder, init_folder, clips=None, seed: int 
     if store.is_done(folder):
         return store.load_encoder(folder), mio.load_json(folder / "history.json")
     reg = MotionRegressor(store.load_encoder(init_folder), np.asarray(targets).shape[-1])
-    hist = finetune(reg, videos, targets, c, steps=steps, ckpt=folder / "ckpt.pt", seed=seed, clips=clips)
+    hist = finetune(reg, videos, targets, c, steps=steps, ckpt=folder / "ckpt", seed=seed, clips=clips)
     mio.save_json(folder / "history.json", hist)
     store.save_encoder(folder, reg.encoder, _meta(c, stage, hist, init=str(init_folder)))
-    (folder / "ckpt.pt").unlink(missing_ok=True)
+    shutil.rmtree(folder / "ckpt", ignore_errors=True)
     return reg.encoder.eval(), hist
 
 
@@ -71,10 +73,10 @@ def run_distill(c, videos, targets, folder, teacher_folder, clips=None, seed: in
     raw = folder / "student"
     if not store.is_done(raw):
         dis = Distiller(VideoViT.from_config(c, student=True), store.load_encoder(teacher_folder))
-        hist = distill(dis, videos, c, ckpt=raw / "ckpt.pt", seed=seed, clips=clips)
+        hist = distill(dis, videos, c, ckpt=raw / "ckpt", seed=seed, clips=clips)
         mio.save_json(raw / "history.json", hist)
         store.save_encoder(raw, dis.student, _meta(c, "distilled-only", hist, teacher=str(teacher_folder)))
-        (raw / "ckpt.pt").unlink(missing_ok=True)
+        shutil.rmtree(raw / "ckpt", ignore_errors=True)
     enc, hist = run_finetune(c, videos, targets, folder, raw, clips, seed + 1, c.student_finetune_steps,
                              stage="distilled")
     hist = {**hist, "distill": mio.load_json(raw / "history.json")}

@@ -1,0 +1,117 @@
+"""The experiment grid behind the tables (experiments.py): coverage of every table row, buckets, one run end to end."""
+import json
+
+import numpy as np
+import pytest
+
+from motionduet_lite import config as C
+from motionduet_lite import experiments as X
+from motionduet_lite.eval import paper
+
+
+def _keys(runs):
+    keys = set()
+    for r in runs:
+        for k, _ in r.rows:
+            keys.add(k)
+            keys.update(r.aliases.get(k, ()))
+        if r.real_key:
+            keys.add(r.real_key)
+    return keys
+
+
+def test_lite_grid_fills_every_keyed_row_of_the_paper_tables():
+    keys = _keys(X.grid(C.load("lite")))
+    lambdas_printed = {paper.lambda_key(lam) for lam in paper._LAMBDA}
+    missing = {row.key for t in paper.METRIC_TABLES for row in t.rows
+               if row.key and row.key not in keys and row.key not in lambdas_printed}
+    assert not missing
+    # the lambda sweep: the default plus the configured values
+    assert {paper.lambda_key(v) for v in (0.1, *C.load("lite").exp.lambdas)} <= keys
+    assert len(X.grid(C.load("lite"))) >= 27
+
+
+def test_grid_names_are_unique_and_restriction_is_checked():
+    runs = X.grid(C.load("smoke"))
+    assert len({r.name for r in runs}) == len(runs)
+    keys = [k for r in runs for k, _ in r.rows]
+    assert len(keys) == len(set(keys))                       # each result key is written by one run only
+    sub = X.grid(C.load("smoke", ["exp.runs=baseline,ours"]))
+    assert [r.name for r in sub] == ["ours", "baseline"]
+    with pytest.raises(ValueError, match="unknown run"):
+        X.grid(C.load("smoke", ["exp.runs=nope"]))
+
+
+def test_sweep_runs_reuse_the_weights_of_ours_filtered():
+    runs = X.grid(C.load("lite"))
+    sweeps = [r for r in runs if r.train_from]
+    assert sweeps and all(r.train_from == "ours_filtered" for r in sweeps)
+    n_rows = sum(len(r.rows) for r in sweeps)
+    cfg = C.load("lite")
+    assert n_rows == len(cfg.exp.sweep) * len(cfg.exp.omegas)   # minus the default setting, plus CFG
+
+
+def test_length_buckets_are_deterministic_and_tight():
+    rng = np.random.default_rng(0)
+    lengths = rng.integers(40, 197, 500).tolist()
+    b = X.LengthBuckets(lengths, 32, seed=3)
+    assert np.array_equal(b.sample(7), X.LengthBuckets(lengths, 32, seed=3).sample(7))   # a resumed run agrees
+    assert not np.array_equal(b.sample(7), b.sample(8))
+    spreads = [np.ptp(np.asarray(lengths)[b.sample(s)]) for s in range(50)]
+    assert np.median(spreads) < 0.1 * np.ptp(lengths)
+    with pytest.raises(ValueError):
+        X.LengthBuckets([], 4)
+
+
+def test_view_of_is_fixed_and_covers_the_cameras():
+    views = [X.view_of(f"{i:06d}", 4) for i in range(200)]
+    assert set(views) == {0, 1, 2, 3} and X.view_of("000123", 4) == X.view_of("000123", 4)
+
+
+def test_filtered_runs_need_the_cleaning_stage(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    with pytest.raises(FileNotFoundError, match="cleaning stage"):
+        X.train_ids(C.load("smoke"), "filtered")
+    assert X.train_ids(C.load("smoke"), "all") is None
+
+
+def test_one_text_only_run_trains_evaluates_and_is_skipped_when_done(tmp_path, monkeypatch):
+    """The baseline needs no renders: data -> VAE -> evaluator -> bank -> denoiser -> protocol -> result JSON."""
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    over = ["exp.runs=baseline"]
+    out = X.run_task("smoke", over, "baseline")
+    assert sorted(out["evaluated"]) == ["baseline", "baseline_auto", "real"]
+    cfg = C.load("smoke", over)
+    res = json.loads(X.result_path(cfg, "baseline").read_text())
+    assert res["replications"] == cfg.eval.replications
+    assert set(res["metrics"]) == set(paper.METRICS)
+    assert res["setting"]["sampling"]["mode"] == cfg.exp.baseline_guidance
+    real = json.loads(X.result_path(cfg, "real").read_text())
+    assert "MultiModality" not in real["metrics"]
+    assert all(np.isfinite(v["mean"]) for v in res["metrics"].values())
+    again = X.run_task("smoke", over, "baseline")                  # weights and results are reused
+    assert again["evaluated"] == []
+    bank = X.Bank.load(X.build_bank(cfg, *X.train_vae(cfg, progress=False)[:2], progress=False).folder)
+    assert bank.latent.shape[0] == len(bank.item_ids) == len(bank.lengths)
+    with pytest.raises(KeyError, match="no text feature"):
+        bank.text_for(["a caption nobody wrote"])
+
+
+def test_torchrun_two_gloo_processes_train_one_run(tmp_path):
+    """`motionduet-lite train` under torchrun: 2 CPU processes share each batch; rank 0 writes the run."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {**os.environ, "MOTIONDUET_CACHE": str(tmp_path), "OMP_NUM_THREADS": "1"}
+    torchrun = Path(sys.executable).parent / "torchrun"
+    out = subprocess.run([str(torchrun), "--nproc_per_node=2", "-m", "motionduet_lite.cli", "train", "baseline",
+                          "--profile", "smoke"], env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "on 2 process(es)" in out.stdout
+    states = list((tmp_path / "smoke" / "runs" / "denoisers").glob("baseline-*/ckpt/state.json"))
+    assert len(states) == 1
+    state = json.loads(states[0].read_text())
+    assert state["step"] == C.load("smoke").denoiser.steps
+    assert (states[0].parent.parent / "pipeline" / "config.json").is_file()
