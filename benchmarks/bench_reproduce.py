@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import torch
 
@@ -40,13 +41,18 @@ def report(profile: str) -> None:
         ev = json.loads(f.read_text())
         if "seconds" in ev:
             print(f"evaluator {f.parent.name}: trained in {ev['seconds'] / 60:.1f} min")
-    grid = runs / "grid_log.json"
-    if grid.is_file():
-        runs = json.loads(grid.read_text())
-        tr = [r["trained_s"] for r in runs.values()]
-        ev = [r.get("eval_s", 0.0) for r in runs.values()]
-        print(f"denoiser grid: {len(runs)} runs; training {sum(tr) / 60:.1f} core-min (median {sorted(tr)[len(tr) // 2]:.0f} s"
-              f" a run), evaluation {sum(ev) / 60:.1f} core-min")
+    # the denoiser grid: training seconds from each run's checkpoint, evaluation seconds from its result rows
+    train_s, eval_s = {}, 0.0
+    for f in sorted((runs / "results").glob("*.json")):
+        d = json.loads(f.read_text())
+        st = d.get("setting", {})
+        if "weights" in st and (Path(st["weights"]) / "ckpt" / "state.json").is_file():
+            train_s[st["weights"]] = json.loads((Path(st["weights"]) / "ckpt" / "state.json").read_text())["history"]["seconds"]
+        eval_s += st.get("seconds") or 0.0
+    if train_s:
+        tr = sorted(train_s.values())
+        print(f"denoiser grid: {len(tr)} trained runs, {sum(tr) / 60:.1f} core-min of training (median "
+              f"{tr[len(tr) // 2]:.0f} s a run), {eval_s / 60:.1f} core-min generating for the protocol")
 
 
 def timed(fn, repeats: int) -> float:

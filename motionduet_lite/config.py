@@ -288,7 +288,8 @@ class ExperimentConfig:
     omegas: tuple[float, ...] = (0.75, 1.0, 1.25, 1.5, 1.75)   # paper App. D.2
     baseline_guidance: str = "cfg"  # how text-only MLD baselines sample: cfg (MLD's recipe, cfg_scale) | auto | none
     runs: str = ""                # comma-separated run names to restrict the grid to ("" = every run)
-    PROFILES: ClassVar[dict] = {"smoke": dict(workers=1, test_items=0, sample_steps=4, lambdas=(1.0,),
+    seeds: tuple[int, ...] = (1, 2)  # extra training seeds of baseline_filtered, fusion:duet, ours_filtered
+    PROFILES: ClassVar[dict] = {"smoke": dict(workers=1, test_items=0, sample_steps=4, lambdas=(1.0,), seeds=(),
                                               sweep=("dropout:0.05", "noise:0.1"), omegas=(1.0, 1.25)),
                                 "lite": dict(), "paper": dict(workers=1, test_items=0, sample_steps=50,
                                                               lambdas=(0.3, 0.5, 0.7, 0.9, 1.0, 50.0, 100.0,

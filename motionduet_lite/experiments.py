@@ -122,8 +122,8 @@ def train_vae(cfg: C.Config, progress: bool = True):
     folder = vae_dir(cfg, root)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
     buckets = LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed)
+    torch.manual_seed(cfg.data.seed)                                  # the same init in any process
     vae = MotionVAE(cfg.vae)
-
     rank, world = rank_and_world()
 
     def step_loss(step):
@@ -325,6 +325,7 @@ class Run:
     aliases: dict = dataclasses.field(default_factory=dict)
     real_key: str | None = None                 # this run also writes the Real row of its test set under this key
     train_from: str | None = None               # evaluate the weights of another run (the guidance sweep)
+    seed: int = 0                               # training seed (init, batches, noise); 0 = the grid's default
 
 
 def _guidance_rows(cfg: C.Config) -> list[tuple[str, dict]]:
@@ -372,6 +373,11 @@ def grid(cfg: C.Config) -> list[Run]:
             runs.append(Run(lambda_key(lam), "filtered", {**dash, "dash_weight": lam}, rows=((lambda_key(lam), base),)))
     for loss in ("infonce", "token"):
         runs.append(Run(f"loss:{loss}", "filtered", {**dash, "dash_loss": loss}, rows=((f"loss:{loss}", base),)))
+    # training-seed replicas: the protocol's intervals cover sampling only, these show how much training moves
+    for seed in cfg.exp.seeds:
+        for r in [r for r in runs if r.name in ("baseline_filtered", "fusion:duet", "ours_filtered")]:
+            runs.append(dataclasses.replace(r, name=f"{r.name}@seed{seed}", seed=seed, aliases={}, real_key=None,
+                                            rows=tuple((f"{k}@seed{seed}", st) for k, st in r.rows[:1])))
     sweep = [(k, s) for k, s in _guidance_rows(cfg) if k != best]
     for i, item in enumerate(cfg.exp.sweep + ("cfg",)):
         part = [(k, s) for k, s in sweep if (s["mode"] == "cfg") == (item == "cfg") and
@@ -418,7 +424,7 @@ def run_config(cfg: C.Config, run: Run, bank: Bank, video: torch.Tensor | None) 
 def run_dir(cfg: C.Config, run: Run, den_cfg, bank: Bank, tag: str) -> Path:
     key = mio.config_hash({"denoiser": den_cfg, "diffusion": cfg.diffusion, "bank": bank.folder.name,
                            "split": run.split, "video": tag if run.denoiser.get("fusion") != "none" else "",
-                           "seed": cfg.data.seed})
+                           "seed": cfg.data.seed, **({"train_seed": run.seed} if run.seed else {})})
     return paths.stage_dir(cfg.profile, "runs") / "denoisers" / f"{_safe(run.name)}-{key}"
 
 
@@ -443,8 +449,10 @@ def make_step_loss(cfg: C.Config, run: Run, den, bank: Bank, video=({}, None)):
     from .train import rank_and_world
     rank, world = rank_and_world()
 
+    base = [cfg.data.seed] if run.seed == 0 else [cfg.data.seed, run.seed]
+
     def step_loss(step):
-        rng = np.random.default_rng([cfg.data.seed, step])
+        rng = np.random.default_rng([*base, step])
         k = items[rng.integers(0, len(items), B)]
         lo, hi = bank.cap_off[k].numpy(), bank.cap_off[k + 1].numpy()
         caps = bank.cap_index[torch.from_numpy(lo + (rng.random(B) * (hi - lo)).astype(np.int64))]
@@ -475,9 +483,11 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
     folder = run_dir(cfg, run, den_cfg, bank, tag)
     if (folder / "pipeline" / "config.json").is_file():
         return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
+    seed = cfg.data.seed + 7919 * run.seed
+    torch.manual_seed(seed)                                           # the same init in any process
     den = Denoiser(den_cfg, vae.latent_shape)
     step_loss = make_step_loss(cfg, run, den, bank, (vid_rows, vid))
-    train(den, step_loss, den_cfg.steps, den_cfg.lr, folder / "ckpt", den_cfg, save_every=250, seed=cfg.data.seed,
+    train(den, step_loss, den_cfg.steps, den_cfg.lr, folder / "ckpt", den_cfg, save_every=250, seed=seed,
           desc=run.name, progress=progress)
     if _rank() == 0:
         pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, bank.mean, bank.std)
@@ -616,7 +626,8 @@ def stage_denoisers(profile: str, overrides) -> dict:
             futures = [pool.submit(run_task, profile, overrides, n) for n in names]
             results = (f.result() for f in cf.as_completed(futures))
         for out in tqdm(results, total=len(names), desc="denoiser grid", leave=False):
-            log[out["run"]] = out
+            if out["evaluated"] or out["run"] not in log:              # a cached rerun keeps the first timings
+                log[out["run"]] = out
             summary["runs"][out["run"]] = out
             mio.save_json(log_path, log)
             print(f"[denoisers] {out['run']}: trained {out['trained_s']} s, evaluated {out['evaluated']}", flush=True)
