@@ -127,6 +127,7 @@ def write_fake_results(root: Path):
     (root / "sub").mkdir()
     (root / "sub" / "params.json").write_text(json.dumps({"kind": "params", "name": "params", "modules": [
         {"module": "denoiser", "component": "Denoiser", "params": 1234567, "trainable": True},
+        {"module": "denoiser.fusion", "component": "FusionModule", "params": 1000, "trainable": True},
         {"module": "video_encoder_small", "component": "ViT", "params": 55000, "trainable": False}]}))
     (root / "sub" / "inference.json").write_text(json.dumps(
         {"kind": "inference", "name": "inference", "aits_s": 0.5, "poses_per_s": 280.0, "device": "CPU"}))
@@ -143,6 +144,8 @@ def test_regenerate_all_from_stored_results(tmp_path):
     for name in summary["built"]:
         for ext in ("md", "tex", "csv", "json"):
             assert (out / f"table_{name}.{ext}").stat().st_size > 0
+    # totals count a module once, not again through its parts (denoiser.fusion is inside denoiser)
+    assert "ours: 1.23 M trainable, 0.055 M frozen" in (out / "table_params.md").read_text()
     (out / "table_guidance.md").write_text("stale")           # from an earlier run that had guidance results
     tables.regenerate_all(res_dir, out)
     assert not (out / "table_guidance.md").exists()

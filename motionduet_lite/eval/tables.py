@@ -251,8 +251,9 @@ def params_table(results: Mapping[str, Result]) -> Table | None:
         if module in ours:
             rows.append(our_row(ours.pop(module)))
     rows += [our_row(m) for m in ours.values()]
-    trainable = sum(m["params"] for m in r.extra["modules"] if m.get("trainable"))
-    frozen = sum(m["params"] for m in r.extra["modules"] if m.get("trainable") is False)
+    top = [m for m in r.extra["modules"] if "." not in m["module"]]     # "denoiser.fusion" is part of "denoiser"
+    trainable = sum(m["params"] for m in top if m.get("trainable"))
+    frozen = sum(m["params"] for m in top if m.get("trainable") is False)
     notes = [f"paper prose: {paper.PARAMS_TEXT['trainable'] / 1e6:.1f} M trainable, "
              f"{paper.PARAMS_TEXT['frozen'] / 1e9:.1f} B frozen; ours: {trainable / 1e6:.3g} M trainable, "
              f"{frozen / 1e6:.3g} M frozen"]
