@@ -21,7 +21,7 @@ def test_reproduce_smoke_runs_every_stage_and_resumes(tmp_path, monkeypatch):
                   "loss", "params", "inference"):
         assert table in built
     index = (paths.figures_dir("smoke") / "tables.md").read_text()
-    assert "Baseline" in index and "ours" in index.lower()
+    assert "Comparison on HumanML3D" in index and "## Claims" in index
     first = {k: v["seconds"] for k, v in log.items()}
     # a second run finds everything cached
     assert cli.main(["reproduce", "--profile", "smoke", "--only", "data", "render", "encoders", "denoisers"]) == 0
