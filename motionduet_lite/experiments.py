@@ -22,6 +22,7 @@ Walkthrough: notebooks/08_training.ipynb (training, resume), notebooks/09_ablati
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import os
 import random
@@ -116,7 +117,7 @@ def train_vae(cfg: C.Config, progress: bool = True):
     """Train (or resume, or load) the motion VAE. Returns (vae in eval mode, checkpoint folder, history)."""
     from .dataset import HumanML3D, collate
     from .models import MotionVAE, vae_training_step
-    from .train import load_checkpoint, rank_and_world, train
+    from .train import rank_and_world, train
 
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
@@ -134,8 +135,6 @@ def train_vae(cfg: C.Config, progress: bool = True):
 
     history = train(vae, step_loss, cfg.vae.steps, cfg.vae.lr, folder / "ckpt", cfg.vae, save_every=100,
                     seed=cfg.data.seed, warmup=min(100, cfg.vae.steps // 10), desc="VAE", progress=progress)
-    if cfg.vae.steps == 0 and (folder / "ckpt" / "state.json").is_file():
-        load_checkpoint(folder / "ckpt", vae)
     return vae.eval(), folder, history
 
 
@@ -301,12 +300,24 @@ def video_features(cfg: C.Config, encoder: str) -> tuple[dict[str, int], torch.T
     if encoder not in index:
         raise FileNotFoundError(f"no {encoder!r} video features in {root}/features.json (run `motionduet-lite "
                                 f"encoders all --profile {cfg.profile}` first); found {sorted(index)}")
-    folder = root / index[encoder] / "features"
-    files = sorted(folder.glob("*.npy"))
+    rows, feats = _read_features(str(root / index[encoder] / "features"))
+    return rows, feats, index[encoder]
+
+
+@functools.lru_cache(maxsize=4)
+def _read_features(folder: str) -> tuple[dict[str, int], torch.Tensor]:
+    """Every clip's feature file of a cache folder, read once per process (a grid worker runs many tasks).
+    The folder name carries the encoder's and the renders' hashes, so its content never changes."""
+    files = sorted(Path(folder).glob("*.npy"))
     if not files:
         raise FileNotFoundError(f"{folder}: no feature files")
     feats = torch.from_numpy(np.stack([np.load(f) for f in files]).astype(np.float32))
-    return {f.stem: i for i, f in enumerate(files)}, feats, index[encoder]
+    return {f.stem: i for i, f in enumerate(files)}, feats
+
+
+def video_rows(vid_rows: dict[str, int], item_ids) -> np.ndarray:
+    """Row of each item's clip in a feature bank, -1 for none (sub-segment items "ID#k" have no video)."""
+    return np.array([vid_rows.get(i, -1) if "#" not in i else -1 for i in item_ids])
 
 
 # ---- the grid -------------------------------------------------------------------------------------------------------
@@ -328,16 +339,17 @@ class Run:
     seed: int = 0                               # training seed (init, batches, noise); 0 = the grid's default
 
 
-def _guidance_rows(cfg: C.Config) -> list[tuple[str, dict]]:
+def _guidance_rows(cfg: C.Config) -> dict[str, list[tuple[str, dict]]]:
+    """The auto-guidance sweep's rows, grouped by weak model (exp.sweep items), plus the CFG row under "cfg"."""
     from .eval.paper import CFG_KEY, guidance_key
-    rows = []
+    groups = {}
     for item in cfg.exp.sweep:
         kind, _, p = item.partition(":")
-        for omega in cfg.exp.omegas:
-            rows.append((guidance_key(kind, float(p), omega), {"video": True, "mode": "auto", "perturb": kind,
-                                                                 "p": float(p), "omega": omega}))
-    rows.append((CFG_KEY, {"video": True, "mode": "cfg"}))
-    return rows
+        groups[item] = [(guidance_key(kind, float(p), omega), {"video": True, "mode": "auto", "perturb": kind,
+                                                                "p": float(p), "omega": omega})
+                        for omega in cfg.exp.omegas]
+    groups["cfg"] = [(CFG_KEY, {"video": True, "mode": "cfg"})]
+    return groups
 
 
 def grid(cfg: C.Config) -> list[Run]:
@@ -378,12 +390,10 @@ def grid(cfg: C.Config) -> list[Run]:
         for r in [r for r in runs if r.name in ("baseline_filtered", "fusion:duet", "ours_filtered")]:
             runs.append(dataclasses.replace(r, name=f"{r.name}@seed{seed}", seed=seed, aliases={}, real_key=None,
                                             rows=tuple((f"{k}@seed{seed}", st) for k, st in r.rows[:1])))
-    sweep = [(k, s) for k, s in _guidance_rows(cfg) if k != best]
-    for i, item in enumerate(cfg.exp.sweep + ("cfg",)):
-        part = [(k, s) for k, s in sweep if (s["mode"] == "cfg") == (item == "cfg") and
-                (item == "cfg" or f"{s['perturb']}:{s['p']:g}" == f"{item.partition(':')[0]}:{float(item.partition(':')[2]):g}")]
+    for item, rows in _guidance_rows(cfg).items():
+        part = tuple((k, st) for k, st in rows if k != best)             # best = ours_filtered's own row
         if part:
-            runs.append(Run(f"sweep:{item}", "filtered", dash, rows=tuple(part), train_from="ours_filtered"))
+            runs.append(Run(f"sweep:{item}", "filtered", dash, rows=part, train_from="ours_filtered"))
     if cfg.exp.runs:
         wanted = {r.strip() for r in cfg.exp.runs.split(",") if r.strip()}
         unknown = wanted - {r.name for r in runs}
@@ -391,6 +401,16 @@ def grid(cfg: C.Config) -> list[Run]:
             raise ValueError(f"exp.runs: unknown run(s) {sorted(unknown)}; known: {', '.join(r.name for r in runs)}")
         runs = [r for r in runs if r.name in wanted]
     return runs
+
+
+def find_run(profile: str, overrides, name: str) -> tuple[Run, Run]:
+    """(the run called `name`, the run whose weights it uses) in the full grid (exp.runs ignored: a sweep may
+    be selected without the run it reads)."""
+    runs = {r.name: r for r in grid(C.load(profile, [o for o in overrides if not o.startswith("exp.runs=")]))}
+    if name not in runs:
+        raise ValueError(f"run {name!r}: expected one of {', '.join(runs)}")
+    run = runs[name]
+    return run, runs[run.train_from] if run.train_from else run
 
 
 def _safe(name: str) -> str:
@@ -442,7 +462,7 @@ def make_step_loss(cfg: C.Config, run: Run, den, bank: Bank, video=({}, None)):
     items = np.array([k for k, i in enumerate(bank.item_ids) if allowed is None or _base_id(i) in allowed])
     if len(items) == 0:
         raise ValueError(f"run {run.name}: no training items (split {run.split!r})")
-    clip_row = np.array([vid_rows.get(i, -1) if "#" not in i else -1 for i in bank.item_ids])  # -1: no video
+    clip_row = video_rows(vid_rows, bank.item_ids)                    # -1: no video
     diffusion = Diffusion(cfg.diffusion)
     B = min(den.cfg.batch_size, len(items))
 
@@ -530,7 +550,7 @@ def make_generator(cfg: C.Config, pipe, bank: Bank, video, setting: dict, seed: 
         video = mask = None
         if use_video:
             ids = batch["id"]
-            rows = np.array([vid_rows.get(i, -1) if "#" not in i else -1 for i in ids])
+            rows = video_rows(vid_rows, ids)
             views = np.array([view_of(i, vid.shape[1]) for i in ids])
             video, mask = vid[np.maximum(rows, 0), views], torch.from_numpy(rows >= 0)
         pipe.guidance_cfg = g
@@ -569,12 +589,11 @@ def run_task(profile: str, overrides, name: str, progress: bool = False) -> dict
 
     _threads(1)
     cfg = _cfg(profile, overrides)
-    runs = {r.name: r for r in grid(C.load(profile, [o for o in overrides if not o.startswith("exp.runs=")]))}
-    run = runs[name]
+    run, weights = find_run(profile, overrides, name)
     vae, vae_folder, _ = train_vae(cfg, progress=False)
     bank = build_bank(cfg, vae, vae_folder, progress=False)
     t0 = time.perf_counter()
-    pipe, folder, video = train_run(cfg, runs[run.train_from] if run.train_from else run, vae, bank, progress)
+    pipe, folder, video = train_run(cfg, weights, vae, bank, progress)
     train_s = time.perf_counter() - t0
     rows = [(k, s, _eval_hash(cfg, folder, s, run.split)) for k, s in run.rows]
     todo = [(k, s, h) for k, s, h in rows if not _done(cfg, k, h)]
@@ -603,6 +622,7 @@ def run_task(profile: str, overrides, name: str, progress: bool = False) -> dict
 def stage_denoisers(profile: str, overrides) -> dict:
     """Build the bank, then train and evaluate every run of the grid on exp.workers processes."""
     import concurrent.futures as cf
+    import contextlib
     import multiprocessing as mp
     from tqdm.auto import tqdm
 
@@ -617,23 +637,20 @@ def stage_denoisers(profile: str, overrides) -> dict:
     # the guidance sweep reads ours_filtered's weights: train that first, alone
     first = [r.name for r in runs if not r.train_from]
     later = [r.name for r in runs if r.train_from]
-    summary = {"bank": str(bank.folder), "latent_std": bank.meta["latent_std"], "runs": {}}
     for names in (first, later):
-        if cfg.exp.workers <= 1 or len(names) <= 1:
-            results = (run_task(profile, overrides, n, progress=True) for n in names)
-        else:
-            pool = cf.ProcessPoolExecutor(cfg.exp.workers, mp_context=mp.get_context("spawn"))
-            futures = [pool.submit(run_task, profile, overrides, n) for n in names]
-            results = (f.result() for f in cf.as_completed(futures))
-        for out in tqdm(results, total=len(names), desc="denoiser grid", leave=False):
-            if out["evaluated"] or out["run"] not in log:              # a cached rerun keeps the first timings
-                log[out["run"]] = out
-            summary["runs"][out["run"]] = out
-            mio.save_json(log_path, log)
-            print(f"[denoisers] {out['run']}: trained {out['trained_s']} s, evaluated {out['evaluated']}", flush=True)
-        if cfg.exp.workers > 1 and len(names) > 1:
-            pool.shutdown()
-    return {"bank": summary["bank"], "latent_std": summary["latent_std"], "runs": len(summary["runs"])}
+        parallel = cfg.exp.workers > 1 and len(names) > 1
+        with cf.ProcessPoolExecutor(cfg.exp.workers, mp_context=mp.get_context("spawn")) if parallel \
+                else contextlib.nullcontext() as pool:
+            results = (cf.as_completed([pool.submit(run_task, profile, overrides, n) for n in names]) if parallel
+                       else (run_task(profile, overrides, n, progress=True) for n in names))
+            for out in tqdm(results, total=len(names), desc="denoiser grid", leave=False):
+                out = out.result() if parallel else out
+                if out["evaluated"] or out["run"] not in log:          # a cached rerun keeps the first timings
+                    log[out["run"]] = out
+                mio.save_json(log_path, log)
+                print(f"[denoisers] {out['run']}: trained {out['trained_s']} s, evaluated {out['evaluated']}",
+                      flush=True)
+    return {"bank": str(bank.folder), "latent_std": bank.meta["latent_std"], "runs": len(first) + len(later)}
 
 
 # ---- stage: extras (parameter table, inference time) ------------------------------------------------------------------
@@ -647,7 +664,7 @@ def stage_extras(profile: str, overrides) -> dict:
     _threads(max(1, cfg.exp.workers))
     vae, vae_folder, _ = train_vae(cfg, progress=False)
     bank = build_bank(cfg, vae, vae_folder, progress=False)
-    run = {r.name: r for r in grid(C.load(profile, [o for o in overrides if not o.startswith("exp.runs=")]))}["ours_filtered"]
+    run, _ = find_run(profile, overrides, "ours_filtered")
     pipe, folder, video = train_run(cfg, run, vae, bank, progress=False)
     evaluator, _ = train_or_load_evaluator(cfg, progress=False)
     enc = store.load_encoder(paths.stage_dir(profile, "encoders") / run.encoder)
@@ -708,16 +725,13 @@ def run(args) -> int:
     distributed = init_distributed()
     _threads(args.threads)
     cfg = _cfg(args.profile, args.set)
-    runs = {r.name: r for r in grid(C.load(args.profile, [o for o in args.set if not o.startswith("exp.runs=")]))}
-    if args.run not in runs:
-        raise ValueError(f"run {args.run!r}: expected one of {', '.join(runs)}")
+    _, weights = find_run(args.profile, args.set, args.run)
     if _rank() == 0:
         data_root(cfg)                                                # built once, before the others read it
     _barrier()
     vae, vae_folder, _ = train_vae(cfg, progress=_rank() == 0)
     bank = build_bank(cfg, vae, vae_folder, progress=_rank() == 0)
-    run_ = runs[args.run]
-    pipe, folder, _ = train_run(cfg, runs[run_.train_from] if run_.train_from else run_, vae, bank, _rank() == 0)
+    pipe, folder, _ = train_run(cfg, weights, vae, bank, _rank() == 0)
     if _rank() == 0:
         world = torch.distributed.get_world_size() if distributed else 1
         print(f"trained {args.run} on {world} process(es): {folder / 'pipeline'}")

@@ -10,7 +10,6 @@ an uninterrupted one.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Callable
 
@@ -18,14 +17,6 @@ import torch
 from torch import nn
 
 from .. import train as loop
-
-
-def lr_at(step: int, steps: int, lr: float, warmup: float = 0.05) -> float:
-    """Linear warm-up over the first `warmup` share of steps, then cosine decay to 0."""
-    w = max(1, int(warmup * steps))
-    if step < w:
-        return lr * (step + 1) / w
-    return 0.5 * lr * (1 + math.cos(math.pi * (step - w) / max(1, steps - w)))
 
 
 def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor], steps: int, lr: float,
