@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -326,6 +327,8 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
     if origin is tuple:
         if isinstance(value, str):
             value = [v for v in value.split(",") if v]
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where}: expected a list of values, got {value!r}")
         args = typing.get_args(annotation)
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_coerce(v, args[0], where) for v in value)
@@ -338,15 +341,26 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
                 return True
             if value.lower() in ("0", "false", "no", "off"):
                 return False
-            raise ValueError(f"{where}: expected true/false, got {value!r}")
-        return bool(value)
+        elif isinstance(value, bool) or (isinstance(value, int) and value in (0, 1)):
+            return bool(value)
+        raise ValueError(f"{where}: expected true/false, got {value!r}")
     if annotation in (int, float, str):
+        bad = ValueError(f"{where}: expected {annotation.__name__}, got {value!r}")
+        if isinstance(value, bool) or (annotation is not str and isinstance(value, (list, tuple, dict))):
+            raise bad
+        if annotation is str and not isinstance(value, str):
+            raise bad                                   # a number where a name belongs is a mistake
         try:
             if annotation is int and isinstance(value, float) and not value.is_integer():
                 raise ValueError
-            return annotation(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{where}: expected {annotation.__name__}, got {value!r}") from None
+            if annotation is int and isinstance(value, str) and value.strip().lstrip("+-").isdigit() is False:
+                raise ValueError                        # "2.5" or "abc" for an int: no silent truncation
+            out = annotation(value)
+        except (TypeError, ValueError, OverflowError):
+            raise bad from None
+        if annotation is float and not math.isfinite(out):
+            raise ValueError(f"{where}: expected a finite number, got {value!r}")
+        return out
     return value
 
 
@@ -355,45 +369,380 @@ def _build_section(cls: type, profile: str, values: dict | None = None):
     kwargs.update(values or {})
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
+    section = _SECTION_NAMES.get(cls, cls.__name__)
     unknown = set(kwargs) - names
     if unknown:
-        raise ValueError(f"{cls.__name__}: unknown field(s) {sorted(unknown)}; known: {sorted(names)}")
-    return cls(**{k: _coerce(v, hints[k], f"{cls.__name__}.{k}") for k, v in kwargs.items()})
+        raise ValueError(f"{section}: unknown field(s) {sorted(unknown)}; known: {sorted(names)}")
+    obj = cls(**{k: _coerce(v, hints[k], f"{section}.{k}") for k, v in kwargs.items()})
+    check_section(section, obj)
+    return obj
+
+
+def parse_overrides(overrides: list[str] | dict | None) -> dict[str, dict]:
+    """"section.field=value" strings (or a nested dict) -> {section: {field: value}}; later strings win."""
+    if isinstance(overrides, dict):
+        return {k: dict(v) if isinstance(v, dict) else v for k, v in overrides.items()}
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    nested: dict[str, dict] = {}
+    for item in overrides or []:
+        key, sep, value = str(item).partition("=")
+        section, dot, name = key.strip().lstrip("-").partition(".")
+        if not sep or not dot or not name:
+            raise ValueError(f"override {item!r}: expected section.field=value, e.g. denoiser.d_model=128")
+        nested.setdefault(section, {})[name] = value
+    return nested
 
 
 def load(profile: str = "lite", overrides: list[str] | dict | None = None) -> Config:
-    """Config for a profile, with optional overrides ("section.field=value" strings or a nested dict)."""
+    """Config for a profile, with optional overrides ("section.field=value" strings or a nested dict).
+
+    Every field is type-checked and validated here (`check`), so a bad setting fails before any work starts,
+    with one line naming the field."""
     if profile not in PROFILE_NAMES:
         raise ValueError(f"unknown profile {profile!r}; expected one of {', '.join(PROFILE_NAMES)}")
-    nested: dict[str, dict] = {}
-    if isinstance(overrides, dict):
-        nested = {k: dict(v) for k, v in overrides.items()}
-    else:
-        for item in overrides or []:
-            key, sep, value = item.partition("=")
-            section, dot, name = key.strip().lstrip("-").partition(".")
-            if not sep or not dot:
-                raise ValueError(f"override {item!r}: expected section.field=value, e.g. denoiser.d_model=128")
-            nested.setdefault(section, {})[name] = value
+    nested = parse_overrides(overrides)
     sections = _section_types()
     unknown = set(nested) - set(sections)
     if unknown:
         raise ValueError(f"unknown config section(s) {sorted(unknown)}; known: {sorted(sections)}")
-    return Config(profile=profile, **{name: _build_section(cls, profile, nested.get(name))
-                                      for name, cls in sections.items()})
+    bad = [k for k, v in nested.items() if not isinstance(v, dict)]
+    if bad:
+        raise ValueError(f"config section(s) {bad}: expected a mapping of field -> value")
+    cfg = Config(profile=profile, **{name: _build_section(cls, profile, nested.get(name))
+                                     for name, cls in sections.items()})
+    check(cfg)
+    return cfg
 
 
-def from_dict(d: dict) -> Config:
-    """Rebuild a Config saved with `save` (fields not in the dict keep their defaults for d['profile'])."""
+def resolve(cfg: "Config | str" = "lite", overrides: list[str] | dict | None = None) -> Config:
+    """The Config a stage works with: `cfg` itself when it is one (plus `overrides`, if any), else
+    load(cfg, overrides) for a profile name. Stages call this once at their entry, so both
+    `run_job(cfg)` and the older `run_job("smoke", ["render.n_frames=4"])` work."""
+    if isinstance(cfg, Config):
+        return with_overrides(cfg, overrides) if overrides else cfg
+    return load(cfg, overrides)
+
+
+def with_overrides(cfg: Config, overrides: list[str] | dict | None) -> Config:
+    """A copy of `cfg` with more overrides applied (validated like `load`)."""
+    nested = {k: v for k, v in cfg.to_dict().items() if k != "profile"}
+    extra = parse_overrides(overrides)
+    for section, values in extra.items():
+        if section in nested and isinstance(values, dict):
+            nested[section] = {**nested[section], **values}
+        else:
+            nested[section] = values
+    return load(cfg.profile, nested)
+
+
+def section_hash(cfg: Config, *sections: str, **extra) -> str:
+    """Short hash of some sections of `cfg` (plus extra JSON-able values): the key of a cache that depends
+    on exactly those settings (e.g. the data cache on "data", the renders on "data" and "render")."""
+    from .io import config_hash
+    unknown = [s for s in sections if s not in _section_types()]
+    if unknown:
+        raise ValueError(f"section_hash: unknown section(s) {unknown}")
+    return config_hash({**{s: getattr(cfg, s) for s in sections}, **extra})
+
+
+def section_from_dict(name: str, values: dict, where: str = "", profile: str = "lite"):
+    """One section (e.g. "denoiser") rebuilt from a saved dict, type-checked and validated like `load`;
+    `where` (a file) prefixes the error, e.g. "weights/x/config.json: denoiser.n_heads=...".
+    Fields missing from `values` keep their `profile` values."""
+    sections = _section_types()
+    if name not in sections:
+        raise ValueError(f"{where + ': ' if where else ''}unknown config section {name!r}; known: {sorted(sections)}")
+    if not isinstance(values, dict):
+        raise ValueError(f"{where + ': ' if where else ''}{name}: expected a mapping of field -> value, "
+                         f"got {type(values).__name__}")
+    try:
+        return _build_section(sections[name], profile, values)
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}" if where else str(e)) from None
+
+
+def from_dict(d: dict, where: str = "") -> Config:
+    """Rebuild a Config saved with `save` (fields not in the dict keep their defaults for d['profile']);
+    checked like `load` (`where`, e.g. the file, prefixes an error)."""
+    if not isinstance(d, dict):
+        raise ValueError(f"{where + ': ' if where else ''}expected a JSON object with config sections")
     profile = d.get("profile", "lite")
-    return load(profile, {k: v for k, v in d.items() if k != "profile"})
+    try:
+        return load(profile, {k: v for k, v in d.items() if k != "profile"})
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}" if where else str(e)) from None
 
 
 def from_json(path: str | Path) -> Config:
-    return from_dict(json.loads(Path(path).read_text()))
+    from .io import load_json
+    return from_dict(load_json(path), where=str(path))
 
 
 def save(cfg: Any, path: str | Path) -> Path:
     """Write a Config (or any section) as JSON, atomically."""
     from .io import save_json
     return save_json(path, cfg)
+
+
+# ---- validation: every field, up front ---------------------------------------------------------------------
+FUSION_NAMES = ("none", "concat", "concat+cross_attn", "concat+fft", "concat+dmm", "concat+self_attn",
+                "concat+self_attn+dmm", "hadamard", "hadamard+fft", "hadamard+fft+dmm", "add", "add+fft",
+                "add+dmm", "add+dmm+fft", "add+dmm+fft+identity", "duet")   # = models.fusion.FUSIONS (tested)
+VIEW_NAMES = ("east", "south", "west", "north")                          # = render.cameras.VIEW_DIRECTIONS
+CLEAN_SOURCES = ("projected", "skinned", "mediapipe")
+CHOICES = {
+    "render.backend": ("egl", "osmesa", "xvfb"),
+    "clean.backface_rule": ("literal", "corrected"),
+    "clean.head_rule": ("literal", "ears"),
+    "clean.landmarks": CLEAN_SOURCES,
+    "text.name": ("minilm", "clip", "hash"),
+    "denoiser.fusion": FUSION_NAMES,
+    "denoiser.dmm_reading": ("closer", "literal"),
+    "denoiser.dash_loss": ("dash", "token", "infonce", "none"),
+    "diffusion.beta_schedule": ("scaled_linear", "linear"),
+    "diffusion.prediction": ("epsilon", "sample"),
+    "guidance.mode": ("auto", "cfg", "none"),
+    "guidance.perturb": ("dropout", "noise"),
+    "exp.baseline_guidance": ("cfg", "auto", "none"),
+}
+MAX_LR = 1.0          # a learning rate above this diverges for every model here (AdamW)
+
+
+class _Checker:
+    def __init__(self, section: str, obj):
+        self.section, self.obj, self.problems = section, obj, []
+
+    def val(self, name):
+        return getattr(self.obj, name)
+
+    def fail(self, name, expected):
+        v = self.val(name)
+        shown = ",".join(map(str, v)) if isinstance(v, tuple) else v
+        self.problems.append(f"{self.section}.{name}={shown!s}: expected {expected}")
+
+    def range(self, name, lo=None, hi=None, lo_open=False, hi_open=False):
+        v = self.val(name)
+        ok = True
+        if lo is not None:
+            ok &= v > lo if lo_open else v >= lo
+        if hi is not None:
+            ok &= v < hi if hi_open else v <= hi
+        if not ok:
+            lo_s = "" if lo is None else (f"> {lo}" if lo_open else f">= {lo}")
+            hi_s = "" if hi is None else (f"< {hi}" if hi_open else f"<= {hi}")
+            self.fail(name, " and ".join(x for x in (lo_s, hi_s) if x))
+
+    def ints(self, *names, lo=1):
+        for n in names:
+            self.range(n, lo)
+
+    def lr(self, name):
+        self.range(name, 0, MAX_LR, lo_open=True)
+
+    def prob(self, *names, hi_open=False):
+        for n in names:
+            self.range(n, 0, 1, hi_open=hi_open)
+
+    def choice(self, name):
+        allowed = CHOICES[f"{self.section}.{name}"]
+        if self.val(name) not in allowed:
+            self.fail(name, "one of " + " | ".join(allowed))
+
+    def subset(self, name, allowed, nonempty=True):
+        v = self.val(name)
+        if (nonempty and not v) or any(x not in allowed for x in v) or len(set(v)) != len(v):
+            self.fail(name, f"{'a non-empty' if nonempty else 'a'} list of distinct names from "
+                            f"{','.join(allowed)}")
+
+    def divides(self, small, big):
+        if self.val(small) >= 1 and self.val(big) % self.val(small):
+            self.problems.append(f"{self.section}.{small}={self.val(small)}: must divide "
+                                 f"{self.section}.{big}={self.val(big)}")
+
+    def odd(self, name):
+        if self.val(name) % 2 == 0:
+            self.fail(name, "an odd number (skip transformer: k in, 1 middle, k out)")
+
+
+def _check_data(c):
+    c.ints("n_base", "fps", "min_frames", "captions_per_motion", "unit_length", "workers")
+    c.range("seed", 0)
+    c.range("max_frames", max(1, c.val("min_frames")))
+    c.prob("compose_prob", "anomaly_rate")
+    c.range("feet_thre", 0, lo_open=True)
+    for name in ("anomaly_mix", "split"):
+        v = c.val(name)
+        if any(not (x >= 0) for x in v) or not sum(v) > 0:
+            c.fail(name, "non-negative shares with a positive sum")
+    if not c.val("split")[0] > 0:
+        c.fail("split", "a positive train share")
+
+
+def _check_render(c):
+    c.ints("n_frames", "workers")
+    c.range("resolution", 8)
+    c.subset("views", VIEW_NAMES)
+    c.range("camera_distance", 0, lo_open=True)
+    c.range("fov_deg", 0, 180, lo_open=True, hi_open=True)
+    c.range("sole", 0)
+    c.choice("backend")
+
+
+def _check_clean(c):
+    c.ints("n_sample_frames", "mediapipe_clips")
+    c.range("mediapipe_resolution", 32)
+    c.range("theta_backface_deg", 0, 180)
+    c.range("theta_head_deg", 0, 180)
+    lo, hi = c.val("foot_knee_range_deg")
+    if not 0 <= lo < hi <= 180:
+        c.fail("foot_knee_range_deg", "two angles 0 <= lo < hi <= 180")
+    c.prob("rho")
+    for n in ("backface_rule", "head_rule", "landmarks"):
+        c.choice(n)
+    c.subset("sources", CLEAN_SOURCES)
+    c.subset("mediapipe_views", VIEW_NAMES)
+
+
+def _check_video(c):
+    c.ints("image_size", "patch_size", "num_frames", "tubelet_size", "hidden_size", "num_layers", "num_heads",
+           "decoder_hidden_size", "decoder_num_layers", "decoder_num_heads", "student_hidden_size",
+           "student_num_layers", "student_num_heads", "batch_size")
+    c.ints("pretrain_steps", "finetune_steps", "distill_steps", "student_finetune_steps", lo=0)
+    c.range("mlp_ratio", 0, lo_open=True)
+    c.prob("mask_ratio", hi_open=True)
+    c.lr("lr")
+    c.lr("finetune_lr")
+    c.divides("patch_size", "image_size")
+    c.divides("tubelet_size", "num_frames")
+    c.divides("num_heads", "hidden_size")
+    c.divides("decoder_num_heads", "decoder_hidden_size")
+    c.divides("student_num_heads", "student_hidden_size")
+
+
+def _check_text(c):
+    c.choice("name")
+    c.ints("max_tokens")
+
+
+def _check_vae(c):
+    c.ints("n_layers", "d_model", "n_heads", "ff_dim", "latent_tokens", "latent_dim", "batch_size")
+    c.ints("steps", lo=0)
+    c.odd("n_layers")
+    c.divides("n_heads", "d_model")
+    c.prob("dropout", hi_open=True)
+    c.range("kl_weight", 0)
+    c.lr("lr")
+
+
+def _check_denoiser(c):
+    c.ints("n_layers", "d_model", "n_heads", "ff_dim", "text_dim", "video_dim", "video_tokens", "cond_tokens",
+           "batch_size")
+    c.ints("steps", lo=0)
+    c.odd("n_layers")
+    c.divides("n_heads", "d_model")
+    c.prob("dropout", hi_open=True)
+    c.prob("cond_drop", "video_drop")
+    for n in ("fusion", "dmm_reading", "dash_loss"):
+        c.choice(n)
+    c.range("dash_layer", 1, max(1, c.val("n_layers")))
+    c.range("dash_weight", 0)
+    c.range("m_cos", 0)
+    c.range("m_pair", 0)
+    c.lr("lr")
+
+
+def _check_diffusion(c):
+    c.ints("train_steps")
+    c.range("sample_steps", 1, max(1, c.val("train_steps")))
+    c.range("beta_start", 0, 1, lo_open=True, hi_open=True)
+    c.range("beta_end", max(0, c.val("beta_start")), 1, lo_open=True, hi_open=True)
+    c.range("eta", 0)
+    c.choice("beta_schedule")
+    c.choice("prediction")
+
+
+def _check_guidance(c):
+    c.choice("mode")
+    c.choice("perturb")
+    c.range("omega", 0)
+    c.range("cfg_scale", 0)
+    c.range("p", 0, 1)
+
+
+def _check_eval(c):
+    c.ints("word_dim", "pos_dim", "dim_pose", "text_hidden", "motion_hidden", "movement_hidden",
+           "movement_latent", "embed_dim", "unit_length", "max_text_len", "batch_size", "replications",
+           "diversity_pairs", "mm_texts", "mm_repeats", "mm_pairs")
+    c.ints("movement_steps", "steps", lo=0)
+    c.range("r_precision_batch", 2)
+    c.range("seed", 0)
+    c.range("margin", 0)
+    c.range("lambda_sparsity", 0)
+    c.range("lambda_smooth", 0)
+    c.range("grad_clip", 0, lo_open=True)
+    c.lr("movement_lr")
+    c.lr("lr")
+    if c.val("mm_pairs") >= c.val("mm_repeats"):
+        c.problems.append(f"eval.mm_pairs={c.val('mm_pairs')}: must be < eval.mm_repeats={c.val('mm_repeats')}")
+
+
+def _check_exp(c):
+    c.ints("workers", "sample_steps")
+    c.range("test_items", 0)
+    if any(not (x >= 0) for x in c.val("lambdas")):
+        c.fail("lambdas", "non-negative numbers")
+    if any(not (x >= 0) for x in c.val("omegas")) or len(set(c.val("omegas"))) != len(c.val("omegas")):
+        c.fail("omegas", "distinct non-negative numbers")
+    if any(not s >= 1 for s in c.val("seeds")) or len(set(c.val("seeds"))) != len(c.val("seeds")):
+        c.fail("seeds", "distinct training seeds >= 1 (0 is the grid's own seed)")
+    for item in c.val("sweep"):
+        kind, sep, p = item.partition(":")
+        try:
+            ok = sep and kind in CHOICES["guidance.perturb"] and 0 <= float(p) <= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            c.fail("sweep", "items kind:p with kind dropout | noise and 0 <= p <= 1, e.g. dropout:0.05")
+            break
+    c.choice("baseline_guidance")
+
+
+_CHECKS = {"data": _check_data, "render": _check_render, "clean": _check_clean, "video": _check_video,
+           "text": _check_text, "vae": _check_vae, "denoiser": _check_denoiser, "diffusion": _check_diffusion,
+           "guidance": _check_guidance, "eval": _check_eval, "exp": _check_exp}
+
+
+def check_section(name: str, obj) -> None:
+    """Raise ValueError (one line, every problem, each naming its field) when a section's values are out of range,
+    not one of the allowed choices, or break a rule between its fields (heads dividing d_model, ...)."""
+    c = _Checker(name, obj)
+    _CHECKS[name](c)
+    if c.problems:
+        raise ValueError("; ".join(c.problems))
+
+
+def check(cfg: Config) -> Config:
+    """Every section (check_section) and the rules between sections; returns cfg."""
+    problems = []
+    for name in _section_types():
+        try:
+            check_section(name, getattr(cfg, name))
+        except ValueError as e:
+            problems.append(str(e))
+    if cfg.eval.unit_length != cfg.data.unit_length:
+        problems.append(f"eval.unit_length={cfg.eval.unit_length}: must equal data.unit_length="
+                        f"{cfg.data.unit_length} (the evaluator's time stride and the loader's length unit)")
+    if problems:
+        raise ValueError("; ".join(problems))
+    return cfg
+
+
+_SECTION_NAMES: dict[type, str] = {}       # filled below: DataConfig -> "data", ...
+
+
+def _fill_section_names() -> None:
+    _SECTION_NAMES.update({cls: name for name, cls in _section_types().items()})
+
+
+_fill_section_names()
