@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
+from .eval.paper import OMEGAS as PAPER_OMEGAS     # plain data, no torch
+
 PROFILE_NAMES = ("smoke", "lite", "paper")
 
 
@@ -286,7 +288,7 @@ class ExperimentConfig:
     sample_steps: int = 20        # DDIM steps at evaluation (the pipeline's own default stays diffusion.sample_steps)
     lambdas: tuple[float, ...] = (0.5, 1.0, 10.0, 100.0)   # lambda_DASH sweep beside the default 0.1 (paper: 0.1..300)
     sweep: tuple[str, ...] = ("dropout:0.05", "dropout:0.1", "noise:0.05", "noise:0.1")   # auto-guidance weak models
-    omegas: tuple[float, ...] = (0.75, 1.0, 1.25, 1.5, 1.75)   # paper App. D.2
+    omegas: tuple[float, ...] = PAPER_OMEGAS                  # paper App. D.2 (eval/paper.py, written once)
     baseline_guidance: str = "cfg"  # how text-only MLD baselines sample: cfg (MLD's recipe, cfg_scale) | auto | none
     runs: str = ""                # comma-separated run names to restrict the grid to ("" = every run)
     seeds: tuple[int, ...] = (1, 2)  # extra training seeds of baseline_filtered, fusion:duet, ours_filtered

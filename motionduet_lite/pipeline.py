@@ -77,10 +77,11 @@ class MotionDuetPipeline:
     def __call__(self, text, lengths, video: Tensor | None = None, video_mask=None, mode: str | None = None,
                  omega: float | None = None, seed: int | None = 0, generator: torch.Generator | None = None,
                  n_steps: int | None = None, progress: bool = True, return_joints: bool = True,
-                 decode: bool = True) -> dict:
+                 decode: bool = True, guidance=None) -> dict:
         """Generate motions. text: list[str] or (B, Dt); lengths: int or (B,) frames; video: (B, Tv, Dv) or None.
 
-        mode: none | cfg | auto (default from the GuidanceConfig); omega overrides its weight.
+        mode: none | cfg | auto (default from the GuidanceConfig); omega overrides its weight; guidance: a
+        GuidanceConfig for this call only (default: the pipeline's own, which is never changed).
         Returns features (B, T, 263) denormalised, features_norm, lengths (B,), joints (B, T, 22, 3) or None,
         latent (B, n, d); decode=False stops after the latent (for timing the denoising loop alone).
         """
@@ -93,10 +94,11 @@ class MotionDuetPipeline:
         if generator is None:
             generator = torch.Generator().manual_seed(seed if seed is not None else torch.seed() % 2 ** 31)
         H, _ = self.denoiser.encode_condition(text_feats, video, video_mask)        # (B, N_h, D) once
-        mode = mode or self.guidance_cfg.mode
+        guidance = guidance or self.guidance_cfg
+        mode = mode or guidance.mode
         z_T = torch.randn((B, *self.vae.latent_shape), generator=generator)         # drawn first: same start for any
         H_null = self.denoiser.null_condition(B) if mode == "cfg" else None        # guidance setting and seed
-        eps_fn = make_eps_fn(self.denoiser, H, self.guidance_cfg, H_null, generator, mode, omega)
+        eps_fn = make_eps_fn(self.denoiser, H, guidance, H_null, generator, mode, omega)
         z = self.diffusion.sample(eps_fn, z_T.shape, generator, n_steps, z_T=z_T, progress=progress)
         if not decode:
             return {"latent": z, "lengths": lengths}

@@ -12,11 +12,11 @@ Walkthrough: notebooks/09_ablation_tables.ipynb.
 """
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from . import paper
+from .keys import ResultKey
 from .tables import LABELS, Result
 
 REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
@@ -184,8 +184,10 @@ def duet_beats_add(res):
 
 
 def duet_best_fusion(res):
+    """DUET vs every other fusion variant of the grid's own seed (seed replicas of DUET are not rivals)."""
     duet = paper.fusion_key("duet")
-    others = sorted(k for k in res if k.startswith("fusion:") and k != duet and res[k] is not res.get(duet))
+    others = sorted(k for k in res if (rk := ResultKey.parse(k)) and rk.family == "fusion" and rk.seed == 0
+                    and rk.variant != "duet" and res[k] is not res.get(duet))
     _get(res, duet, "FID")
     if not others:
         raise Missing("other fusion variants")
@@ -201,16 +203,13 @@ def duet_best_fusion(res):
                    + (f"; {why}" if why else ""))
 
 
-_GUIDE = re.compile(r"^guidance:(dropout|noise)([0-9.e+-]+):omega([0-9.e+-]+)$")
-
-
 def dropout_more_stable(res):
     """Stability = FID range (max - min) over omega per weak model; mean range of dropout vs of noise curves."""
     curves: dict[tuple[str, float], list[tuple[float, float, float]]] = {}
     for key, r in res.items():
-        m = _GUIDE.match(key)
-        if m and "FID" in r.metrics:
-            curves.setdefault((m[1], float(m[2])), []).append((float(m[3]), *r.metrics["FID"]))
+        rk = ResultKey.parse(key)
+        if rk and rk.family == "guidance" and rk.variant != "cfg" and rk.seed == 0 and "FID" in r.metrics:
+            curves.setdefault((rk.variant, rk.value), []).append((rk.omega, *r.metrics["FID"]))
     curves = {k: sorted(v) for k, v in curves.items() if len(v) >= 2}
     ranges = {kind: [max(f for _, f, _ in v) - min(f for _, f, _ in v) for (k, _), v in curves.items() if k == kind]
               for kind in ("dropout", "noise")}
@@ -228,7 +227,7 @@ def dropout_more_stable(res):
 
 
 def large_lambda_hurts(res):
-    lams = sorted({float(k.split(":", 1)[1]) for k in res if k.startswith("lambda_dash:")})
+    lams = sorted({rk.value for k in res if (rk := ResultKey.parse(k)) and rk.family == "lambda_dash" and not rk.seed})
     if len(lams) < 2:
         raise Missing("a lambda_DASH sweep with >= 2 values")
     small, large = paper.lambda_key(lams[0]), paper.lambda_key(lams[-1])

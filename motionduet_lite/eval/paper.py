@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .keys import PERTURBATIONS, ResultKey
+
 # same names and order as eval/protocol.py METRICS (tests/test_tables.py checks it)
 METRICS = ("R_precision_top1", "R_precision_top2", "R_precision_top3", "FID", "MM_Dist", "Diversity",
            "MultiModality")
@@ -18,24 +20,25 @@ SHORT = ("R_precision_top3", "FID", "MM_Dist")     # the main text's three-colum
 
 
 # ---- keys of our results (the "name" or an "alias" in a result JSON, see eval/tables.py) -------------------
+# the strings are ResultKey(...).key (eval/keys.py), the one typed name of a result everywhere
 def fusion_key(name: str) -> str:
     """A fusion variant of models/fusion.py FUSIONS, trained on the filtered data without DASH (Tab. 3)."""
-    return f"fusion:{name}"
+    return ResultKey.fusion(name).key
 
 
 def guidance_key(kind: str, p: float, omega: float) -> str:
     """Auto-guidance with a weak model made by `kind` (dropout | noise) at rate/std p, weight omega (Tab. 6)."""
-    if kind not in ("dropout", "noise"):
+    if kind not in PERTURBATIONS:
         raise ValueError(f"guidance kind must be dropout | noise, got {kind!r}")
-    return f"guidance:{kind}{p:g}:omega{omega:g}"
+    return ResultKey.guidance(kind, p, omega).key
 
 
 def lambda_key(lam: float) -> str:
     """DASH weight lambda_DASH (App. D.1)."""
-    return f"lambda_dash:{lam:g}"
+    return ResultKey.lambda_dash(lam).key
 
 
-CFG_KEY = "guidance:cfg"          # classifier-free guidance (paper: scale 6.5; ours: the run's cfg_scale)
+CFG_KEY = ResultKey.cfg().key     # classifier-free guidance (paper: scale 6.5; ours: the run's cfg_scale)
 
 
 @dataclass(frozen=True)
@@ -53,7 +56,7 @@ class PaperTable:
     title: str
     metrics: tuple[str, ...]
     rows: tuple[PaperRow, ...]
-    extra_prefix: str | None = None    # results whose key starts with this join the table (sweeps)
+    extra_family: str | None = None    # results of this key family (ResultKey.family) join the table (sweeps)
 
 
 def _r(label: str, key: str | None, metrics: tuple[str, ...], *cells) -> PaperRow:
@@ -240,8 +243,9 @@ _SWEEP = {   # (kind, p, label) -> omega -> 7 cells, App. D.2 in print order
         1.75: ((.454, .004), (.643, .004), (.737, .004), (.182, .023), (3.132, .012), (9.398, .072), (2.592, .070)),
     },
 }
-OMEGAS = (0.75, 1.00, 1.25, 1.50, 1.75)
+OMEGAS = tuple(next(iter(_SWEEP.values())))          # the printed omega grid (0.75 .. 1.75), read off the sweep
 SWEEP_SETTINGS = tuple((kind, p) for kind, p, _ in _SWEEP)
+assert all(tuple(by_omega) == OMEGAS for by_omega in _SWEEP.values())
 
 GUIDANCE_FULL = PaperTable("guidance_full", "tab:Hyperparameters_2", "App. D.2",
                            "Auto-guidance sweep: weak model x omega, and CFG", F, (
@@ -250,7 +254,7 @@ GUIDANCE_FULL = PaperTable("guidance_full", "tab:Hyperparameters_2", "App. D.2",
       for (kind, p, label), by_omega in _SWEEP.items() for omega, cells in by_omega.items()),
     _r("CFG, ω 6.5", CFG_KEY, F, (.457, .004), (.656, .004), (.737, .004), (.133, .023), (3.088, .012),
        (9.285, .072), (2.523, .070)),
-), extra_prefix="guidance:")
+), extra_family="guidance")
 
 _LAMBDA = {
     0.1: ((.474, .003), (.668, .003), (.764, .003), (.084, .012), (3.089, .010), (9.527, .071), (2.576, .071)),
@@ -266,7 +270,7 @@ _LAMBDA = {
 }
 LAMBDA_DASH = PaperTable("lambda_dash", "tab:Hyperparameters_1", "App. D.1", "DASH weight λ_DASH", F, (
     REAL_FILT, *(_r(f"λ = {lam:g}", lambda_key(lam), F, *cells) for lam, cells in _LAMBDA.items()),
-), extra_prefix="lambda_dash:")
+), extra_family="lambda_dash")
 
 LOSS = PaperTable("loss", "tab:comparison_loss", "App. D.3", "Alignment loss", F, (
     REAL_FILT,

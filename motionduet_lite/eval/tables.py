@@ -48,6 +48,7 @@ from pathlib import Path
 from .. import io as mio
 from .. import paths
 from . import paper
+from .keys import ResultKey
 from .results import (REQUIRED, Result, as_results, load_results, parse_result, save_protocol_results,  # noqa: F401
                       save_result)
 
@@ -182,6 +183,11 @@ def write_table(t: Table, out_dir, name: str | None = None) -> dict[str, Path]:
 
 
 # ---- one function per paper table ---------------------------------------------------------------------------
+def _family(key: str) -> str | None:
+    rk = ResultKey.parse(key)
+    return rk.family if rk else None
+
+
 def _ours_row(label: str, key: str, r: Result, metrics) -> Row:
     return Row(label, "ours", key, {m: Cell(*r.metrics[m]) for m in metrics if m in r.metrics}, r.replications)
 
@@ -201,8 +207,8 @@ def metric_table(pt: paper.PaperTable, results: Mapping[str, Result]) -> Table |
         have |= pr.key not in REAL_KEYS
         rows.append(_ours_row(pr.label, pr.key, r, pt.metrics))
     known = {pr.key for pr in pt.rows}
-    if pt.extra_prefix:                     # sweep points we ran that the paper did not
-        for key in sorted(k for k in results if k.startswith(pt.extra_prefix) and k not in known):
+    if pt.extra_family:                     # sweep points we ran that the paper did not
+        for key in sorted(k for k in results if _family(k) == pt.extra_family and k not in known):
             if results[key].kind == "metrics":
                 rows.append(_ours_row(key, key, results[key], pt.metrics))
                 have = True
@@ -292,7 +298,7 @@ def expected_keys(name: str) -> list[str]:
         return [f"a result of kind {name!r}"]
     pt = paper.table(name)
     keys = [r.key for r in pt.rows if r.key is not None]
-    return list(dict.fromkeys(keys)) + ([f"{pt.extra_prefix}*"] if pt.extra_prefix else [])
+    return list(dict.fromkeys(keys)) + ([f"{pt.extra_family}:*"] if pt.extra_family else [])
 
 
 def regenerate_all(results_dir, out_dir) -> dict:

@@ -1,0 +1,84 @@
+"""The typed result key: one name per result in the grid, the paper tables, the claims and the file names."""
+import json
+from pathlib import Path
+
+import pytest
+
+from motionduet_lite import config as C
+from motionduet_lite.eval import claims, paper, tables
+from motionduet_lite.eval.keys import ResultKey
+
+REPO = Path(__file__).resolve().parent.parent
+RESULTS = REPO / "results" / "lite" / "runs" / "results"
+
+
+def test_key_strings_round_trip_and_carry_their_fields():
+    k = ResultKey.from_key("guidance:dropout0.05:omega1.25")
+    assert (k.family, k.variant, k.value, k.omega, k.seed) == ("guidance", "dropout", 0.05, 1.25, 0)
+    assert k == ResultKey.guidance("dropout", 0.05, 1.25) and k.filename == "guidance__dropout0.05__omega1.25"
+    r = ResultKey.from_key("fusion:duet@seed2")
+    assert (r.family, r.variant, r.seed) == ("fusion", "duet", 2) and r.base.key == "fusion:duet"
+    assert ResultKey.from_key("ours_filtered@seed1").base == ResultKey.named("ours_filtered")
+    for s in ("ours", "real_filtered", "guidance:cfg", "lambda_dash:0.1", "lambda_dash:100", "loss:infonce",
+              "encoder:big_zeroshot", "fusion:add+dmm+fft+identity", "baseline_filtered@seed2",
+              "guidance:noise0.1:omega0.75"):
+        assert ResultKey.from_key(s).key == s
+    # the paper's helpers write the same strings
+    assert paper.guidance_key("noise", 0.1, 1.0) == ResultKey.guidance("noise", 0.1, 1).key == "guidance:noise0.1:omega1"
+    assert paper.CFG_KEY == "guidance:cfg" and paper.lambda_key(1) == "lambda_dash:1"
+
+
+@pytest.mark.parametrize("bad, msg", [
+    ("guidance:dropoutx:omega1", "expected <name>"), ("lambda_dash:1.0", "canonical form; write 'lambda_dash:1'"),
+    ("fusion:duet@seed0", "expected"), ("Ours", "expected"), ("guidance:dropout0.05", "expected"),
+    ("nope:x", "expected")])
+def test_bad_key_strings_are_named(bad, msg):
+    with pytest.raises(ValueError, match=msg) as e:
+        ResultKey.from_key(bad)
+    assert repr(bad) in str(e.value) and "\n" not in str(e.value)
+    assert ResultKey.parse(bad) is None
+
+
+def test_every_committed_result_is_named_by_a_key_and_its_file_name():
+    files = sorted(RESULTS.glob("*.json"))
+    assert len(files) > 40
+    for f in files:
+        d = json.loads(f.read_text())
+        for k in [d["name"], *d.get("aliases", [])]:
+            assert ResultKey.from_key(k).key == k, f
+        assert f.stem == ResultKey.from_key(d["name"]).filename, f
+
+
+def test_committed_tables_and_claims_regenerate_byte_for_byte(tmp_path):
+    summary = tables.regenerate_all(RESULTS, tmp_path)
+    made = sorted(p.name for p in tmp_path.iterdir())
+    assert "tables.md" in made and "claims.json" in made and len(summary["built"]) >= 10
+    for name in made:
+        assert (tmp_path / name).read_bytes() == (REPO / "figures" / name).read_bytes(), name
+
+
+def _res(key, fid, h=0.01, n=3):
+    return tables.Result(key, {"FID": (fid, h)}, n, {})
+
+
+def test_duet_best_fusion_does_not_count_seed_replicas_as_rivals():
+    names = [n for n in C.FUSION_NAMES if n not in ("none", "duet")]
+    res = {paper.fusion_key(n): _res(paper.fusion_key(n), 1.0) for n in names}
+    res["fusion:duet"] = _res("fusion:duet", 0.5)
+    res["fusion:duet@seed1"] = _res("fusion:duet@seed1", 0.9)         # a replica, worse: not a rival
+    res["fusion:duet@seed2"] = _res("fusion:duet@seed2", 0.2)
+    out = claims.duet_best_fusion(res)
+    assert len(names) == 14 and "vs 14 other variants" in out.ours
+    assert out.verdict == claims.REPRODUCED and "14 of 14" in out.why and "seed" not in out.why
+
+
+def test_fusion_names_in_config_match_the_models():
+    from motionduet_lite.models.fusion import FUSIONS
+    from motionduet_lite.render.cameras import VIEW_DIRECTIONS
+    assert tuple(FUSIONS) == C.FUSION_NAMES and tuple(VIEW_DIRECTIONS) == C.VIEW_NAMES
+
+
+def test_omega_grid_is_written_once():
+    assert paper.OMEGAS == (0.75, 1.0, 1.25, 1.5, 1.75)
+    assert all(tuple(v) == paper.OMEGAS for v in paper._SWEEP.values())
+    assert C.load("lite").exp.omegas == paper.OMEGAS          # the lite grid runs the printed omegas
