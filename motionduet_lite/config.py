@@ -487,6 +487,20 @@ def save(cfg: Any, path: str | Path) -> Path:
     return save_json(path, cfg)
 
 
+# ---- the CLI side: --set, and numeric options ---------------------------------------------------------------
+def add_set_argument(parser, metavar: str = "SECTION.FIELD=VALUE", example: str = "denoiser.d_model=128") -> None:
+    """`--set` for a subcommand: repeatable and accumulating (`--set a=1 --set b=2` and `--set a=1 b=2` both
+    keep every override; each is checked by `load`, so a bad one is an error, never silently dropped)."""
+    parser.add_argument("--set", action="extend", nargs="+", default=[], metavar=metavar,
+                        help=f"config override(s), e.g. {example} (repeatable; all are applied)")
+
+
+def check_option(name: str, value, lo: int | None = None) -> None:
+    """A numeric CLI option out of range: one-line ValueError naming the option (the CLI prints it)."""
+    if value is not None and lo is not None and value < lo:
+        raise ValueError(f"{name}={value}: expected >= {lo}")
+
+
 # ---- validation: every field, up front ---------------------------------------------------------------------
 FUSION_NAMES = ("none", "concat", "concat+cross_attn", "concat+fft", "concat+dmm", "concat+self_attn",
                 "concat+self_attn+dmm", "hadamard", "hadamard+fft", "hadamard+fft+dmm", "add", "add+fft",

@@ -5,13 +5,15 @@
     motionduet-lite reproduce --profile smoke --only data render
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
 
-Each stage calls the module that owns the work with (profile, overrides); that module decides itself what is
-already done (caches are keyed by config and by input hashes) and the stage returns a small summary. Stage wall times go to
+The configuration is parsed and checked once (config.load) and the Config object goes to every stage; the module
+that owns the work decides itself what is already done (caches are keyed by config sections and by input hashes)
+and the stage returns a small summary. Stage wall times go to
 <cache>/<profile>/reproduce/stages.json, so the cost of a lite run is measured, not guessed.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from typing import Callable
 
@@ -21,65 +23,66 @@ from . import paths
 
 
 
-def stage_data(profile: str, overrides: list[str]) -> dict:
+def stage_data(cfg: C.Config) -> dict:
     from . import synth
-    root = synth.ensure_dataset(profile, overrides, progress=True)
-    return {"root": str(root), "clips": len((root / "all.txt").read_text().split())}
+    root = synth.ensure_dataset(cfg, progress=True)
+    return {"root": str(root), "clips": len(_clip_ids(root))}
 
 
-def stage_render(profile: str, overrides: list[str]) -> dict:
+def _clip_ids(root) -> list[str]:
+    from .render.job import clip_ids
+    return clip_ids(root)
+
+
+def stage_render(cfg: C.Config) -> dict:
     from .render import job
-    manifest = job.run_job(profile, overrides)
-    return {"clips": len(manifest["clips"])}
+    manifest = job.run_job(cfg)
+    return {"clips": len(manifest["clips"]), "root": manifest["config"]["data_root"]}
 
 
-def stage_clean(profile: str, overrides: list[str]) -> dict:
+def stage_clean(cfg: C.Config) -> dict:
     from .clean import score
-    return score.run_clean(profile, overrides)["split"]         # source, readings, kept, kept_fraction
+    return score.run_clean(cfg)["split"]                         # source, readings, kept, kept_fraction
 
 
-def stage_encoders(profile: str, overrides: list[str]) -> dict:
-    from . import io as mio
+def stage_encoders(cfg: C.Config) -> dict:
     from .encoders import cli
-    parser = argparse.ArgumentParser()
-    cli.add_arguments(parser)                                    # the CLI's own defaults, so the two never drift
-    cli.run(parser.parse_args(["all", "--profile", profile, "--set", *overrides]))
-    probe = paths.stage_dir(profile, "encoders") / "probe.json"
-    return {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(probe).items()}
+    out = cli.run_encoders(cfg, "all")
+    return {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(out / "probe.json").items()}
 
 
-def stage_tables(profile: str, overrides: list[str]) -> dict:
+def stage_tables(cfg: C.Config) -> dict:
     from .eval import tables
-    results = paths.cache_root() / profile / "runs" / "results"
+    results = paths.cache_root() / cfg.profile / "runs" / "results"
     if not results.is_dir() or not any(results.glob("*.json")):
         return {"built": [], "note": f"no evaluated runs in {results} yet: tables need the training stages"}
-    out = paths.figures_dir(profile)
+    out = paths.figures_dir(cfg.profile)
     summary = tables.regenerate_all(results, out)
     return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
 
 
-def stage_vae(profile: str, overrides: list[str]) -> dict:
+def stage_vae(cfg: C.Config) -> dict:
     from . import experiments
-    return experiments.stage_vae(profile, overrides)
+    return experiments.stage_vae(cfg)
 
 
-def stage_evaluator(profile: str, overrides: list[str]) -> dict:
+def stage_evaluator(cfg: C.Config) -> dict:
     from . import experiments
-    return experiments.stage_evaluator(profile, overrides)
+    return experiments.stage_evaluator(cfg)
 
 
-def stage_denoisers(profile: str, overrides: list[str]) -> dict:
+def stage_denoisers(cfg: C.Config) -> dict:
     from . import experiments
-    return experiments.stage_denoisers(profile, overrides)
+    return experiments.stage_denoisers(cfg)
 
 
-def stage_extras(profile: str, overrides: list[str]) -> dict:
+def stage_extras(cfg: C.Config) -> dict:
     from . import experiments
-    return experiments.stage_extras(profile, overrides)
+    return experiments.stage_extras(cfg)
 
 
 # run in this order (experiments.py owns the training / evaluation stages)
-STAGES: dict[str, Callable[[str, list[str]], dict]] = {
+STAGES: dict[str, Callable[[C.Config], dict]] = {
     "data": stage_data,
     "render": stage_render,
     "clean": stage_clean,
@@ -92,9 +95,12 @@ STAGES: dict[str, Callable[[str, list[str]], dict]] = {
 }
 
 
-def run_stages(profile: str, overrides: list[str] | None = None, only: list[str] | None = None) -> dict:
+def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None) -> dict:
+    """Run the stages (all, or `only`) in order with one Config: `cfg` itself, or load(profile, overrides),
+    parsed and checked here once; every stage gets that object."""
     overrides = list(overrides or [])
-    C.load(profile, overrides)                      # fail fast on a bad profile or override
+    cfg = C.resolve(cfg, overrides)                 # fails fast on a bad profile or override
+    profile = cfg.profile
     unknown = set(only or []) - set(STAGES)
     if unknown:
         raise ValueError(f"unknown stage(s) {sorted(unknown)}; stages are: {', '.join(STAGES)}")
@@ -105,20 +111,24 @@ def run_stages(profile: str, overrides: list[str] | None = None, only: list[str]
             continue
         print(f"[reproduce] stage {name} ({profile})", flush=True)
         t0 = time.perf_counter()
-        summary = fn(profile, overrides) or {}
+        summary = fn(cfg) or {}
         seconds = time.perf_counter() - t0
-        log[name] = {"seconds": round(seconds, 2), "overrides": overrides, "summary": summary}
+        log[name] = {"seconds": round(seconds, 2), "overrides": overrides, "config": C.section_hash(cfg, *_SECTIONS),
+                     "summary": summary}
         mio.save_json(log_path, log)
         print(f"[reproduce] stage {name} done in {seconds:.1f} s", flush=True)
     return log
 
 
+_SECTIONS = tuple(f.name for f in dataclasses.fields(C.Config) if f.name != "profile")
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
-    p.add_argument("--set", nargs="*", default=[], metavar="SECTION.FIELD=VALUE", help="config overrides")
+    C.add_set_argument(p, example="exp.runs=baseline,ours")
     p.add_argument("--only", nargs="*", default=None, metavar="STAGE", help="run only these stages")
 
 
 def run(args) -> int:
-    run_stages(args.profile, args.set, args.only)
+    run_stages(args.profile, args.set, args.only)               # parsed and checked once, there
     return 0

@@ -13,10 +13,10 @@ def _keys(runs):
     keys = set()
     for r in runs:
         for k, _ in r.rows:
-            keys.add(k)
-            keys.update(r.aliases.get(k, ()))
+            keys.add(k.key)
+            keys.update(a.key for a in r.aliases.get(k, ()))
         if r.real_key:
-            keys.add(r.real_key)
+            keys.add(r.real_key.key)
     return keys
 
 
@@ -34,7 +34,7 @@ def test_lite_grid_fills_every_keyed_row_of_the_paper_tables():
 def test_grid_names_are_unique_and_restriction_is_checked():
     runs = X.grid(C.load("smoke"))
     assert len({r.name for r in runs}) == len(runs)
-    keys = [k for r in runs for k, _ in r.rows]
+    keys = [k.key for r in runs for k, _ in r.rows]
     assert len(keys) == len(set(keys))                       # each result key is written by one run only
     sub = X.grid(C.load("smoke", ["exp.runs=baseline,ours"]))
     assert [r.name for r in sub] == ["ours", "baseline"]
@@ -79,9 +79,9 @@ def test_one_text_only_run_trains_evaluates_and_is_skipped_when_done(tmp_path, m
     """The baseline needs no renders: data -> VAE -> evaluator -> bank -> denoiser -> protocol -> result JSON."""
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     over = ["exp.runs=baseline"]
-    out = X.run_task("smoke", over, "baseline")
-    assert sorted(out["evaluated"]) == ["baseline", "baseline_auto", "real"]
     cfg = C.load("smoke", over)
+    out = X.run_task(cfg, "baseline")
+    assert sorted(out["evaluated"]) == ["baseline", "baseline_auto", "real"]
     res = json.loads(X.result_path(cfg, "baseline").read_text())
     assert res["replications"] == cfg.eval.replications
     assert set(res["metrics"]) == set(paper.METRICS)
@@ -89,7 +89,7 @@ def test_one_text_only_run_trains_evaluates_and_is_skipped_when_done(tmp_path, m
     real = json.loads(X.result_path(cfg, "real").read_text())
     assert "MultiModality" not in real["metrics"]
     assert all(np.isfinite(v["mean"]) for v in res["metrics"].values())
-    again = X.run_task("smoke", over, "baseline")                  # weights and results are reused
+    again = X.run_task(cfg, "baseline")                            # weights and results are reused
     assert again["evaluated"] == []
     bank = X.Bank.load(X.build_bank(cfg, *X.train_vae(cfg, progress=False)[:2], progress=False).folder)
     assert bank.latent.shape[0] == len(bank.item_ids) == len(bank.lengths)

@@ -204,19 +204,21 @@ def _stack(per_clip: list[dict]) -> dict:
     return {k: np.stack([a[k] for a in per_clip]) for k in per_clip[0]}
 
 
-def run_clean(profile: str = "lite", overrides=None, root=None, sources=None, mediapipe_clips=None,
+def run_clean(cfg="lite", overrides=None, root=None, sources=None, mediapipe_clips=None,
               out=None, progress: bool = True) -> dict:
-    """Clean every clip with each source; write results, metrics and the filtered split. Returns metrics."""
+    """Clean every clip with each source; write results, metrics and the filtered split. Returns metrics.
+    cfg: a Config, or a profile name and overrides; the clips are those of its dataset (data.root or embedded)."""
     from tqdm.auto import tqdm
     from ..render.job import clip_ids, dataset_root, load_metadata
-    cfg = config_mod.load(profile, overrides)
+    cfg = config_mod.resolve(cfg, overrides)
+    profile = cfg.profile
     cc = cfg.clean
     explicit = sources is not None
     sources = tuple(sources or cc.sources)
     bad = [s for s in sources if s not in SOURCES]
     if bad:
         raise ValueError(f"clean sources: expected some of {SOURCES}, got {bad}")
-    root = dataset_root(profile, root)
+    root = dataset_root(cfg, root)
     meta = load_metadata(root)
     ids = clip_ids(root)
     out = Path(out) if out else paths.stage_dir(profile, "clean")
@@ -318,13 +320,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default=None, help="output folder (default: .cache/<profile>/clean)")
     p.add_argument("--sources", default=None, help=f"comma-separated, from {','.join(SOURCES)}")
     p.add_argument("--mediapipe-clips", type=int, default=None, help="size of the stratified MediaPipe subset")
-    p.add_argument("--set", action="append", default=[], metavar="clean.FIELD=VALUE",
-                   help="config override, e.g. clean.backface_rule=literal (repeatable)")
+    config_mod.add_set_argument(p, "SECTION.FIELD=VALUE", "clean.backface_rule=literal")
 
 
 def run(args) -> int:
     sources = args.sources.split(",") if args.sources else None
-    m = run_clean(args.profile, args.set, args.root, sources, args.mediapipe_clips, args.out)
+    m = run_clean(config_mod.load(args.profile, args.set), None, args.root, sources, args.mediapipe_clips, args.out)
     print(table(m))
     if "split" in m:
         sp = m["split"]

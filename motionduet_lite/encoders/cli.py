@@ -3,8 +3,10 @@
     motionduet-lite encoders all --profile lite        pretrain, finetune, distill, features, probe in order
     motionduet-lite encoders pretrain|finetune|distill|features|probe --profile lite [--set video.batch_size=16]
 
-Reads rendered clips from stage_dir(profile, "renders") and motion from the dataset (data.root or the embedded
-one); writes to stage_dir(profile, "encoders"). Every step resumes and skips finished work.
+Reads rendered clips from stage_dir(profile, "renders") and motion from the dataset of the Config (data.root or
+the embedded one); writes to stage_dir(profile, "encoders"). Every step resumes and skips finished work; an
+output folder trained on other inputs (video section, renders, dataset splits: inputs.json) is an error rather
+than silently reused. From Python: `run_encoders(cfg, "all")`.
 """
 from __future__ import annotations
 
@@ -18,8 +20,9 @@ STEPS = ("pretrain", "finetune", "distill", "features", "probe")
 
 def add_arguments(parser) -> None:
     parser.add_argument("step", choices=STEPS + ("all",), help="which stage to run (all = every stage in order)")
-    parser.add_argument("--profile", default="lite", help="smoke | lite | paper")
-    parser.add_argument("--set", nargs="*", default=[], metavar="SECTION.FIELD=VALUE", help="config overrides")
+    from .. import config
+    parser.add_argument("--profile", default="lite", choices=config.PROFILE_NAMES)
+    config.add_set_argument(parser, example="video.batch_size=16")
     parser.add_argument("--render-root", default="", help="rendered clips (default: the profile's render cache)")
     parser.add_argument("--data-root", default="", help="HumanML3D-layout folder (default: data.root or embedded)")
     parser.add_argument("--out", default="", help="output folder (default: the profile's encoders cache)")
@@ -27,39 +30,70 @@ def add_arguments(parser) -> None:
     parser.add_argument("--limit", type=int, default=0, help="use only the first N rendered clips (quick checks)")
 
 
-def _data_root(cfg, given: str) -> Path:
+def _data_root(cfg, given: str | Path | None) -> Path:
+    """`given`, else the Config's dataset (data.root, or the embedded one built with cfg's whole data section)."""
     if given:
         return Path(given)
-    if cfg.data.root:
-        return Path(cfg.data.root)
-    from .. import synth                      # the embedded generator (helper "synth")
-    return Path(synth.ensure_dataset(cfg.profile))
+    from .. import synth
+    return Path(synth.ensure_dataset(cfg))
+
+
+def _check_inputs(out: Path, inputs: dict) -> None:
+    """out/inputs.json names what the encoders in `out` were trained on; other inputs are an error."""
+    from .. import io as mio
+    p = out / "inputs.json"
+    if p.is_file():
+        old = mio.load_json(p)
+        if old != inputs:
+            diff = sorted(k for k in set(old) | set(inputs) if old.get(k) != inputs.get(k))
+            raise ValueError(f"{out} holds encoders trained on other inputs ({', '.join(diff)} differ); "
+                             f"choose another --out or remove that folder")
+    else:
+        mio.save_json(p, inputs)
 
 
 def run(args) -> int:
+    from .. import config
+    config.check_option("--threads", args.threads, 0)
+    config.check_option("--limit", args.limit, 0)
+    run_encoders(config.load(args.profile, args.set), args.step, args.render_root, args.data_root, args.out,
+                 args.limit, args.threads)
+    return 0
+
+
+def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=None, limit: int = 0,
+                 threads: int = 0) -> Path:
+    """Run one step (or all) for a Config (or a profile name); returns the output folder."""
     import torch
 
-    from .. import config, paths
+    from .. import config, io as mio, paths
     from . import data, jobs
 
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    cfg = config.load(args.profile, args.set)
+    cfg = config.resolve(cfg)
+    if step not in STEPS + ("all",):
+        raise ValueError(f"encoders step {step!r}: expected one of {', '.join(STEPS + ('all',))}")
+    if threads:
+        torch.set_num_threads(threads)
     c = cfg.video
-    render_root = Path(args.render_root) if args.render_root else paths.stage_dir(args.profile, "renders")
-    out = Path(args.out) if args.out else paths.stage_dir(args.profile, "encoders")
+    render_root = Path(render_root) if render_root else paths.stage_dir(cfg.profile, "renders")
+    out = Path(out) if out else paths.stage_dir(cfg.profile, "encoders")
     videos = data.VideoSet.from_render_root(render_root)
-    if args.limit:
-        videos = data.VideoSet(ids=videos.ids[:args.limit], root=render_root)
+    if limit:
+        videos = data.VideoSet(ids=videos.ids[:limit], root=render_root)
     if videos.shape[1:4] != (c.num_frames, c.image_size, c.image_size):
         raise ValueError(f"rendered clips are {videos.shape} (V, F, H, W, 3) but the encoder expects "
                          f"{c.num_frames} frames of {c.image_size}px; set video.num_frames/image_size")
-    steps = STEPS if args.step == "all" else (args.step,)
+    steps = STEPS if step == "all" else (step,)
     need_motion = any(s in ("finetune", "distill", "probe") for s in steps)
     index = {cid: i for i, cid in enumerate(videos.ids)}
     train_clips = train_ids = test_ids = None
+    root = _data_root(cfg, data_root)
+    split_bytes = b"".join((root / f"{s}.txt").read_bytes() for s in ("train", "test") if (root / f"{s}.txt").is_file())
+    manifest = render_root / "manifest.json"
+    renders = mio.config_hash(mio.load_json(manifest).get("config", {})) if manifest.is_file() else ""
+    _check_inputs(out, {"video": mio.config_hash(c), "renders": renders, "data": str(root),
+                        "splits": mio.sha256_bytes(split_bytes)[:12]})
     if need_motion or "pretrain" in steps:
-        root = _data_root(cfg, args.data_root)
         train_ids = [i for i in data.read_split(root, "train") if i in index]
         test_ids = [i for i in data.read_split(root, "test") if i in index]
         if not train_ids:
@@ -86,4 +120,4 @@ def run(args) -> int:
             continue
         print(f"[encoders] {step}: loss {hist['loss'][0]:.4f} -> {hist['loss'][-1]:.4f} "
               f"in {hist['seconds']:.0f} s", flush=True)
-    return 0
+    return out

@@ -41,9 +41,10 @@ def sample_frames(T: int, F: int) -> np.ndarray:
     return np.round(np.linspace(0, T - 1, F)).astype(np.int64)
 
 
-def dataset_root(profile: str, root: str | Path | None = None) -> Path:
-    """The HumanML3D-layout folder to render: `root`, else cfg.data.root, else synth.ensure_dataset(profile)."""
-    cfg = config_mod.load(profile)
+def dataset_root(cfg, root: str | Path | None = None) -> Path:
+    """The HumanML3D-layout folder of a Config (or a profile name) to render and clean: `root`, else
+    cfg.data.root, else synth.ensure_dataset(cfg) (the embedded dataset with cfg's data section)."""
+    cfg = config_mod.resolve(cfg)
     root = root or cfg.data.root
     if root:
         root = Path(root)
@@ -51,7 +52,7 @@ def dataset_root(profile: str, root: str | Path | None = None) -> Path:
             raise FileNotFoundError(f"{root}: expected a HumanML3D-layout folder with new_joints/")
         return root
     from .. import synth
-    return Path(synth.ensure_dataset(profile))
+    return Path(synth.ensure_dataset(cfg))
 
 
 def load_metadata(root: Path) -> dict:
@@ -149,16 +150,20 @@ def current_sources(root: Path, ids: list[str], meta: dict) -> dict[str, str]:
     return out
 
 
-def run_job(profile: str = "lite", overrides=None, root=None, out=None, shard=(0, 1), workers=None,
+def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), workers=None,
             limit: int | None = None, force: bool = False, progress: bool = True) -> dict:
-    """Render every clip of a shard that is not done yet. Returns the manifest dict.
+    """Render every clip of a shard that is not done yet (cfg: a Config, or a profile name and overrides).
+    Returns the manifest dict.
 
     A manifest made with another render config or dataset is an error unless `force`, which starts over;
     with the same config the job resumes (finished clips skipped) whatever `force` says.
     """
     from tqdm.auto import tqdm
-    cfg = config_mod.load(profile, overrides)
-    root = dataset_root(profile, root)
+    cfg = config_mod.resolve(cfg, overrides)
+    profile = cfg.profile
+    config_mod.check_option("--limit", limit, 0)
+    config_mod.check_option("--workers", workers, 1)
+    root = dataset_root(cfg, root)
     out = Path(out) if out else paths.stage_dir(profile, "renders")
     (out / "videos").mkdir(parents=True, exist_ok=True)
     mpath = manifest_path(out, shard)
@@ -268,8 +273,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--merge", action="store_true", help="merge shard manifests into manifest.json and exit")
     p.add_argument("--preview", type=int, default=0, help="also write previews of this many clips")
     p.add_argument("--preview-format", default="gif", choices=("gif", "mp4"))
-    p.add_argument("--set", action="append", default=[], metavar="render.FIELD=VALUE",
-                   help="config override, e.g. render.resolution=128 (repeatable)")
+    config_mod.add_set_argument(p, "SECTION.FIELD=VALUE", "render.resolution=128")
 
 
 def run(args) -> int:
@@ -279,7 +283,8 @@ def run(args) -> int:
         return 0
     shard = parse_shard(args.shard)
     t0 = time.time()
-    m = run_job(args.profile, args.set, args.root, out, shard, args.workers, args.limit, args.force)
+    m = run_job(config_mod.load(args.profile, args.set), None, args.root, out, shard, args.workers, args.limit,
+                args.force)
     print(f"{len(m['clips'])} clips in {manifest_path(out, shard)} ({time.time() - t0:.1f} s)")
     if args.preview:
         for p in write_previews(out, sorted(m["clips"])[:args.preview], args.preview_format):

@@ -2,6 +2,7 @@
 
     from motionduet_lite import synth
     root = synth.ensure_dataset("smoke")          # builds once into .cache/smoke/data, then reuses it
+    root = synth.ensure_dataset(cfg)              # the dataset of a Config (cfg.data.root when set)
     synth.build_dataset(cfg.data, "some/dir")     # any size: cfg = config.load("lite", ["data.n_base=500"])
 
 Modules: poses (pose channels -> joints, leg and arm IK), compose (gait planner, curves, sequencing),
@@ -38,14 +39,17 @@ def dataset_matches(root: Path, data_cfg) -> bool:
             and gen.get("generation") == generation_config(data_cfg))
 
 
-def ensure_dataset(profile: str = "smoke", overrides=None, progress: bool = False) -> Path:
-    """The dataset for a profile: cfg.data.root when set, else the cached build (made on first use).
+def ensure_dataset(cfg="smoke", overrides=None, progress: bool = False) -> Path:
+    """The dataset of a Config (or of a profile name and overrides): cfg.data.root when set, else the cached
+    build (made on first use).
 
-    The cache is paths.stage_dir(profile, "data"); a cache built with other generation settings or by other
-    generator code (build.code_fingerprint) is replaced: the new one is built beside it, then swapped in.
+    The cache is paths.stage_dir(profile, "data"), keyed by the data section (build.generation_config): a cache
+    built with other generation settings or by other generator code (build.code_fingerprint) is replaced: the
+    new one is built beside it, then swapped in.
     """
     from .. import config, paths
-    cfg = config.load(profile, overrides)
+    cfg = config.resolve(cfg, overrides)
+    profile = cfg.profile
     if cfg.data.root:
         root = Path(cfg.data.root).expanduser()
         if not (root / "new_joint_vecs").is_dir():

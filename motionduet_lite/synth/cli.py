@@ -9,14 +9,15 @@ from __future__ import annotations
 import argparse
 import json
 
+from .. import config
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="data_command", required=True)
     b = sub.add_parser("build", help="generate the dataset (HumanML3D layout)")
     b.add_argument("--profile", default="lite", help="smoke | lite | paper (default lite)")
     b.add_argument("--out", default=None, help="an empty or missing folder (default: the profile's cache)")
-    b.add_argument("--set", action="append", default=[], metavar="data.FIELD=VALUE",
-                   help="config override, e.g. data.n_base=500 (repeatable)")
+    config.add_set_argument(b, "data.FIELD=VALUE", "data.n_base=500")
     b.add_argument("--workers", type=int, default=None, help="generator processes (default data.workers)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     s = sub.add_parser("stats", help="statistics of a HumanML3D-layout folder")
@@ -26,12 +27,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from .. import config
     if args.data_command == "build":
+        config.check_option("--workers", args.workers, 1)
         cfg = config.load(args.profile, args.set)
         if args.out is None:
             from . import ensure_dataset
-            root = ensure_dataset(args.profile, args.set, progress=not args.quiet)
+            root = ensure_dataset(cfg, progress=not args.quiet)
             print(f"dataset ready at {root}")
             return 0
         from .build import build_dataset

@@ -1,0 +1,49 @@
+"""The training and evaluation stages behind every table: VAE, evaluator, the denoiser grid, results.
+
+    motionduet-lite reproduce --profile lite --only vae evaluator denoisers tables
+
+Stages (each resumes: checkpoints every few hundred steps through train.py, results written atomically, a run
+whose result file exists with the same config hash is skipped):
+
+    vae         the MLD motion VAE on the training split (T2M loader: sub-segments, unit-length crops), with
+                length-bucketed batches (the padded length sets the cost; a batch of similar lengths wastes none)
+    evaluator   the T2M evaluator, T2M's two stages (eval/training.py), on the training split, then frozen
+    denoisers   the bank (latent mu of every training item, its captions' text features, the three encoders'
+                video features), then every run of `grid(cfg)`: train, then evaluate its rows with
+                eval/protocol.py on the test set (or the cleaning-filtered test set) and write one result JSON
+                per row to <cache>/<profile>/runs/results (the format of eval/tables.py). Runs go to
+                `exp.workers` processes with one torch thread each.
+    extras      the parameter table and the inference-time measurement (kind "params" / "inference")
+
+Modules, by concern:
+
+    runs.py        the grid: its runs (Run, grid, find_run) and the ResultKey each result row is written under
+    bank.py        the feature bank (VAE latents, text features) and the encoders' cached video features
+    training.py    the VAE, the evaluator and each denoiser run (resumable), length buckets
+    evaluation.py  the protocol over a run's rows, result files, the grid on exp.workers processes
+    extras.py      parameter table and inference time
+    cli.py         `motionduet-lite train RUN` (also under torchrun)
+
+Every function takes a Config (config.load once, at the CLI or in a notebook); the stage_* functions also
+accept a profile name and overrides. Folders are keyed by a hash of everything that shapes them (config
+sections, the data's and the VAE's hashes), so a changed setting trains a new folder instead of reusing a stale one.
+Walkthrough: notebooks/08_training.ipynb (training, resume), notebooks/09_ablation_tables.ipynb (results).
+"""
+from __future__ import annotations
+
+from .bank import Bank, build_bank, video_features, video_rows, view_of
+from .cli import add_arguments, run, train_one
+from .common import base_id, data_root, root_hash
+from .evaluation import (eval_hash, is_done, make_generator, result_path, row_guidance, run_task, stage_denoisers,
+                         test_loader)
+from .extras import stage_extras
+from .runs import ENCODER_KEYS, Run, find_run, grid, guidance_rows, kept_ids, safe_name, train_ids
+from .training import (LengthBuckets, evaluator_dir, make_step_loss, run_config, run_dir, stage_evaluator,
+                       stage_vae, train_or_load_evaluator, train_run, train_vae, vae_dir, word_vectorizer)
+
+__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "Run", "add_arguments", "base_id", "build_bank", "data_root",
+           "eval_hash", "evaluator_dir", "find_run", "grid", "guidance_rows", "is_done", "kept_ids",
+           "make_generator", "make_step_loss", "result_path", "root_hash", "row_guidance", "run", "run_config",
+           "run_dir", "run_task", "safe_name", "stage_denoisers", "stage_evaluator", "stage_extras", "stage_vae",
+           "test_loader", "train_ids", "train_one", "train_or_load_evaluator", "train_run", "train_vae",
+           "vae_dir", "video_features", "video_rows", "view_of", "word_vectorizer"]

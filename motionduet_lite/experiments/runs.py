@@ -1,0 +1,132 @@
+"""The grid: every denoiser run behind the paper's tables, the result rows each run writes, and their keys.
+
+Each row is named by a ResultKey (eval/keys.py); its string is the "name" of the result JSON and (with ":" as
+"__") its file name, so the grid, the protocol, the tables and the claims all say the same thing.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from .. import config as C
+from .. import paths
+from ..eval.keys import ResultKey
+from ..models.fusion import FUSIONS
+
+ENCODER_KEYS = {"finetuned": ResultKey.encoder("big_finetuned"), "pretrained": ResultKey.encoder("big_zeroshot"),
+                "distilled": ResultKey.encoder("small_distilled")}
+SEED_REPLICATED = ("baseline_filtered", "fusion:duet", "ours_filtered")     # runs with exp.seeds replicas
+
+
+@dataclasses.dataclass
+class Run:
+    """One trained denoiser and the result rows evaluated from it.
+
+    rows: (result key, how it samples) with keys video (bool), mode (none | cfg | auto), and optionally
+    omega / perturb / p (overriding the GuidanceConfig). Results of one run share replications and test batches.
+    """
+    name: str
+    split: str                                  # "all" | "filtered" (the cleaning-filtered train and test sets)
+    denoiser: dict                              # DenoiserConfig overrides
+    encoder: str = "finetuned"                  # which encoder's features (fusion "none" ignores them)
+    rows: tuple = ()                            # ((ResultKey, setting), ...)
+    aliases: dict = dataclasses.field(default_factory=dict)   # ResultKey -> [ResultKey, ...] it also stands for
+    real_key: ResultKey | None = None           # this run also writes the Real row of its test set under this key
+    train_from: str | None = None               # evaluate the weights of another run (the guidance sweep)
+    seed: int = 0                               # training seed (init, batches, noise); 0 = the grid's default
+
+
+def guidance_rows(cfg: C.Config) -> dict[str, list[tuple[ResultKey, dict]]]:
+    """The auto-guidance sweep's rows, grouped by weak model (exp.sweep items), plus the CFG row under "cfg"."""
+    groups = {}
+    for item in cfg.exp.sweep:
+        kind, _, p = item.partition(":")
+        groups[item] = [(ResultKey.guidance(kind, float(p), omega),
+                         {"video": True, "mode": "auto", "perturb": kind, "p": float(p), "omega": omega})
+                        for omega in cfg.exp.omegas]
+    groups["cfg"] = [(ResultKey.cfg(), {"video": True, "mode": "cfg"})]
+    return groups
+
+
+def grid(cfg: C.Config) -> list[Run]:
+    """Every run behind the paper's tables (keys: eval/tables.py). Order = training order (slowest first)."""
+    K = ResultKey
+    g, base = cfg.guidance, {"video": True, "mode": cfg.guidance.mode}
+    text_only = {"video": False, "mode": g.mode}
+    bl = {"video": False, "mode": cfg.exp.baseline_guidance}
+    dash = {"fusion": "duet", "dash_loss": "dash", "dash_weight": cfg.denoiser.dash_weight}
+    best = K.guidance(g.perturb, g.p, g.omega)
+    runs = [
+        Run("ours_filtered", "filtered", dash,
+            rows=((K.named("ours_filtered"), base), (K.named("ours_filtered_text_only"), text_only)),
+            aliases={K.named("ours_filtered"): [K.loss("dash"), K.lambda_dash(cfg.denoiser.dash_weight), best]}),
+        Run("ours", "all", dash, rows=((K.named("ours"), base), (K.named("ours_text_only"), text_only)),
+            aliases={K.named("ours"): [ENCODER_KEYS["finetuned"]]}),
+        # the baselines also sample with the full model's auto-guidance: the paper compares MLD (CFG) with ours
+        # (auto-guidance), so these extra rows separate the guidance from the model (in no paper table)
+        Run("baseline", "all", {"fusion": "none"}, rows=((K.named("baseline"), bl), (K.named("baseline_auto"), text_only)),
+            real_key=K.named("real")),
+        Run("baseline_filtered", "filtered", {"fusion": "none"},
+            rows=((K.named("baseline_filtered"), bl), (K.named("baseline_filtered_auto"), text_only)),
+            real_key=K.named("real_filtered")),
+        Run("encoder_zeroshot", "all", dash, "pretrained", rows=((ENCODER_KEYS["pretrained"], base),)),
+        Run("encoder_distilled", "all", dash, "distilled", rows=((ENCODER_KEYS["distilled"], base),)),
+    ]
+    for name in FUSIONS:
+        if name != "none":
+            runs.append(Run(K.fusion(name).key, "filtered", {"fusion": name, "dash_loss": "none"},
+                            rows=((K.fusion(name), base),)))
+    for lam in cfg.exp.lambdas:
+        if lam != cfg.denoiser.dash_weight:
+            key = K.lambda_dash(lam)
+            runs.append(Run(key.key, "filtered", {**dash, "dash_weight": lam}, rows=((key, base),)))
+    for loss in ("infonce", "token"):
+        runs.append(Run(K.loss(loss).key, "filtered", {**dash, "dash_loss": loss}, rows=((K.loss(loss), base),)))
+    # training-seed replicas: the protocol's intervals cover sampling only, these show how much training moves
+    for seed in cfg.exp.seeds:
+        for r in [r for r in runs if r.name in SEED_REPLICATED]:
+            runs.append(dataclasses.replace(r, name=f"{r.name}@seed{seed}", seed=seed, aliases={}, real_key=None,
+                                            rows=tuple((k.with_seed(seed), st) for k, st in r.rows[:1])))
+    for item, rows in guidance_rows(cfg).items():
+        part = tuple((k, st) for k, st in rows if k != best)             # best = ours_filtered's own row
+        if part:
+            runs.append(Run(f"sweep:{item}", "filtered", dash, rows=part, train_from="ours_filtered"))
+    if cfg.exp.runs:
+        wanted = {r.strip() for r in cfg.exp.runs.split(",") if r.strip()}
+        unknown = wanted - {r.name for r in runs}
+        if unknown:
+            raise ValueError(f"exp.runs: unknown run(s) {sorted(unknown)}; known: {', '.join(r.name for r in runs)}")
+        runs = [r for r in runs if r.name in wanted]
+    return runs
+
+
+def find_run(cfg: C.Config, name: str) -> tuple[Run, Run]:
+    """(the run called `name`, the run whose weights it uses) in the full grid (exp.runs ignored: a sweep may
+    be selected without the run it reads)."""
+    full = dataclasses.replace(cfg, exp=dataclasses.replace(cfg.exp, runs=""))
+    runs = {r.name: r for r in grid(full)}
+    if name not in runs:
+        raise ValueError(f"run {name!r}: expected one of {', '.join(runs)}")
+    run = runs[name]
+    return run, runs[run.train_from] if run.train_from else run
+
+
+def safe_name(name: str) -> str:
+    """A run name as a folder name."""
+    return name.replace(":", "__").replace("+", "_")
+
+
+def train_ids(cfg: C.Config, split: str) -> set[str] | None:
+    """Clip IDs allowed in a split: None for "all", the cleaning stage's train_filtered.txt for "filtered"."""
+    if split == "all":
+        return None
+    path = paths.stage_dir(cfg.profile, "clean") / "train_filtered.txt"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: the filtered runs need the cleaning stage (motionduet-lite clean)")
+    return set(path.read_text().split())
+
+
+def kept_ids(cfg: C.Config) -> set[str]:
+    path = paths.stage_dir(cfg.profile, "clean") / "kept.txt"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: the filtered test set needs the cleaning stage (motionduet-lite clean)")
+    return set(path.read_text().split())

@@ -1,0 +1,206 @@
+"""The training runs: the motion VAE, the T2M evaluator and each denoiser of the grid (all resumable, each in a
+folder keyed by a hash of everything that shapes it), and the `vae` / `evaluator` reproduce stages."""
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from ..dataset import HumanML3D, collate, dataloader
+from ..diffusion import Diffusion
+from ..eval import evaluator as E
+from ..eval import words
+from ..eval.training import WithWords, train_evaluator
+from ..losses import denoiser_training_step
+from ..models import Denoiser, MotionVAE, vae_training_step
+from ..pipeline import MotionDuetPipeline
+from ..train import rank_and_world, train
+from .bank import Bank, video_features, video_rows
+from .common import barrier, base_id, data_root, rank, root_hash, threads
+from .runs import Run, safe_name, train_ids
+
+
+# ---- length buckets ----
+class LengthBuckets:
+    """Batches of items with similar lengths: sort by length, take a random window of `batch_size` neighbours.
+
+    The VAE's cost grows with the padded length (attention is quadratic in it); T2M's loader pads every batch to
+    196 frames. Items are still all visited with equal probability (up to the window edges).
+    """
+
+    def __init__(self, lengths: list[int], batch_size: int, seed: int = 0):
+        if not lengths:
+            raise ValueError("LengthBuckets: no items")
+        self.order = np.argsort(np.asarray(lengths), kind="stable")
+        self.batch_size = min(batch_size, len(lengths))
+        self.seed = seed
+
+    def sample(self, step: int) -> np.ndarray:
+        """Indices of the batch of `step` (a function of (seed, step), so a resumed run draws the same batches)."""
+        rng = np.random.default_rng([self.seed, step])
+        start = int(rng.integers(0, len(self.order) - self.batch_size + 1))
+        return self.order[start:start + self.batch_size]
+
+
+# ---- the VAE ----
+def vae_dir(cfg: C.Config, root: Path) -> Path:
+    key = mio.config_hash({"vae": cfg.vae, "data": root_hash(root)})
+    return paths.stage_dir(cfg.profile, "runs") / "vae" / key
+
+
+def train_vae(cfg: C.Config, progress: bool = True):
+    """Train (or resume, or load) the motion VAE. Returns (vae in eval mode, checkpoint folder, history)."""
+    root = data_root(cfg)
+    folder = vae_dir(cfg, root)
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
+    buckets = LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed)
+    torch.manual_seed(cfg.data.seed)                                  # the same init in any process
+    vae = MotionVAE(cfg.vae)
+    proc, world = rank_and_world()
+
+    def step_loss(step):
+        ds.rng.seed(step)                                             # crops / captions follow the step
+        idx = buckets.sample(step)[proc::world]                       # this process's share (torchrun)
+        b = collate([ds[int(i)] for i in idx])
+        return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
+
+    history = train(vae, step_loss, cfg.vae.steps, cfg.vae.lr, folder / "ckpt", cfg.vae, save_every=100,
+                    seed=cfg.data.seed, warmup=min(100, cfg.vae.steps // 10), desc="VAE", progress=progress)
+    return vae.eval(), folder, history
+
+
+def stage_vae(cfg: C.Config | str, overrides=None) -> dict:
+    """The `vae` reproduce stage (a Config, or a profile name and overrides)."""
+    cfg = C.resolve(cfg, overrides)
+    threads(max(1, cfg.exp.workers))
+    t0 = time.perf_counter()
+    vae, folder, history = train_vae(cfg)
+    rec = [v for v in history.get("rec", []) if v is not None]
+    return {"folder": str(folder), "steps": len(history["step"]), "seconds": round(time.perf_counter() - t0, 1),
+            "rec_first": rec[0] if rec else None, "rec_last": float(np.mean(rec[-20:])) if rec else None}
+
+
+# ---- the evaluator ----
+def evaluator_dir(cfg: C.Config, root: Path) -> Path:
+    key = mio.config_hash({"eval": cfg.eval, "data": root_hash(root), "max_frames": cfg.data.max_frames})
+    return paths.stage_dir(cfg.profile, "runs") / "evaluator" / key
+
+
+def word_vectorizer(cfg: C.Config):
+    """MiniLM word vectors (eval/words.py); for word_dim 300 a GloVe folder under data.root/glove (official T2M)."""
+    if cfg.eval.word_dim == 300:
+        glove = Path(cfg.data.root or ".") / "glove"
+        if not glove.is_dir():
+            raise FileNotFoundError(f"eval.word_dim=300 needs T2M's GloVe files in {glove} (our_vab_*.npy/.pkl)")
+        return words.GloVeVectorizer(glove)
+    return words.WordVectorizer()
+
+
+def train_or_load_evaluator(cfg: C.Config, progress: bool = True):
+    """The frozen evaluator of this profile: loaded when trained before, else trained now. Returns (model, folder)."""
+    root = data_root(cfg)
+    folder = evaluator_dir(cfg, root)
+    if (folder / "evaluator.json").is_file():
+        return E.load(folder), folder
+    t0 = time.perf_counter()
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.eval.seed)
+    loader = WithWords(dataloader(ds, cfg.eval.batch_size, shuffle=True, seed=cfg.eval.seed, drop_last=True),
+                       word_vectorizer(cfg), cfg.eval.max_text_len)
+    model, history = train_evaluator(loader, cfg.eval)
+    mio.save_json(folder / "history.json", history, indent=None)
+    E.save(model, folder, {"seconds": round(time.perf_counter() - t0, 1), "train_items": len(ds),
+                           "data": root_hash(root)})
+    return model, folder
+
+
+def stage_evaluator(cfg: C.Config | str, overrides=None) -> dict:
+    """The `evaluator` reproduce stage (a Config, or a profile name and overrides)."""
+    cfg = C.resolve(cfg, overrides)
+    threads(max(1, cfg.exp.workers))
+    model, folder = train_or_load_evaluator(cfg)
+    history = mio.load_json(folder / "history.json") if (folder / "history.json").is_file() else []
+    last = [h["loss"] for h in history if h["stage"] == "contrastive"][-50:]
+    return {"folder": str(folder), "params": model.parameter_counts(),
+            "contrastive_loss_last": float(np.mean(last)) if last else None}
+
+
+# ---- one denoiser run of the grid ----
+def run_config(cfg: C.Config, run: Run, bank: Bank, video: torch.Tensor | None) -> C.DenoiserConfig:
+    extra = {"text_dim": int(bank.text.shape[1])}
+    if video is not None:
+        extra.update(video_tokens=int(video.shape[2]), video_dim=int(video.shape[3]))
+    den = dataclasses.replace(cfg.denoiser, **{**run.denoiser, **extra})
+    C.check_section("denoiser", den)                                  # the run's overrides obey the same rules
+    return den
+
+
+def run_dir(cfg: C.Config, run: Run, den_cfg, bank: Bank, tag: str) -> Path:
+    key = mio.config_hash({"denoiser": den_cfg, "diffusion": cfg.diffusion, "bank": bank.folder.name,
+                           "split": run.split, "video": tag if run.denoiser.get("fusion") != "none" else "",
+                           "seed": cfg.data.seed, **({"train_seed": run.seed} if run.seed else {})})
+    return paths.stage_dir(cfg.profile, "runs") / "denoisers" / f"{safe_name(run.name)}-{key}"
+
+
+def make_step_loss(cfg: C.Config, run: Run, den, bank: Bank, video=({}, None)):
+    """step -> denoiser loss dict on a batch drawn from the bank as a function of (seed, step) (resumes exactly).
+
+    A batch: items of the run's split (uniform), one of each item's captions (uniform), and for whole-clip items
+    the video tokens of one of the clip's cameras (uniform); sub-segment items have no video (video_mask False).
+    """
+    vid_rows, vid = video
+    allowed = train_ids(cfg, run.split)
+    items = np.array([k for k, i in enumerate(bank.item_ids) if allowed is None or base_id(i) in allowed])
+    if len(items) == 0:
+        raise ValueError(f"run {run.name}: no training items (split {run.split!r})")
+    clip_row = video_rows(vid_rows, bank.item_ids)                    # -1: no video
+    diffusion = Diffusion(cfg.diffusion)
+    B = min(den.cfg.batch_size, len(items))
+
+    proc, world = rank_and_world()
+    base = [cfg.data.seed] if run.seed == 0 else [cfg.data.seed, run.seed]
+
+    def step_loss(step):
+        rng = np.random.default_rng([*base, step])
+        k = items[rng.integers(0, len(items), B)]
+        lo, hi = bank.cap_off[k].numpy(), bank.cap_off[k + 1].numpy()
+        caps = bank.cap_index[torch.from_numpy(lo + (rng.random(B) * (hi - lo)).astype(np.int64))]
+        views = rng.integers(0, vid.shape[1], B) if vid is not None else None
+        seed = int(rng.integers(1 << 62)) + proc                       # noise and t differ per process
+        share = slice(proc, None, world)                              # this process's share (torchrun)
+        k, caps = k[share], caps[share]
+        batch = {"latent": bank.latent[k], "text": bank.text[caps]}
+        if vid is not None and den.has_video:
+            rows = clip_row[k]
+            batch["video"] = vid[np.maximum(rows, 0), views[share]]
+            batch["video_mask"] = torch.from_numpy(rows >= 0)
+        return denoiser_training_step(den, diffusion, batch, torch.Generator().manual_seed(seed))
+
+    step_loss.n_items = len(items)
+    return step_loss
+
+
+def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
+    """Train (or resume, or load) one run's denoiser; returns (MotionDuetPipeline, folder, video bank or None)."""
+    with_video = run.denoiser.get("fusion", cfg.denoiser.fusion) != "none"
+    vid_rows, vid, tag = video_features(cfg, run.encoder) if with_video else ({}, None, "")
+    den_cfg = run_config(cfg, run, bank, vid)
+    folder = run_dir(cfg, run, den_cfg, bank, tag)
+    if (folder / "pipeline" / "config.json").is_file():
+        return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
+    seed = cfg.data.seed + 7919 * run.seed
+    torch.manual_seed(seed)                                           # the same init in any process
+    den = Denoiser(den_cfg, vae.latent_shape)
+    step_loss = make_step_loss(cfg, run, den, bank, (vid_rows, vid))
+    train(den, step_loss, den_cfg.steps, den_cfg.lr, folder / "ckpt", den_cfg, save_every=250, seed=seed,
+          desc=run.name, progress=progress)
+    if rank() == 0:
+        pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, bank.mean, bank.std)
+        pipe.save(folder / "pipeline")
+    barrier()
+    return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
