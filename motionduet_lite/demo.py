@@ -170,7 +170,7 @@ def motion_text_video(cfg, n: int = 64, n_frames: int = 60, seed: int = 0, use_d
         try:
             from . import synth
             from .dataset import HumanML3D
-            root = synth.ensure_dataset(cfg.profile)
+            root = synth.ensure_dataset(cfg)
             ds = HumanML3D(root, split, random_crop=False, normalize=False, seed=seed)
             order = rng.permutation(len(ds))
             base = lambda k: ds.items[int(k)][0].split("#")[0]
