@@ -411,10 +411,15 @@ def load(profile: str = "lite", overrides: list[str] | dict | None = None) -> Co
     bad = [k for k, v in nested.items() if not isinstance(v, dict)]
     if bad:
         raise ValueError(f"config section(s) {bad}: expected a mapping of field -> value")
-    cfg = Config(profile=profile, **{name: _build_section(cls, profile, nested.get(name))
-                                     for name, cls in sections.items()})
-    check(cfg)
-    return cfg
+    built, problems = {}, []
+    for name, cls in sections.items():                # every section's problems, in one line
+        try:
+            built[name] = _build_section(cls, profile, nested.get(name))
+        except ValueError as e:
+            problems.append(str(e))
+    if problems:
+        raise ValueError("; ".join(problems))
+    return check(Config(profile=profile, **built))
 
 
 def resolve(cfg: "Config | str" = "lite", overrides: list[str] | dict | None = None) -> Config:

@@ -1,4 +1,5 @@
 import dataclasses
+import json
 
 import pytest
 
@@ -43,3 +44,82 @@ def test_every_section_has_profiles():
         if f.name != "profile":
             cls = config._section_types()[f.name]
             assert set(cls.PROFILES) <= set(config.PROFILE_NAMES), cls
+
+
+# ---- every field checked up front, one line naming it -------------------------------------------------------
+@pytest.mark.parametrize("bad, msg", [
+    (["denoiser.n_heads=3"], "denoiser.n_heads=3: must divide denoiser.d_model=32"),
+    (["vae.n_heads=3"], "vae.n_heads=3: must divide vae.d_model=32"),
+    (["video.num_heads=3"], "video.num_heads=3: must divide video.hidden_size=32"),
+    (["diffusion.train_steps=0"], "diffusion.train_steps=0: expected >= 1"),
+    (["diffusion.sample_steps=2000"], "diffusion.sample_steps=2000: expected >= 1 and <= 1000"),
+    (["render.n_frames=0"], "render.n_frames=0: expected >= 1"),
+    (["vae.lr=1e9"], "vae.lr=1000000000.0: expected > 0 and <= 1.0"),
+    (["denoiser.lr=0"], "denoiser.lr=0.0: expected > 0"),
+    (["denoiser.dash_loss=foo"], "denoiser.dash_loss=foo: expected one of dash | token | infonce | none"),
+    (["diffusion.prediction=x0"], "diffusion.prediction=x0: expected one of epsilon | sample"),
+    (["render.backend=opengl"], "render.backend=opengl: expected one of egl | osmesa | xvfb"),
+    (["denoiser.fusion=concat+nope"], "denoiser.fusion=concat+nope: expected one of none | concat"),
+    (["guidance.omega=-0.5"], "guidance.omega=-0.5: expected >= 0"),
+    (["guidance.p=1.5"], "guidance.p=1.5: expected >= 0 and <= 1"),
+    (["data.n_base=2.5"], "data.n_base: expected int, got '2.5'"),
+    (["data.max_frames=10"], "data.max_frames=10: expected >= 40"),
+    (["vae.n_layers=4"], "vae.n_layers=4: expected an odd number"),
+    (["denoiser.dash_layer=9"], "denoiser.dash_layer=9: expected >= 1 and <= 3"),
+    (["render.views=east,up"], "render.views=east,up: expected a non-empty list of distinct names"),
+    (["clean.rho=2"], "clean.rho=2.0: expected >= 0 and <= 1"),
+    (["eval.mm_pairs=3"], "eval.mm_pairs=3: must be < eval.mm_repeats=3"),
+    (["exp.sweep=dropout:big"], "exp.sweep=dropout:big: expected items kind:p"),
+    (["exp.seeds=0"], "exp.seeds=0: expected distinct training seeds >= 1"),
+    (["exp.workers=0"], "exp.workers=0: expected >= 1"),
+    (["render.track_root=2"], "render.track_root: expected true/false, got '2'"),
+    (["guidance.omega=nan"], "guidance.omega: expected a finite number"),
+])
+def test_bad_values_fail_at_load_with_one_line_naming_the_field(bad, msg):
+    with pytest.raises(ValueError) as e:
+        config.load("smoke", bad)
+    assert msg in str(e.value) and "\n" not in str(e.value)
+
+
+def test_every_problem_is_reported_not_only_the_first():
+    with pytest.raises(ValueError) as e:
+        config.load("smoke", ["vae.lr=1e9", "render.n_frames=0", "denoiser.dash_loss=foo"])
+    for field in ("vae.lr", "render.n_frames", "denoiser.dash_loss"):
+        assert field in str(e.value)
+
+
+def test_saved_sections_are_checked_on_load(tmp_path):
+    cfg = config.load("smoke")
+    d = cfg.to_dict()
+    d["guidance"]["omega"] = "big"
+    (tmp_path / "c.json").write_text(json.dumps(d))
+    with pytest.raises(ValueError, match=r"c\.json: guidance\.omega: expected float, got 'big'"):
+        config.from_json(tmp_path / "c.json")
+    d = cfg.to_dict()
+    d["denoiser"]["n_heads"] = 3
+    (tmp_path / "c.json").write_text(json.dumps(d))
+    with pytest.raises(ValueError, match=r"c\.json: denoiser\.n_heads=3: must divide"):
+        config.from_json(tmp_path / "c.json")
+    d = cfg.to_dict()
+    d["vae"]["steps"] = 2.5
+    (tmp_path / "c.json").write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="vae.steps: expected int, got 2.5"):
+        config.from_json(tmp_path / "c.json")
+    # one section alone (a pipeline's config.json holds a few), named by its file
+    assert config.section_from_dict("guidance", {"omega": 2.0}).omega == 2.0
+    with pytest.raises(ValueError, match=r"w/config\.json: guidance\.mode=loud: expected one of auto"):
+        config.section_from_dict("guidance", {"mode": "loud"}, where="w/config.json")
+    with pytest.raises(ValueError, match="unknown field"):
+        config.section_from_dict("vae", {"width": 3})
+
+
+def test_resolve_takes_a_config_or_a_profile():
+    cfg = config.load("smoke", ["data.n_base=5"])
+    assert config.resolve(cfg) is cfg
+    assert config.resolve("smoke", ["data.n_base=5"]) == cfg
+    more = config.resolve(cfg, ["render.n_frames=4"])
+    assert more.data.n_base == 5 and more.render.n_frames == 4 and cfg.render.n_frames == 8
+    with pytest.raises(ValueError, match="render.n_frames=0"):
+        config.with_overrides(cfg, ["render.n_frames=0"])
+    assert config.section_hash(cfg, "data") != config.section_hash(config.load("smoke"), "data")
+    assert config.section_hash(cfg, "render") == config.section_hash(config.load("smoke"), "render")

@@ -115,3 +115,44 @@ def test_torchrun_two_gloo_processes_train_one_run(tmp_path):
     state = json.loads(states[0].read_text())
     assert state["step"] == C.load("smoke").denoiser.steps
     assert (states[0].parent.parent / "pipeline" / "config.json").is_file()
+
+
+def test_sweep_rows_pass_their_guidance_per_call_and_leave_the_pipeline_alone():
+    import dataclasses
+
+    import torch
+
+    from motionduet_lite.pipeline import MotionDuetPipeline
+
+    cfg = C.load("smoke", ["denoiser.fusion=none"])
+    torch.manual_seed(0)
+    pipe = MotionDuetPipeline.from_config(cfg)
+    before = dataclasses.replace(pipe.guidance_cfg)
+
+    class FakeBank:
+        def text_for(self, captions):
+            return torch.ones(len(captions), cfg.denoiser.text_dim)
+
+    batch = {"m_lens": [40, 44], "caption": ["a", "b"], "id": ["000001", "000002"]}
+    rows = [s for _, s in X.guidance_rows(cfg)["noise:0.1"]]
+    outs = []
+    for setting in rows:
+        gen = X.make_generator(cfg, pipe, FakeBank(), ({}, None), setting, seed=3)
+        outs.append(gen(batch)[0])
+        assert pipe.guidance_cfg == before                                   # never mutated
+    want = pipe(torch.ones(2, cfg.denoiser.text_dim), torch.tensor([40, 44]), mode="auto", omega=rows[0]["omega"],
+                generator=torch.Generator().manual_seed(3), n_steps=cfg.exp.sample_steps, progress=False,
+                return_joints=False, guidance=dataclasses.replace(before, perturb="noise", p=0.1))["features_norm"]
+    assert torch.equal(outs[0], want)                                        # the row's guidance reached the call
+    assert not torch.equal(outs[0], outs[1])                                 # and the omegas differ
+    assert X.row_guidance(before, {"perturb": "dropout", "p": 0.05}).p == 0.05
+    with pytest.raises(ValueError, match="guidance.p=2.0"):
+        X.row_guidance(before, {"p": 2.0})
+
+
+def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
+    runs = X.grid(C.load("lite"))
+    replicas = [k for r in runs for k, _ in r.rows if k.seed]
+    assert {k.base.key for k in replicas} == {"baseline_filtered", "fusion:duet", "ours_filtered"}
+    assert all(X.result_path(C.load("lite"), k).name == k.filename + ".json" for r in runs for k, _ in r.rows)
+    assert X.result_path(C.load("lite"), "guidance:dropout0.1:omega1").name == "guidance__dropout0.1__omega1.json"
