@@ -24,7 +24,8 @@ def test_key_strings_round_trip_and_carry_their_fields():
               "guidance:noise0.1:omega0.75"):
         assert ResultKey.from_key(s).key == s
     # the paper's helpers write the same strings
-    assert paper.guidance_key("noise", 0.1, 1.0) == ResultKey.guidance("noise", 0.1, 1).key == "guidance:noise0.1:omega1"
+    assert paper.guidance_key("noise", 0.1, 1.0) == ResultKey.guidance("noise", 0.1, 1).key
+    assert ResultKey.guidance("noise", 0.1, 1).key == "guidance:noise0.1:omega1"
     assert paper.CFG_KEY == "guidance:cfg" and paper.lambda_key(1) == "lambda_dash:1"
 
 

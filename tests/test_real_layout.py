@@ -103,7 +103,8 @@ def test_reproduce_reads_the_given_humanml3d_folder_in_every_stage(tmp_path, mon
 def test_a_wrong_data_root_is_named_before_any_work(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "cache"))
     (tmp_path / "empty").mkdir()
-    assert cli.main(["reproduce", "--profile", "smoke", "--only", "data", "--set", f"data.root={tmp_path / 'empty'}"]) == 2
+    argv = ["reproduce", "--profile", "smoke", "--only", "data", "--set", f"data.root={tmp_path / 'empty'}"]
+    assert cli.main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert "data.root=" in err and "new_joint_vecs" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "cache" / "smoke" / "data").exists()

@@ -23,7 +23,7 @@ from ..eval.results import save_result
 from ..eval.training import WithWords
 from .bank import Bank, build_bank, video_rows, view_of
 from .common import base_id, data_root, threads
-from .runs import find_run, grid, kept_ids
+from .runs import find_run, grid, kept_ids, split_hash
 from .training import train_or_load_evaluator, train_run, train_vae, word_vectorizer
 
 
@@ -87,7 +87,8 @@ def result_path(cfg: C.Config, key: ResultKey | str) -> Path:
 def eval_hash(cfg: C.Config, run_folder: Path, setting: dict, split: str) -> str:
     return mio.config_hash({"run": run_folder.name, "setting": setting, "eval": cfg.eval, "split": split,
                             "test_items": cfg.exp.test_items, "sample_steps": cfg.exp.sample_steps,
-                            "guidance": cfg.guidance})
+                            "guidance": cfg.guidance,
+                            **({"clean": split_hash(cfg, split)} if split != "all" else {})})
 
 
 def is_done(cfg: C.Config, key: ResultKey, h: str) -> bool:

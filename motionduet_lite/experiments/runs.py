@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 from .. import config as C
+from .. import io as mio
 from .. import paths
 from ..eval.keys import ResultKey
 from ..models.fusion import FUSIONS
@@ -63,8 +64,8 @@ def grid(cfg: C.Config) -> list[Run]:
             aliases={K.named("ours"): [ENCODER_KEYS["finetuned"]]}),
         # the baselines also sample with the full model's auto-guidance: the paper compares MLD (CFG) with ours
         # (auto-guidance), so these extra rows separate the guidance from the model (in no paper table)
-        Run("baseline", "all", {"fusion": "none"}, rows=((K.named("baseline"), bl), (K.named("baseline_auto"), text_only)),
-            real_key=K.named("real")),
+        Run("baseline", "all", {"fusion": "none"},
+            rows=((K.named("baseline"), bl), (K.named("baseline_auto"), text_only)), real_key=K.named("real")),
         Run("baseline_filtered", "filtered", {"fusion": "none"},
             rows=((K.named("baseline_filtered"), bl), (K.named("baseline_filtered_auto"), text_only)),
             real_key=K.named("real_filtered")),
@@ -123,6 +124,16 @@ def train_ids(cfg: C.Config, split: str) -> set[str] | None:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: the filtered runs need the cleaning stage (motionduet-lite clean)")
     return set(path.read_text().split())
+
+
+def split_hash(cfg: C.Config, split: str) -> str:
+    """Identity of a split's clip lists: "" for "all", else a hash of the cleaning stage's train_filtered.txt and
+    kept.txt, so a run (and its results) on the filtered data is redone when the cleaning decisions change."""
+    if split == "all":
+        return ""
+    folder = paths.stage_dir(cfg.profile, "clean")
+    parts = [(folder / n).read_bytes() for n in ("train_filtered.txt", "kept.txt") if (folder / n).is_file()]
+    return mio.sha256_bytes(b"\0".join(parts))[:12]
 
 
 def kept_ids(cfg: C.Config) -> set[str]:

@@ -23,7 +23,7 @@ from ..pipeline import MotionDuetPipeline
 from ..train import rank_and_world, train
 from .bank import Bank, video_features, video_rows
 from .common import barrier, base_id, data_root, rank, root_hash, threads
-from .runs import Run, safe_name, train_ids
+from .runs import Run, safe_name, split_hash, train_ids
 
 
 # ---- length buckets ----
@@ -143,7 +143,8 @@ def run_config(cfg: C.Config, run: Run, bank: Bank, video: torch.Tensor | None) 
 def run_dir(cfg: C.Config, run: Run, den_cfg, bank: Bank, tag: str) -> Path:
     key = mio.config_hash({"denoiser": den_cfg, "diffusion": cfg.diffusion, "bank": bank.folder.name,
                            "split": run.split, "video": tag if run.denoiser.get("fusion") != "none" else "",
-                           "seed": cfg.data.seed, **({"train_seed": run.seed} if run.seed else {})})
+                           "seed": cfg.data.seed, **({"train_seed": run.seed} if run.seed else {}),
+                           **({"clean": split_hash(cfg, run.split)} if run.split != "all" else {})})
     return paths.stage_dir(cfg.profile, "runs") / "denoisers" / f"{safe_name(run.name)}-{key}"
 
 
