@@ -218,7 +218,7 @@ class DiffusionConfig:
     # what the denoiser outputs: epsilon (paper Eq. 14, MLD) | sample (the clean latent z0, MDM's choice; DDIM
     # reads it through Diffusion.to_eps). Lite measured (baseline, 2,000 steps): epsilon leaves x0 errors of
     # 10.5 at t = 999 (latent variance 0.47) and R-precision@3 0.14-0.25; a linear map text -> latent reaches
-    # 0.74. See experiments.py and notebook 09.
+    # 0.74. See experiments/ and notebook 09.
     prediction: str = "epsilon"
     PROFILES: ClassVar[dict] = {"smoke": dict(sample_steps=4), "lite": dict(prediction="sample"), "paper": dict()}
 
@@ -277,7 +277,7 @@ class EvalConfig:
 
 @dataclass
 class ExperimentConfig:
-    """The experiment grid of the tables (experiments.py): which runs, how they are evaluated, on how many cores.
+    """The experiment grid of the tables (experiments/runs.py): which runs, how they are evaluated, on how many cores.
 
     Lite sizing (2 CPU cores, measured; README "Stage times"): the test set is cut to `test_items` captioned
     items, DDIM uses `sample_steps` at evaluation, and every denoiser trains `denoiser.steps`; together the

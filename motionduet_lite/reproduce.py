@@ -81,7 +81,7 @@ def stage_extras(cfg: C.Config) -> dict:
     return experiments.stage_extras(cfg)
 
 
-# run in this order (experiments.py owns the training / evaluation stages)
+# run in this order (experiments/ owns the training / evaluation stages)
 STAGES: dict[str, Callable[[C.Config], dict]] = {
     "data": stage_data,
     "render": stage_render,

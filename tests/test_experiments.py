@@ -1,4 +1,4 @@
-"""The experiment grid behind the tables (experiments.py): coverage of every table row, buckets, one run end to end."""
+"""The experiment grid behind the tables (experiments/): coverage of every table row, buckets, one run end to end."""
 import json
 
 import numpy as np
