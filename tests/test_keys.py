@@ -83,3 +83,10 @@ def test_omega_grid_is_written_once():
     assert paper.OMEGAS == (0.75, 1.0, 1.25, 1.5, 1.75)
     assert all(tuple(v) == paper.OMEGAS for v in paper._SWEEP.values())
     assert C.load("lite").exp.omegas == paper.OMEGAS          # the lite grid runs the printed omegas
+
+
+def test_a_result_file_with_a_malformed_key_is_named(tmp_path):
+    good = json.loads((RESULTS / "fusion__duet.json").read_text())
+    (tmp_path / "x.json").write_text(json.dumps({**good, "aliases": ["guidance:dropout5%:omega1"]}))
+    with pytest.raises(ValueError, match=r"x\.json: result key 'guidance:dropout5%:omega1': expected"):
+        tables.load_results(tmp_path)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import io as mio
+from .keys import ResultKey
 from .paper import METRICS
 
 REQUIRED = METRICS[:-1]                    # MultiModality is optional (Real rows have none)
@@ -61,6 +62,11 @@ def parse_result(d: Mapping, source: str = "<dict>") -> Result:
         return Result(name, {}, 0, d.get("setting", {}), aliases, kind, dict(d), source)
     if kind != "metrics":
         raise ValueError(f"{source}: unknown kind {kind!r}; expected metrics | params | inference")
+    for key in (name, *aliases):                      # every metrics result is named by a ResultKey (eval/keys.py)
+        try:
+            ResultKey.from_key(key)
+        except ValueError as e:
+            raise ValueError(f"{source}: {e}") from None
     metrics = d.get("metrics")
     if not isinstance(metrics, Mapping):
         raise ValueError(f"{source}: result {name!r} needs a 'metrics' object")
