@@ -751,9 +751,10 @@ def check(cfg: Config) -> Config:
             check_section(name, getattr(cfg, name))
         except ValueError as e:
             problems.append(str(e))
-    if cfg.eval.unit_length != cfg.data.unit_length:
-        problems.append(f"eval.unit_length={cfg.eval.unit_length}: must equal data.unit_length="
-                        f"{cfg.data.unit_length} (the evaluator's time stride and the loader's length unit)")
+    if cfg.eval.unit_length >= 1 and cfg.data.unit_length % cfg.eval.unit_length:
+        problems.append(f"eval.unit_length={cfg.eval.unit_length}: must divide data.unit_length="
+                        f"{cfg.data.unit_length} (the loader cuts lengths to multiples of it; the evaluator's "
+                        f"convolutions shrink time by eval.unit_length)")
     if problems:
         raise ValueError("; ".join(problems))
     return cfg

@@ -123,3 +123,9 @@ def test_resolve_takes_a_config_or_a_profile():
         config.with_overrides(cfg, ["render.n_frames=0"])
     assert config.section_hash(cfg, "data") != config.section_hash(config.load("smoke"), "data")
     assert config.section_hash(cfg, "render") == config.section_hash(config.load("smoke"), "render")
+
+
+def test_rules_between_sections():
+    with pytest.raises(ValueError, match="eval.unit_length=4: must divide data.unit_length=2"):
+        config.load("smoke", ["data.unit_length=2"])
+    assert config.load("smoke", ["data.unit_length=8"]).data.unit_length == 8

@@ -47,7 +47,7 @@ def dataset_root(cfg, root: str | Path | None = None) -> Path:
     cfg = config_mod.resolve(cfg)
     root = root or cfg.data.root
     if root:
-        root = Path(root)
+        root = Path(root).expanduser()
         if not (root / "new_joints").is_dir():
             raise FileNotFoundError(f"{root}: expected a HumanML3D-layout folder with new_joints/")
         return root
