@@ -95,6 +95,17 @@ STAGES: dict[str, Callable[[C.Config], dict]] = {
 }
 
 
+def check_stage_rules(cfg: C.Config, stages: list[str]) -> None:
+    """Rules between sections that only matter when stages run together: the encoders read the renders, so
+    their input size must be the renders' (checked here, before the render stage spends minutes)."""
+    if "encoders" in stages:
+        pairs = [("video.image_size", cfg.video.image_size, "render.resolution", cfg.render.resolution),
+                 ("video.num_frames", cfg.video.num_frames, "render.n_frames", cfg.render.n_frames)]
+        bad = [f"{a}={va} must equal {b}={vb}" for a, va, b, vb in pairs if va != vb]
+        if bad:
+            raise ValueError(f"the encoders read the renders: {'; '.join(bad)}")
+
+
 def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None) -> dict:
     """Run the stages (all, or `only`) in order with one Config: `cfg` itself, or load(profile, overrides),
     parsed and checked here once; every stage gets that object."""
@@ -104,6 +115,7 @@ def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: li
     unknown = set(only or []) - set(STAGES)
     if unknown:
         raise ValueError(f"unknown stage(s) {sorted(unknown)}; stages are: {', '.join(STAGES)}")
+    check_stage_rules(cfg, [s for s in STAGES if not only or s in only])
     log_path = paths.stage_dir(profile, "reproduce") / "stages.json"
     log = mio.load_json(log_path) if log_path.is_file() else {}
     for name, fn in STAGES.items():

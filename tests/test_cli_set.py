@@ -40,3 +40,11 @@ def test_bad_options_are_one_line_errors_before_any_work(argv, msg, tmp_path, mo
     err = capsys.readouterr().err.strip()
     assert msg in err and len(err.splitlines()) == 1
     assert not (tmp_path / "smoke" / "data").exists()
+
+
+def test_reproduce_checks_render_and_encoder_sizes_before_rendering(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    assert cli.main(["reproduce", "--profile", "smoke", "--set", "render.n_frames=4"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "video.num_frames=8 must equal render.n_frames=4" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "smoke" / "renders").exists() and not (tmp_path / "smoke" / "data").exists()

@@ -20,7 +20,8 @@ file per row of a protocol result. Two more kinds feed the parameter and inferen
     {"kind": "inference", "name": "inference", "aits_s": 0.41, "poses_per_s": 480.0, "device": "CPU, 2 cores",
      "gflops": null, "gmacs": null}
 
-Keys (which run fills which paper row; eval/paper.py has the helpers):
+Keys (which run fills which paper row; eval/paper.py has the helpers; every key is a ResultKey string,
+eval/keys.py, and result files with a malformed one are an error):
     real, real_filtered                      the test motions themselves, full / filtered test set
     baseline, baseline_filtered              MLD, text only (fusion "none")
     ours, ours_text_only                     full model on the unfiltered data; † = no video at test time
