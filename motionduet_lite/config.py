@@ -11,6 +11,13 @@ kept inside each dataclass (`PROFILES`):
     cfg = config.load("lite", ["denoiser.d_model=128", "data.n_base=500"])   # CLI-style overrides
     config.save(cfg, "runs/x/config.json"); cfg2 = config.from_json("runs/x/config.json")
 
+The Config is made once (here, at the CLI or in a notebook) and passed as an object to every stage
+(`render.job.run_job(cfg)`, `experiments.stage_vae(cfg)`, ...); `resolve(cfg_or_profile, overrides)` lets a stage
+also take a profile name. Every field is checked when a Config is made, by `load`, `from_json` and
+`section_from_dict` alike (`check_section`: types, ranges, choices, rules between fields such as heads dividing
+d_model): a bad value is one ValueError line naming each bad field, before any work starts.
+`section_hash(cfg, "data", ...)` keys a cache by exactly the sections it depends on.
+
 Numbers taken from the paper or the upstream projects say where they come from.
 """
 from __future__ import annotations
@@ -18,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -355,7 +363,7 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
         try:
             if annotation is int and isinstance(value, float) and not value.is_integer():
                 raise ValueError
-            if annotation is int and isinstance(value, str) and value.strip().lstrip("+-").isdigit() is False:
+            if annotation is int and isinstance(value, str) and not re.fullmatch(r"[+-]?[0-9]+", value.strip()):
                 raise ValueError                        # "2.5" or "abc" for an int: no silent truncation
             out = annotation(value)
         except (TypeError, ValueError, OverflowError):
