@@ -179,3 +179,86 @@ def write_bvh(path: str | os.PathLike, joints: np.ndarray, scale: float = 1.0, f
     if path.suffix.lower() != ".bvh":
         raise ValueError(f"write_bvh: expected a path ending in .bvh, got {path}")
     return atomic_write_text(path, to_bvh_text(joints, scale=scale, frame_time=frame_time))
+
+
+def read_bvh(path: str | os.PathLike, scale: float = 1.0) -> np.ndarray:
+    """Joint positions (T, 22, 3) from a BVH file with the 22 HumanML3D joints (as `write_bvh` makes them).
+
+    Reads the hierarchy (names, offsets, channel orders) and the frames, then runs ordinary BVH forward
+    kinematics; lengths are divided by `scale`. Joints are matched by name, so the hierarchy's order is free.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such BVH file")
+    tokens = path.read_text(encoding="utf-8", errors="replace").split()
+    try:
+        motion_at = tokens.index("MOTION")
+    except ValueError:
+        raise ValueError(f"{path}: not a BVH file (no MOTION section)") from None
+    joints: list[dict] = []              # in file order: name, parent index (into joints), offset, channels
+    stack: list[int | None] = []
+    i, pending = 0, None
+    head = tokens[:motion_at]
+    while i < len(head):
+        tok = head[i]
+        if tok in ("ROOT", "JOINT"):
+            pending = {"name": head[i + 1], "parent": stack[-1] if stack else None}
+            i += 2
+        elif tok == "End":              # End Site: a block with an OFFSET and no channels
+            pending = {"name": None, "parent": stack[-1] if stack else None}
+            i += 2
+        elif tok == "{":
+            joints.append(pending or {"name": None, "parent": None})
+            stack.append(len(joints) - 1)
+            pending = None
+            i += 1
+        elif tok == "}":
+            stack.pop()
+            i += 1
+        elif tok == "OFFSET":
+            joints[stack[-1]]["offset"] = np.array([float(x) for x in head[i + 1:i + 4]])
+            i += 4
+        elif tok == "CHANNELS":
+            n = int(head[i + 1])
+            joints[stack[-1]]["channels"] = head[i + 2:i + 2 + n]
+            i += 2 + n
+        else:
+            i += 1
+    named = [j for j in joints if j["name"] is not None]
+    missing = [n for n in sk.JOINT_NAMES if n not in {j["name"] for j in named}]
+    if missing:
+        raise ValueError(f"{path}: joint(s) {missing[:3]} missing; expected the 22 HumanML3D joints")
+    try:
+        n_frames = int(tokens[tokens.index("Frames:", motion_at) + 1])
+        start = tokens.index("Time:", motion_at) + 2
+        n_ch = sum(len(j.get("channels", [])) for j in named)
+        values = np.array(tokens[start:start + n_frames * n_ch], dtype=np.float64).reshape(n_frames, n_ch)
+    except (ValueError, IndexError):
+        raise ValueError(f"{path}: the MOTION section is truncated or malformed") from None
+    T = n_frames
+    world = {}                                                             # file index -> (R (T,3,3), pos (T,3))
+    col = 0
+    for idx, j in enumerate(joints):
+        if j["name"] is None:
+            continue
+        ch = j.get("channels", [])
+        vals = values[:, col:col + len(ch)]
+        col += len(ch)
+        pos_local = np.broadcast_to(j["offset"], (T, 3)).copy()
+        rot_axes = "".join(c[0].upper() for c in ch if c.endswith("rotation"))
+        rot_vals = np.stack([vals[:, k] for k, c in enumerate(ch) if c.endswith("rotation")], axis=1) \
+            if rot_axes else np.zeros((T, 0))
+        for k, c in enumerate(ch):
+            if c.endswith("position"):
+                pos_local[:, "XYZ".index(c[0].upper())] = vals[:, k]
+        R = Rotation.from_euler(rot_axes, rot_vals, degrees=True).as_matrix() if rot_axes else np.tile(np.eye(3), (T, 1, 1))
+        if j["parent"] is None:
+            world[idx] = (R, pos_local)
+        else:
+            Rp, pp = world[j["parent"]]
+            world[idx] = (Rp @ R, pp + np.einsum("tij,tj->ti", Rp, pos_local))
+    out = np.zeros((T, sk.N_JOINTS, 3))
+    for idx, j in enumerate(joints):
+        if j["name"] in sk.JOINT_NAMES:
+            out[:, sk.JOINT_NAMES.index(j["name"])] = world[idx][1]
+    return out / scale

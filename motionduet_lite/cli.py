@@ -19,10 +19,10 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
     ("render", "motionduet_lite.render.job", "render every clip x 4 views (skinned body, headless pyvista)"),
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
-    ("show", "motionduet_lite.viz", "export one clip as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
+    ("show", "motionduet_lite.viz", "export a dataset clip or a generated file as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
     ("tables", "motionduet_lite.eval.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
     ("train", "motionduet_lite.experiments", "train the VAE and one denoiser run of the grid (works under torchrun)"),
-    ("generate", "motionduet_lite.pipeline", "generate motions (263 features + joints) from a saved MotionDuetPipeline folder"),
+    ("generate", "motionduet_lite.generate", "generate motions from a saved pipeline folder as .npy, .bvh, .gif, .mp4 or .npz"),
 ]
 
 

@@ -45,12 +45,17 @@ def perturb(H: Tensor, kind: str, p: float, generator: torch.Generator | None = 
     if p == 0:
         return H
     if kind == "dropout":
-        keep = torch.rand(H.shape, generator=generator).to(H.device) >= p
+        keep = torch.rand(H.shape, generator=generator, device=_draw_device(generator)).to(H.device) >= p
         return H * keep.to(H.dtype) / (1.0 - p)
     if kind == "noise":
         scale = H.flatten(1).std(dim=1).reshape(-1, *[1] * (H.dim() - 1))      # (B, 1, 1)
-        return H + p * scale * torch.randn(H.shape, generator=generator).to(H.device)
+        return H + p * scale * torch.randn(H.shape, generator=generator, device=_draw_device(generator)).to(H)
     raise ValueError(f"perturbation must be one of {PERTURBATIONS}, got {kind!r}")
+
+
+def _draw_device(generator: torch.Generator | None):
+    """Random numbers are drawn (in float32) where the generator lives, then moved: the same draw for any dtype."""
+    return generator.device if generator is not None else None
 
 
 def combine(strong: Tensor, weak: Tensor, omega: float) -> Tensor:

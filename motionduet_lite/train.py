@@ -17,6 +17,7 @@ Walkthrough: notebooks/08_training.ipynb
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 import os
@@ -25,11 +26,12 @@ from pathlib import Path
 from typing import Any, Callable
 
 import torch
-from safetensors.torch import load_file, save as st_save, save_file
+from safetensors.torch import save as st_save
 from torch import nn
 from tqdm.auto import tqdm
 
 from . import io as mio
+from . import weights as W
 
 
 def rank_and_world() -> tuple[int, int]:
@@ -71,13 +73,14 @@ def save_weights(model: nn.Module, path: str | Path) -> Path:
 
 
 def load_weights(model: nn.Module, path: str | Path, strict: bool = True) -> nn.Module:
+    """Load safetensors weights; a truncated file, a missing or extra tensor, a wrong shape or a NaN is a
+    one-line error naming the file and the tensor (strict=False skips the name and shape checks)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no weights at {path} (expected a .safetensors file written by save_weights)")
-    try:
-        state = load_file(str(path))
-    except Exception as e:  # safetensors raises its own error types for truncated files
-        raise ValueError(f"{path} is not a readable safetensors file ({e}); delete it and retrain") from e
+    state = W.read_safetensors(path)
+    if strict:
+        W.check_state(path, state, _bare(model).state_dict())
     _bare(model).load_state_dict(state, strict=strict)
     return model
 
@@ -116,14 +119,79 @@ def save_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Opt
     return ckpt_dir
 
 
-def load_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Optimizer | None = None) -> tuple[int, dict]:
-    """Restore model (and optimiser) from a checkpoint folder; returns (step, history)."""
+def load_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Optimizer | None = None,
+                    config: Any = None) -> tuple[int, dict]:
+    """Restore model (and optimiser) from a checkpoint folder; returns (step, history).
+
+    Every file is checked first (check_checkpoint): a bad one stops with one line naming the file and field."""
     ckpt_dir = Path(ckpt_dir)
-    state = mio.load_json(ckpt_dir / "state.json")
+    state = check_checkpoint(ckpt_dir, model, opt, config)
     load_weights(model, ckpt_dir / "model.safetensors")
     if opt is not None:
-        _optimizer_from_files(opt, load_file(str(ckpt_dir / "optimizer.safetensors")), state["optimizer"])
+        _optimizer_from_files(opt, W.read_safetensors(ckpt_dir / "optimizer.safetensors"), state["optimizer"])
     return int(state["step"]), state["history"]
+
+
+def check_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Optimizer | None = None,
+                     config: Any = None) -> dict:
+    """Validate a checkpoint folder against the model (and optimiser, and this run's config); returns state.json.
+
+    state.json: step (int >= 0), history (lists of one length, one per logged step), optimizer (param_groups,
+    scalars). optimizer.safetensors: "<param index>.<name>" tensors, moments shaped like their parameter.
+    config.json, when this run passes a config: the saved one must read back as the same config section
+    (config.py's type checks) and equal it, or the folder belongs to another run."""
+    ckpt_dir = Path(ckpt_dir)
+    spath = ckpt_dir / "state.json"
+    state = W.read_json(spath)
+    step = W.field(spath, state, "step", int)
+    if step < 0:
+        raise W.WeightsError(f"{spath}: field 'step' must be >= 0, got {step}")
+    history = W.field(spath, state, "history", dict)
+    W.field(spath, history, "seconds", float, "history")
+    logged = W.field(spath, history, "step", list, "history")
+    for k, v in history.items():
+        if k == "seconds":
+            continue
+        W.field(spath, history, k, list, "history")
+        if len(v) != len(logged) or not all(x is None or (isinstance(x, (int, float)) and not isinstance(x, bool))
+                                            for x in v):
+            raise W.WeightsError(f"{spath}: field 'history.{k}' must be {len(logged)} numbers (one per logged step)")
+    mpath = ckpt_dir / "model.safetensors"
+    W.check_state(mpath, W.read_safetensors(mpath), _bare(model).state_dict())
+    if opt is not None:
+        meta = W.field(spath, state, "optimizer", dict)
+        groups = W.field(spath, meta, "param_groups", list, "optimizer")
+        W.field(spath, meta, "scalars", dict, "optimizer")
+        params = [p for g in opt.param_groups for p in g["params"]]
+        saved = [i for g in groups for i in (W.field(spath, g, "params", list, "optimizer.param_groups[]")
+                                             if isinstance(g, dict) else [None])]
+        if len(groups) != len(opt.param_groups) or len(saved) != len(params):
+            raise W.WeightsError(f"{spath}: field 'optimizer.param_groups' lists {len(saved)} parameters in "
+                                 f"{len(groups)} group(s); this model's optimiser has {len(params)} in "
+                                 f"{len(opt.param_groups)}")
+        opath = ckpt_dir / "optimizer.safetensors"
+        for key, v in W.read_safetensors(opath).items():
+            pid, _, name = key.partition(".")
+            if not pid.isdigit() or int(pid) >= len(params):
+                raise W.WeightsError(f"{opath}: tensor '{key}' names no parameter of this model (expected "
+                                     f"'<index>.<name>' with index < {len(params)})")
+            ref = params[int(pid)]
+            if name in ("exp_avg", "exp_avg_sq") and tuple(v.shape) != tuple(ref.shape):
+                raise W.WeightsError(f"{opath}: tensor '{key}' has shape {tuple(v.shape)}, its parameter "
+                                     f"{tuple(ref.shape)}")
+    if config is not None and (ckpt_dir / "config.json").is_file():
+        cpath = ckpt_dir / "config.json"
+        saved_cfg = W.read_json(cpath)
+        if dataclasses.is_dataclass(config) and W.section_name(type(config)):
+            saved_cfg = mio._to_jsonable(W.config_section(cpath, saved_cfg, type(config)))
+        current = mio._to_jsonable(config)
+        if isinstance(current, dict):
+            for k in sorted(set(current) | set(saved_cfg)):
+                if current.get(k) != saved_cfg.get(k):
+                    raise W.WeightsError(f"{cpath}: field '{k}' is {saved_cfg.get(k)!r} but this run has "
+                                         f"{current.get(k)!r}; the checkpoint belongs to another run (delete "
+                                         f"{ckpt_dir} to start over)")
+    return state
 
 
 def _write_csv(path: Path, history: dict) -> None:
@@ -154,7 +222,7 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
     start, history = 0, {"step": [], "loss": [], "seconds": 0.0}
     ckpt_dir = Path(ckpt_dir) if ckpt_dir else None
     if ckpt_dir is not None and (ckpt_dir / "state.json").is_file():
-        start, history = load_checkpoint(ckpt_dir, model, opt)
+        start, history = load_checkpoint(ckpt_dir, model, opt, config)
     if world > 1:                                        # every rank starts from rank 0's weights
         for p in _bare(model).state_dict().values():
             torch.distributed.broadcast(p.data if isinstance(p, nn.Parameter) else p, src=0)

@@ -282,35 +282,49 @@ def save_figure(fig: Figure, path: str | os.PathLike, dpi: int | None = None) ->
 
 # ------------------------------------------------------------------------------------------- CLI: `show`
 def add_arguments(parser) -> None:
-    parser.description = "Export one clip of a HumanML3D-layout folder as an animation, keyframe strip or BVH."
-    parser.add_argument("clip_id", help="clip ID, e.g. 000001 or M000001")
+    parser.description = ("Export one clip of a HumanML3D-layout folder, or a file `generate` wrote (.npy, .npz, .bvh, "
+                          ".gif, .mp4), as an animation, keyframe strip or BVH.")
+    parser.add_argument("clip_id", help="clip ID (e.g. 000001 or M000001), or the path of a generated file")
     parser.add_argument("--out", required=True, help="output file: .gif or .mp4 (animation), .png (keyframes), .bvh")
     parser.add_argument("--profile", default="smoke", help="which embedded data set to read (default smoke)")
     parser.add_argument("--root", default="", help="a HumanML3D-layout folder to read instead (e.g. a real one)")
+    parser.add_argument("--index", type=int, default=0, help="which clip of a multi-clip .npz (default 0)")
     parser.add_argument("--max-frames", type=int, default=120, help="animation frames at most (strided)")
+
+
+SHOW_FORMATS = (".gif", ".mp4", ".png", ".bvh")
 
 
 def run(args) -> int:
     from .dataset import read_captions
+    from .generate import FORMATS, check_writable, read_motion
     from .io import load_npy
-    if args.root:
-        root = Path(args.root)
-    else:
-        from . import synth
-        root = synth.ensure_dataset(args.profile)
-    joints = load_npy(root / "new_joints" / f"{args.clip_id}.npy")                 # (T, 22, 3)
-    caps = root / "texts" / f"{args.clip_id}.txt"
-    caption = read_captions(caps)[0].text if caps.is_file() else args.clip_id
     out = Path(args.out)
     kind = out.suffix.lower()
+    if kind not in SHOW_FORMATS:
+        raise ValueError(f"--out: expected a file ending in {', '.join(SHOW_FORMATS)}, got {out}")
+    check_writable(out)
+    source = Path(args.clip_id)
+    if source.suffix.lower() in FORMATS and not args.root:             # a file that `generate` wrote
+        joints, caption = read_motion(source, args.index)
+        caption = caption or source.name
+        name = str(source)
+    else:
+        if args.root:
+            root = Path(args.root)
+        else:
+            from . import synth
+            root = synth.ensure_dataset(args.profile)
+        joints = load_npy(root / "new_joints" / f"{args.clip_id}.npy")             # (T, 22, 3)
+        caps = root / "texts" / f"{args.clip_id}.txt"
+        caption = read_captions(caps)[0].text if caps.is_file() else args.clip_id
+        name = args.clip_id
     if kind == ".bvh":
         from . import bvh
         bvh.write_bvh(out, joints)
     elif kind == ".png":
         save_figure(keyframes(joints, caption=caption), out)
-    elif kind in (".gif", ".mp4"):
-        save(animate(joints, caption, max_frames=args.max_frames), out)
     else:
-        raise ValueError(f"--out: expected a file ending in .gif, .mp4, .png or .bvh, got {out}")
-    print(f"{args.clip_id} ({len(joints)} frames, '{caption}') -> {out}")
+        save(animate(joints, caption, max_frames=args.max_frames), out)
+    print(f"{name} ({len(joints)} frames, '{caption}') -> {out}")
     return 0

@@ -1,0 +1,245 @@
+"""`motionduet-lite generate`: motions from a saved pipeline folder, written in the format the --out name asks for.
+
+    motionduet-lite generate --weights weights/lite/ours_filtered --text "a person walks forward" --length 120 \
+        --out walk.bvh
+
+| --out ends in | what is written |
+|---|---|
+| `.npy` | the 263 features (T, 263), de-normalised, HumanML3D `new_joint_vecs` layout (float32) |
+| `.bvh` | the 22 joints as a BVH skeleton + rotations (bvh.py; Blender, MotionBuilder) |
+| `.gif`, `.mp4` | a stick-figure animation (viz.py), plus `<out>.npz` holding the motion itself |
+| `.npz` | every clip in one file: features (B, T, 263), joints (B, T, 22, 3), lengths (B,), texts (B,) |
+
+Every file gets a JSON sidecar `<out>.json`: texts, lengths, seed, guidance, DDIM steps, the saved config, the
+weights folder and its SHA-256 (pipeline.weights_hash), and the other files of the batch.
+
+Several texts (repeat --text): a `.npz` holds them all; any other format writes one file per text, numbered
+from 0 before the extension (`walk.bvh` -> `walk-0.bvh`, `walk-1.bvh`, ...). One text writes exactly --out.
+
+Everything that can be checked is checked before the DDIM run: the extension, that every output path can be
+written, the weights folder, the lengths (whole numbers, 1 .. the trained maximum unless --allow-long), omega
+>= 0, the DDIM steps and the video file. Files are written atomically; if one write fails, the files this run
+already wrote are removed, and the error names the path you gave. `motionduet-lite show FILE` reads them all.
+"""
+from __future__ import annotations
+
+import io as _io
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from . import io as mio
+
+FORMATS = (".npy", ".bvh", ".gif", ".mp4", ".npz")
+
+
+def output_paths(out: str | os.PathLike, n_texts: int) -> list[Path]:
+    """The files written for `n_texts` motions: [out] for one text or a .npz, else out-0.ext, out-1.ext, ..."""
+    out = Path(out)
+    if out.suffix.lower() == ".npz" or n_texts == 1:
+        return [out]
+    return [out.with_name(f"{out.stem}-{k}{out.suffix}") for k in range(n_texts)]
+
+
+def companions(path: Path) -> list[Path]:
+    """Files written beside `path`: the JSON sidecar, and for animations the motion (.npz)."""
+    extra = [Path(f"{path}.npz")] if path.suffix.lower() in (".gif", ".mp4") else []
+    return extra + [Path(f"{path}.json")]
+
+
+def check_writable(path: Path, flag: str = "--out") -> None:
+    """An error now (before any sampling) if `path` cannot be written: its folder is a file, is read-only,
+    or `path` is a folder. A folder that does not exist yet is fine when its nearest existing parent is writable."""
+    if path.is_dir():
+        raise ValueError(f"{flag} {path}: is a folder; expected a file name")
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"{flag} {path}: cannot write there ({parent} is a file, not a folder)")
+    try:
+        with tempfile.TemporaryFile(dir=parent, prefix=".write-check-"):
+            pass
+    except OSError as e:
+        raise ValueError(f"{flag} {path}: cannot write in {parent} ({e.strerror or e})") from None
+
+
+# ---- writers: one motion (or the whole batch for .npz) ------------------------------------------------------
+def _npz_bytes(**arrays) -> bytes:
+    buf = _io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def write_outputs(paths: list[Path], out, texts: list[str], meta: dict, max_frames: int = 120) -> list[Path]:
+    """Write what `paths` ask for from a pipeline output; each file, then its companions, then its sidecar.
+    Returns every file written. On any failure the files written so far are removed and a ValueError names the
+    user's path (never a temporary name)."""
+    feats = out.features.detach().cpu().float().numpy()                  # (B, T, 263)
+    joints = out.joints.detach().cpu().float().numpy()                   # (B, T, 22, 3)
+    lengths = [int(n) for n in out.lengths.cpu()]
+    all_files = [str(p) for p in paths]
+    written: list[Path] = []
+    target = paths[0]
+
+    def put(path: Path, write) -> None:
+        nonlocal target
+        target = path
+        write(path)
+        written.append(path)
+
+    try:
+        for k, path in enumerate(paths):
+            kind = path.suffix.lower()
+            if kind == ".npz":
+                put(path, lambda p: mio.atomic_write_bytes(p, _npz_bytes(
+                    features=feats, joints=joints, lengths=np.asarray(lengths, np.int64),
+                    texts=np.asarray(texts, dtype=np.str_))))
+                side = dict(meta, texts=texts, lengths=lengths)
+            else:
+                n = lengths[k]
+                f_k, j_k = feats[k, :n], joints[k, :n]
+                side = dict(meta, texts=[texts[k]], lengths=[n], index=k)
+                if kind == ".npy":
+                    put(path, lambda p: mio.save_npy(p, f_k.astype(np.float32)))
+                elif kind == ".bvh":
+                    from . import bvh
+                    put(path, lambda p: bvh.write_bvh(p, j_k))
+                else:                                                        # .gif / .mp4 + the motion itself
+                    from . import viz
+                    put(path, lambda p: viz.save(viz.animate(j_k, texts[k], max_frames=max_frames), p))
+                    put(Path(f"{path}.npz"), lambda p: mio.atomic_write_bytes(p, _npz_bytes(
+                        features=f_k[None], joints=j_k[None], lengths=np.asarray([n], np.int64),
+                        texts=np.asarray([texts[k]], dtype=np.str_))))
+                    side["motion"] = f"{path.name}.npz"
+            side.update(format=FORMAT_NOTES[kind], files=all_files)
+            put(Path(f"{path}.json"), lambda p: mio.save_json(p, side))
+    except (OSError, ValueError) as e:
+        for p in written:
+            p.unlink(missing_ok=True)
+        reason = e.strerror if isinstance(e, OSError) and e.strerror else " ".join(str(e).split())
+        raise ValueError(f"--out {target}: could not write ({reason}); nothing was kept") from None
+    return written
+
+
+FORMAT_NOTES = {
+    ".npy": "263 HumanML3D features (T, 263), de-normalised, float32 (new_joint_vecs layout)",
+    ".bvh": "BVH of the 22 HumanML3D joints, metres, Y up, 20 fps (motionduet_lite.bvh)",
+    ".gif": "stick-figure animation; the motion is in the .npz named by 'motion'",
+    ".mp4": "stick-figure animation; the motion is in the .npz named by 'motion'",
+    ".npz": "features (B, T, 263) de-normalised, joints (B, T, 22, 3), lengths (B,), texts (B,); zero past each length",
+}
+
+
+# ---- CLI -------------------------------------------------------------------------------------------------
+def add_arguments(parser) -> None:
+    parser.description = __doc__.split("\n\n")[0]
+    parser.add_argument("--weights", required=True, help="a folder written by MotionDuetPipeline.save_pretrained")
+    parser.add_argument("--text", action="append", required=True, help="a caption (repeat for a batch)")
+    parser.add_argument("--length", type=int, nargs="+", default=[120], help="frames, one or one per text")
+    parser.add_argument("--video", default="", help=".npy video features (B, Tv, Dv) or (B, V, Tv, Dv) (first view)")
+    parser.add_argument("--mode", choices=["none", "cfg", "auto"], default=None, help="default: the saved config")
+    parser.add_argument("--omega", type=float, default=None, help="guidance weight >= 0 (default: the saved config)")
+    parser.add_argument("--steps", type=int, default=None, help="DDIM steps (default: the saved config)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    parser.add_argument("--allow-long", action="store_true",
+                        help="allow lengths above the trained maximum (196 frames for HumanML3D-trained weights)")
+    parser.add_argument("--out", required=True, help="output file: " + ", ".join(FORMATS) + " (see the table above)")
+
+
+def run(args) -> int:
+    from .pipeline import MotionDuetPipeline, weights_hash
+    out = Path(args.out)
+    if out.suffix.lower() not in FORMATS:
+        raise ValueError(f"--out {out}: unknown extension {out.suffix or '(none)'!r}; expected one of "
+                         f"{', '.join(FORMATS)}")
+    texts = list(args.text)
+    paths = output_paths(out, len(texts))
+    for p in paths:
+        for q in [p] + companions(p):
+            check_writable(q)
+    pipe = MotionDuetPipeline.from_pretrained(args.weights)
+    if len(args.length) not in (1, len(texts)):
+        raise ValueError(f"--length: expected one value or one per --text ({len(texts)}), got {len(args.length)}")
+    lengths = args.length * len(texts) if len(args.length) == 1 else list(args.length)
+    bad = [n for n in lengths if n < 1]
+    if bad:
+        raise ValueError(f"--length: expected frames >= 1, got {bad[0]}")
+    long = [n for n in lengths if n > pipe.max_frames]
+    if long and not args.allow_long:
+        raise ValueError(f"--length {long[0]}: above the trained maximum of {pipe.max_frames} frames "
+                         f"({pipe.max_frames / 20:.1f} s); pass --allow-long to sample anyway")
+    if args.omega is not None and not args.omega >= 0:
+        raise ValueError(f"--omega: expected a weight >= 0 (0 = no guidance), got {args.omega}")
+    _, mode, omega = pipe.resolve_guidance(None, args.mode, args.omega)
+    steps = args.steps if args.steps is not None else pipe.diffusion_cfg.sample_steps
+    if not 1 <= steps <= pipe.diffusion_cfg.train_steps:
+        raise ValueError(f"--steps: expected 1..{pipe.diffusion_cfg.train_steps} DDIM steps, got {steps}")
+    video = None
+    if args.video:
+        v = mio.load_npy(args.video)
+        v = v[:, 0] if v.ndim == 4 else v
+        c = pipe.denoiser.cfg
+        if v.shape != (len(texts), c.video_tokens, c.video_dim):
+            raise ValueError(f"--video {args.video}: expected features of shape ({len(texts)}, {c.video_tokens}, "
+                             f"{c.video_dim}) or ({len(texts)}, V, {c.video_tokens}, {c.video_dim}), got {v.shape}")
+        video = torch.from_numpy(v.astype(np.float32))
+    try:
+        device = torch.device(args.device)
+        pipe.to(device)
+    except (RuntimeError, AssertionError) as e:
+        raise ValueError(f"--device {args.device}: not usable here ({' '.join(str(e).split())})") from None
+    result = pipe(texts, lengths, video=video, mode=mode, omega=omega, seed=args.seed, n_steps=steps)
+    meta = {"seed": args.seed, "mode": mode, "omega": omega, "steps": steps, "device": str(device),
+            "video": str(args.video) or None, "weights": str(args.weights),
+            "weights_sha256": weights_hash(args.weights), "config": pipe.config_dict()}
+    written = write_outputs(paths, result, texts, meta)
+    print(f"wrote {', '.join(str(p) for p in written)}: {len(texts)} motion(s), {max(lengths)} frames max")
+    return 0
+
+
+# ---- reading back (for `show`) ----------------------------------------------------------------------------
+def read_motion(path: str | os.PathLike, index: int = 0) -> tuple[np.ndarray, str]:
+    """(joints (T, 22, 3), caption) of clip `index` from any file `generate` writes (or a dataset .npy)."""
+    from . import features
+    path = Path(path)
+    kind = path.suffix.lower()
+    side = Path(f"{path}.json")
+    meta = mio.load_json(side) if side.is_file() else {}
+    if kind in (".gif", ".mp4"):
+        if not meta.get("motion"):
+            raise ValueError(f"{path}: an animation holds pixels, not a motion, and it has no sidecar {side.name} "
+                             "naming its motion file (generate writes both)")
+        return read_motion(path.parent / meta["motion"], 0)
+    caption = ""
+    if kind == ".npz":
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                joints, lengths = z["joints"], z["lengths"]
+                texts = [str(t) for t in z["texts"]] if "texts" in z else []
+        except (OSError, ValueError, KeyError, EOFError) as e:
+            raise ValueError(f"{path}: not a motion .npz written by generate ({' '.join(str(e).split())})") from None
+        if not 0 <= index < len(joints):
+            raise ValueError(f"--index {index}: {path} holds {len(joints)} clip(s) (0..{len(joints) - 1})")
+        joints, caption = joints[index, :int(lengths[index])], (texts[index] if texts else "")
+    elif kind == ".npy":
+        a = mio.load_npy(path)
+        if a.ndim == 2 and a.shape[1] == features.N_FEATURES:
+            joints = features.features_to_joints(a.astype(np.float32))
+        elif a.ndim == 3 and a.shape[1:] == (22, 3):
+            joints = a
+        else:
+            raise ValueError(f"{path}: expected (T, 263) features or (T, 22, 3) joints, got shape {a.shape}")
+    elif kind == ".bvh":
+        from . import bvh
+        joints = bvh.read_bvh(path)
+    else:
+        raise ValueError(f"{path}: cannot read motion from {kind or 'a file without extension'}; expected "
+                         f"{', '.join(FORMATS)}")
+    if not caption and meta.get("texts"):
+        caption = meta["texts"][0]
+    return np.asarray(joints, np.float64), caption
