@@ -320,8 +320,9 @@ def weights_hash(folder) -> str:
     return sha256_bytes("".join(f"{name}:{sha256_file(folder / name)}\n" for name in FILES).encode())
 
 
-LICENCE = ("MIT, as the code of this repository (pyproject.toml). The weights were trained only on data the "
-           "project generates itself, so no third-party data licence applies to them.")
+LICENCE = ("Code: MIT (pyproject.toml). Weights trained on the project's own generated data (the default) are MIT "
+           "too; weights trained on a HumanML3D folder (data.root) fall under AMASS's licence, which forbids "
+           "redistributing them.")
 
 
 def model_card(pipe: MotionDuetPipeline) -> str:

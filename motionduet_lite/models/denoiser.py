@@ -94,7 +94,7 @@ class Denoiser(nn.Module):
         if t.shape != (B,):
             raise ValueError(f"timesteps t: expected shape ({B},) or a scalar, got {tuple(t.shape)}")
         n = self.latent_shape[0]
-        time = self.time_mlp(sinusoidal_embedding(t, self.cfg.d_model))[:, None]      # (B, 1, D)
+        time = self.time_mlp(sinusoidal_embedding(t, self.cfg.d_model).to(z_t.dtype))[:, None]   # (B, 1, D)
         x = torch.cat([self.latent_in(z_t), time, cond], dim=1) + self.pos[None]       # (B, n + 1 + n_cond, D)
         if return_hidden:
             x, hidden = self.transformer(x, return_layer=self.cfg.dash_layer)

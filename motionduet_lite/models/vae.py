@@ -44,7 +44,7 @@ class MotionVAE(nn.Module):
         B, T, _ = x.shape
         valid = lengths_to_mask(lengths.to(x.device), T)                          # (B, T)
         n = self.cfg.latent_tokens
-        pos = sinusoidal_embedding(torch.arange(T, device=x.device), self.cfg.d_model)   # (T, D)
+        pos = sinusoidal_embedding(torch.arange(T, device=x.device), self.cfg.d_model).to(x.dtype)   # (T, D)
         h = self.embed(x) + pos[None]                                              # (B, T, D)
         h = torch.cat([self.dist_tokens[None].expand(B, -1, -1), h], dim=1)       # (B, 2n + T, D)
         pad = torch.cat([torch.zeros(B, 2 * n, dtype=torch.bool, device=x.device), ~valid], dim=1)
@@ -61,7 +61,7 @@ class MotionVAE(nn.Module):
         lengths = torch.as_tensor(lengths, device=z.device)
         T = int(max_len or lengths.max())
         valid = lengths_to_mask(lengths, T)                                        # (B, T)
-        pos = sinusoidal_embedding(torch.arange(T, device=z.device), self.cfg.d_model)
+        pos = sinusoidal_embedding(torch.arange(T, device=z.device), self.cfg.d_model).to(z.dtype)
         queries = pos[None].expand(z.shape[0], -1, -1)                             # (B, T, D)
         h = self.decoder(queries, padding_mask=~valid, memory=self.from_latent(z))
         return self.out(h) * valid[..., None]                                      # (B, T, 263)

@@ -1,0 +1,225 @@
+"""Tampered weights: a pipeline folder or a training checkpoint that was truncated, edited or mixed up stops
+with one line naming the file and the field, before any model runs, and leaves the files as they were."""
+import json
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file, save_file
+from torch import nn
+
+from motionduet_lite import config
+from motionduet_lite import train as T
+from motionduet_lite.pipeline import MotionDuetPipeline
+from motionduet_lite.weights import WeightsError
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    torch.manual_seed(0)
+    folder = tmp_path_factory.mktemp("pipe") / "p"
+    MotionDuetPipeline.from_config(config.load("smoke")).save_pretrained(folder)
+    return folder
+
+
+def _copy(saved, tmp_path):
+    dst = tmp_path / "p"
+    dst.mkdir()
+    for f in saved.iterdir():
+        (dst / f.name).write_bytes(f.read_bytes())
+    return dst
+
+
+def _edit_json(path, fn):
+    d = json.loads(path.read_text())
+    fn(d)
+    path.write_text(json.dumps(d))
+
+
+def _snapshot(folder):
+    return {f.name: f.read_bytes() for f in sorted(folder.iterdir())}
+
+
+def _one_line(e):
+    msg = str(e.value)
+    assert "\n" not in msg, msg
+    return msg
+
+
+def _rm(d, *keys):
+    for k in keys[:-1]:
+        d = d[k]
+    del d[keys[-1]]
+
+
+def _shrink(path, name):
+    state = load_file(str(path))
+    state[name] = state[name][..., :-1].contiguous()
+    save_file(state, str(path))
+
+
+def _drop(path, name):
+    state = load_file(str(path))
+    del state[name]
+    save_file(state, str(path))
+
+
+def _poison(path, name):
+    state = load_file(str(path))
+    state[name] = state[name].clone()
+    state[name].view(-1)[0] = float("nan")
+    save_file(state, str(path))
+
+
+CASES = [
+    ("truncated vae", lambda p: (p / "vae.safetensors").write_bytes((p / "vae.safetensors").read_bytes()[:500]),
+     r"vae\.safetensors: not a readable safetensors file .*truncated"),
+    ("garbage stats", lambda p: (p / "stats.safetensors").write_bytes(b"not weights"),
+     r"stats\.safetensors: not a readable safetensors file"),
+    ("omega big", lambda p: _edit_json(p / "config.json", lambda d: d["guidance"].update(omega="big")),
+     r"config\.json: GuidanceConfig\.omega: expected float, got 'big'"),
+    ("layers a string", lambda p: _edit_json(p / "config.json", lambda d: d["vae"].update(n_layers="three")),
+     r"config\.json: VAEConfig\.n_layers: expected int, got 'three'"),
+    ("unknown field", lambda p: _edit_json(p / "config.json", lambda d: d["denoiser"].update(widht=3)),
+     r"config\.json: DenoiserConfig: unknown field\(s\) \['widht'\]"),
+    ("missing section", lambda p: _edit_json(p / "config.json", lambda d: _rm(d, "denoiser")),
+     r"config\.json: missing field 'denoiser'"),
+    ("section not an object", lambda p: _edit_json(p / "config.json", lambda d: d.update(text=3)),
+     r"config\.json: field 'text' must be an object, got 3"),
+    ("format version", lambda p: _edit_json(p / "config.json", lambda d: d.update(format_version=9)),
+     r"config\.json: field 'format_version' is 9, expected 1"),
+    ("bad profile", lambda p: _edit_json(p / "config.json", lambda d: d.update(profile="huge")),
+     r"config\.json: field 'profile' is 'huge'"),
+    ("max_frames", lambda p: _edit_json(p / "config.json", lambda d: d.update(max_frames="196")),
+     r"config\.json: field 'max_frames' must be an integer, got '196'"),
+    ("not json", lambda p: (p / "config.json").write_text("{\"vae\": "),
+     r"config\.json is not valid JSON"),
+    ("config no longer builds", lambda p: _edit_json(p / "config.json", lambda d: d["denoiser"].update(dash_layer=99)),
+     r"config\.json: .*dash_layer"),
+    ("missing tensor", lambda p: _drop(p / "denoiser.safetensors", "latent_in.weight"),
+     r"denoiser\.safetensors: missing tensor\(s\) 'latent_in\.weight'"),
+    ("shape mismatch", lambda p: _shrink(p / "vae.safetensors", "embed.weight"),
+     r"vae\.safetensors: tensor 'embed\.weight' has shape \(32, 262\), the model built from the saved config "
+     r"\(vae section\) expects \(32, 263\)"),
+    ("width edited in the json", lambda p: _edit_json(p / "config.json", lambda d: d["vae"].update(d_model=48)),
+     r"vae\.safetensors: tensor '.*' has shape .*expects"),
+    ("NaN weights", lambda p: _poison(p / "denoiser.safetensors", "latent_in.weight"),
+     r"denoiser\.safetensors: tensor 'latent_in\.weight' contains NaN"),
+    ("zero std", lambda p: save_file({"mean": torch.zeros(263), "std": torch.zeros(263)}, str(p / "stats.safetensors")),
+     r"stats\.safetensors: tensor 'std' has zero or negative entries"),
+    ("stats shape", lambda p: save_file({"mean": torch.zeros(262), "std": torch.ones(263)}, str(p / "stats.safetensors")),
+     r"stats\.safetensors: tensor 'mean' has shape \(262,\)"),
+    ("missing file", lambda p: (p / "denoiser.safetensors").unlink(),
+     r"denoiser\.safetensors: missing"),
+]
+
+
+@pytest.mark.parametrize("name,tamper,message", CASES, ids=[c[0] for c in CASES])
+def test_tampered_pipeline_folder(saved, tmp_path, name, tamper, message):
+    folder = _copy(saved, tmp_path)
+    tamper(folder)
+    before = _snapshot(folder)
+    with pytest.raises((WeightsError, FileNotFoundError), match=message) as e:
+        MotionDuetPipeline.from_pretrained(folder)
+    assert str(folder) in _one_line(e)                            # names the file
+    assert _snapshot(folder) == before                            # reading changed nothing
+
+
+def test_tampered_folder_through_the_cli(saved, tmp_path, capsys):
+    from motionduet_lite import cli
+    folder = _copy(saved, tmp_path)
+    _edit_json(folder / "config.json", lambda d: d["guidance"].update(omega="big"))
+    out = tmp_path / "m.npz"
+    rc = cli.main(["generate", "--weights", str(folder), "--text", "walk", "--length", "8", "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1
+    assert f"{folder}/config.json: GuidanceConfig.omega: expected float, got 'big'" in err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["p"]
+
+
+# ---- train.py checkpoints ---------------------------------------------------------------------------------
+def _model():
+    torch.manual_seed(0)
+    return nn.Sequential(nn.Linear(4, 8), nn.ReLU(), nn.Linear(8, 1))
+
+
+def _loss(model):
+    def step_loss(step):
+        g = torch.Generator().manual_seed(step)
+        x = torch.randn(8, 4, generator=g)
+        return ((model(x) - x.sum(-1, keepdim=True)) ** 2).mean()
+    return step_loss
+
+
+@pytest.fixture(scope="module")
+def ckpt(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("ck") / "ckpt"
+    m = _model()
+    T.train(m, _loss(m), steps=6, lr=1e-2, ckpt_dir=folder, config=config.load("smoke").vae, save_every=3,
+            progress=False)
+    return folder
+
+
+def _copy_ckpt(ckpt, tmp_path):
+    dst = tmp_path / "ckpt"
+    dst.mkdir()
+    for f in ckpt.iterdir():
+        (dst / f.name).write_bytes(f.read_bytes())
+    return dst
+
+
+def _opt_shape(path):
+    state = load_file(str(path))
+    key = next(k for k in state if k.endswith("exp_avg"))
+    state[key] = torch.zeros(3, 3)
+    save_file(state, str(path))
+
+
+CKPT_CASES = [
+    ("truncated model", lambda p: (p / "model.safetensors").write_bytes((p / "model.safetensors").read_bytes()[:100]),
+     r"model\.safetensors: not a readable safetensors file"),
+    ("model shape", lambda p: _shrink(p / "model.safetensors", "0.weight"),
+     r"model\.safetensors: tensor '0\.weight' has shape \(8, 3\).*expects \(8, 4\)"),
+    ("missing model tensor", lambda p: _drop(p / "model.safetensors", "2.bias"),
+     r"model\.safetensors: missing tensor\(s\) '2\.bias'"),
+    ("step a string", lambda p: _edit_json(p / "state.json", lambda d: d.update(step="ten")),
+     r"state\.json: field 'step' must be an integer, got 'ten'"),
+    ("negative step", lambda p: _edit_json(p / "state.json", lambda d: d.update(step=-1)),
+     r"state\.json: field 'step' must be >= 0"),
+    ("history lengths", lambda p: _edit_json(p / "state.json", lambda d: d["history"]["loss"].pop()),
+     r"state\.json: field 'history\.loss' must be \d+ numbers"),
+    ("history missing", lambda p: _edit_json(p / "state.json", lambda d: _rm(d, "history")),
+     r"state\.json: missing field 'history'"),
+    ("optimizer groups", lambda p: _edit_json(p / "state.json", lambda d: d["optimizer"]["param_groups"][0]["params"].pop()),
+     r"state\.json: field 'optimizer\.param_groups' lists 3 parameters"),
+    ("optimizer moment shape", lambda p: _opt_shape(p / "optimizer.safetensors"),
+     r"optimizer\.safetensors: tensor '\d+\.exp_avg' has shape \(3, 3\)"),
+    ("config value big", lambda p: _edit_json(p / "config.json", lambda d: d.update(lr="big")),
+     r"config\.json: VAEConfig\.lr: expected float, got 'big'"),
+    ("config of another run", lambda p: _edit_json(p / "config.json", lambda d: d.update(lr=0.5)),
+     r"config\.json: field 'lr' is 0\.5 but this run has .*belongs to another run"),
+]
+
+
+@pytest.mark.parametrize("name,tamper,message", CKPT_CASES, ids=[c[0] for c in CKPT_CASES])
+def test_tampered_checkpoint(ckpt, tmp_path, name, tamper, message):
+    folder = _copy_ckpt(ckpt, tmp_path)
+    tamper(folder)
+    before = _snapshot(folder)
+    m = _model()
+    with pytest.raises(WeightsError, match=message) as e:
+        T.train(m, _loss(m), steps=9, lr=1e-2, ckpt_dir=folder, config=config.load("smoke").vae, save_every=3,
+                progress=False)
+    assert str(folder) in _one_line(e)
+    assert _snapshot(folder) == before                            # nothing was overwritten by a bad resume
+    fresh = _model()
+    assert all(torch.equal(a, b) for a, b in zip(m.parameters(), fresh.parameters()))   # the model untouched
+
+
+def test_good_checkpoint_still_resumes(ckpt, tmp_path):
+    folder = _copy_ckpt(ckpt, tmp_path)
+    m = _model()
+    hist = T.train(m, _loss(m), steps=9, lr=1e-2, ckpt_dir=folder, config=config.load("smoke").vae, save_every=3,
+                   progress=False)
+    assert hist["step"][-1] == 8 and json.loads((folder / "state.json").read_text())["step"] == 9
+    assert np.isfinite(hist["loss"]).all()
