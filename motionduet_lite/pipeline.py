@@ -231,7 +231,7 @@ class MotionDuetPipeline:
     def save_pretrained(self, folder, card: dict | None = None) -> Path:
         """Write vae.safetensors, denoiser.safetensors, stats.safetensors (mean, std), config.json (last: it
         marks the folder complete) and README.md, a model card. card: {"data": str, "quality": {metric: value},
-        "quality_source": path, "notes": str}, merged over the card this pipeline was loaded with."""
+        "quality_source": path, "quality_note": str, "notes": str}, merged over the card this pipeline was loaded with."""
         from safetensors.torch import save
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -352,7 +352,9 @@ def model_card(pipe: MotionDuetPipeline) -> str:
         lines += ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys),
                   "| " + " | ".join(_fmt(quality[k]) for k in keys) + " |", ""]
         if card.get("quality_source"):
-            lines += [f"From `{card['quality_source']}` (the project's T2M-style evaluator, not the official one).", ""]
+            note = f" ({card['quality_note']})" if card.get("quality_note") else ""
+            lines += [f"From `{card['quality_source']}`{note}: mean ± interval as stored there, measured with the "
+                      "project's T2M-style evaluator trained on the same kind of data (not the official one).", ""]
     else:
         lines += ["No evaluation recorded for these weights.", ""]
     if card.get("notes"):

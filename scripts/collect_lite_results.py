@@ -34,7 +34,11 @@ SMALL = [
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--profile", default="lite")
+    ap.add_argument("--card-only", action="store_true", help="only rewrite the shipped weights' model card")
     args = ap.parse_args()
+    if args.card_only:
+        write_card(args.profile)
+        return 0
     out = REPO / "results" / args.profile
     copied = 0
     for stage, rel in SMALL:
@@ -48,6 +52,7 @@ def main() -> int:
         copied += 1
         print(f"  {stage}/{rel} ({src.stat().st_size / 1e3:.1f} kB)")
     copied += collect_runs(args.profile, out)
+    write_card(args.profile)
     print(f"copied {copied} files to {out}")
     return 0
 
@@ -113,6 +118,37 @@ def collect_runs(profile: str, out: Path) -> int:
         n += 1
     print(f"  runs: {len(log)} logged; weights in weights/{profile}")
     return n
+
+
+def write_card(profile: str) -> None:
+    """Record the profile and data in the shipped pipeline's config.json and write its model card (README.md)
+    with the quality row of its own evaluation (results/<profile>/runs/results/ours_filtered.json)."""
+    import json
+
+    from motionduet_lite import config as C
+    from motionduet_lite.pipeline import MotionDuetPipeline, quality_from_result
+
+    folder = REPO / "weights" / profile / "ours_filtered"
+    if not (folder / "config.json").is_file():
+        print(f"  no shipped weights in {folder}")
+        return
+    cfg = C.load(profile)
+    pipe = MotionDuetPipeline.from_pretrained(folder)
+    pipe.profile, pipe.max_frames = profile, cfg.data.max_frames
+    n_clips = cfg.data.n_base * (2 if cfg.data.mirror else 1)
+    card = {"data": f"the project's generated HumanML3D-format data, profile {profile} ({n_clips:,} clips with "
+                    f"mirrors), training split filtered by the automated cleaning (landmarks: {cfg.clean.landmarks}); "
+                    "video features from the fine-tuned lite video encoder"}
+    result = REPO / "results" / profile / "runs" / "results" / "ours_filtered.json"
+    if result.is_file():
+        setting = json.loads(result.read_text()).get("setting", {})
+        sampling = setting.get("sampling", {})
+        note = (f"{setting.get('protocol', {}).get('replications', '?')} replications, "
+                f"{'text + video' if sampling.get('video') else 'text only'}, guidance {sampling.get('mode', '?')}")
+        card.update(quality=quality_from_result(result), quality_source=str(result.relative_to(REPO)),
+                    quality_note=note)
+    pipe.save_pretrained(folder, card=card)
+    print(f"  model card: {folder / 'README.md'}")
 
 
 if __name__ == "__main__":
