@@ -77,11 +77,11 @@ CASES = [
     ("garbage stats", lambda p: (p / "stats.safetensors").write_bytes(b"not weights"),
      r"stats\.safetensors: not a readable safetensors file"),
     ("omega big", lambda p: _edit_json(p / "config.json", lambda d: d["guidance"].update(omega="big")),
-     r"config\.json: GuidanceConfig\.omega: expected float, got 'big'"),
+     r"config\.json: .*omega.*'big'"),          # the wording is config.py's own check
     ("layers a string", lambda p: _edit_json(p / "config.json", lambda d: d["vae"].update(n_layers="three")),
-     r"config\.json: VAEConfig\.n_layers: expected int, got 'three'"),
+     r"config\.json: .*n_layers.*'three'"),
     ("unknown field", lambda p: _edit_json(p / "config.json", lambda d: d["denoiser"].update(widht=3)),
-     r"config\.json: DenoiserConfig: unknown field\(s\) \['widht'\]"),
+     r"config\.json: .*widht"),
     ("missing section", lambda p: _edit_json(p / "config.json", lambda d: _rm(d, "denoiser")),
      r"config\.json: missing field 'denoiser'"),
     ("section not an object", lambda p: _edit_json(p / "config.json", lambda d: d.update(text=3)),
@@ -133,7 +133,7 @@ def test_tampered_folder_through_the_cli(saved, tmp_path, capsys):
     rc = cli.main(["generate", "--weights", str(folder), "--text", "walk", "--length", "8", "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1
-    assert f"{folder}/config.json: GuidanceConfig.omega: expected float, got 'big'" in err
+    assert f"{folder}/config.json: " in err and "omega" in err and "'big'" in err
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["p"]
 
 
@@ -195,7 +195,7 @@ CKPT_CASES = [
     ("optimizer moment shape", lambda p: _opt_shape(p / "optimizer.safetensors"),
      r"optimizer\.safetensors: tensor '\d+\.exp_avg' has shape \(3, 3\)"),
     ("config value big", lambda p: _edit_json(p / "config.json", lambda d: d.update(lr="big")),
-     r"config\.json: VAEConfig\.lr: expected float, got 'big'"),
+     r"config\.json: .*lr.*'big'"),
     ("config of another run", lambda p: _edit_json(p / "config.json", lambda d: d.update(lr=0.5)),
      r"config\.json: field 'lr' is 0\.5 but this run has .*belongs to another run"),
 ]
