@@ -179,3 +179,17 @@ def test_read_bvh_inverts_write_bvh(tmp_path):
     (tmp_path / "cut.bvh").write_text(path.read_text()[:-400])
     with pytest.raises(ValueError, match="cut.bvh: the MOTION section is truncated"):
         bvh.read_bvh(tmp_path / "cut.bvh")
+
+
+def test_read_only_folder_is_refused_before_sampling(weights, tmp_path, capsys, no_sampling):
+    """sysfs refuses new files even to root (chmod alone does not stop root), so it stands in for a read-only disk."""
+    import tempfile
+    try:
+        with tempfile.TemporaryFile(dir="/sys"):
+            pytest.skip("/sys is writable here")
+    except OSError:
+        pass
+    rc = _generate(weights, "/sys/walk.npz")
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith("motionduet-lite generate: error: --out /sys/walk.npz: cannot write in /sys ("), err
