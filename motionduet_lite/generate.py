@@ -136,7 +136,11 @@ FORMAT_NOTES = {
 
 # ---- CLI -------------------------------------------------------------------------------------------------
 def add_arguments(parser) -> None:
-    parser.description = __doc__.split("\n\n")[0]
+    import argparse
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parts = __doc__.split("\n\n")
+    parser.description = "Generate motions from a saved pipeline folder, in the format --out names."
+    parser.epilog = "\n\n".join(parts[2:5])                # the formats table, the sidecar, several texts
     parser.add_argument("--weights", required=True, help="a folder written by MotionDuetPipeline.save_pretrained")
     parser.add_argument("--text", action="append", required=True, help="a caption (repeat for a batch)")
     parser.add_argument("--length", type=int, nargs="+", default=[120], help="frames, one or one per text")
@@ -148,7 +152,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     parser.add_argument("--allow-long", action="store_true",
                         help="allow lengths above the trained maximum (196 frames for HumanML3D-trained weights)")
-    parser.add_argument("--out", required=True, help="output file: " + ", ".join(FORMATS) + " (see the table above)")
+    parser.add_argument("--out", required=True, help="output file: " + ", ".join(FORMATS) + " (see below)")
 
 
 def run(args) -> int:

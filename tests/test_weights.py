@@ -223,3 +223,26 @@ def test_good_checkpoint_still_resumes(ckpt, tmp_path):
                    progress=False)
     assert hist["step"][-1] == 8 and json.loads((folder / "state.json").read_text())["step"] == 9
     assert np.isfinite(hist["loss"]).all()
+
+
+# ---- the T2M evaluator's folder ---------------------------------------------------------------------------
+@pytest.mark.parametrize("tamper,message", [
+    (lambda p: _edit_json(p / "evaluator.json", lambda d: d["config"].update(margin="big")),
+     r"evaluator\.json: .*margin.*'big'"),
+    (lambda p: (p / "evaluator.safetensors").write_bytes((p / "evaluator.safetensors").read_bytes()[:300]),
+     r"evaluator\.safetensors: not a readable safetensors file"),
+    (lambda p: _edit_json(p / "evaluator.json", lambda d: d["config"].update(embed_dim=33)),
+     r"evaluator\.safetensors: tensor '.*' has shape .* expects"),
+], ids=["margin big", "truncated", "size edited"])
+def test_tampered_evaluator(tmp_path, tamper, message):
+    import dataclasses
+
+    from motionduet_lite.eval import evaluator as ev
+    cfg = dataclasses.replace(config.load("smoke").eval, word_dim=6, text_hidden=5, motion_hidden=7,
+                              movement_hidden=6, movement_latent=5, embed_dim=4)
+    folder = ev.save(ev.T2MEvaluator(cfg), tmp_path / "evaluator")
+    assert ev.load(folder).cfg == cfg                             # the good folder loads
+    tamper(folder)
+    with pytest.raises(WeightsError, match=message) as e:
+        ev.load(folder)
+    assert str(folder) in _one_line(e)

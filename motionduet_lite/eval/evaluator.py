@@ -231,20 +231,24 @@ def save(model: T2MEvaluator, folder: str | os.PathLike, extra: dict | None = No
 
 
 def load(folder: str | os.PathLike) -> T2MEvaluator:
-    """Load an evaluator written by `save`, with its own config, frozen."""
-    from safetensors.torch import load_file
+    """Load an evaluator written by `save`, with its own config, frozen. A bad file (truncated weights, a config
+    value of the wrong type, a tensor of another size) stops with one line naming the file and the field."""
+    from .. import weights as W
     from ..config import EvalConfig
-    from ..io import load_json
 
     folder = Path(folder)
     weights = folder / "evaluator.safetensors"
     if not weights.is_file():
         raise FileNotFoundError(f"expected evaluator weights at {weights}, found nothing (train the evaluator first)")
-    meta = load_json(folder / "evaluator.json")
+    meta_path = folder / "evaluator.json"
+    meta = W.read_json(meta_path)
+    saved = W.field(meta_path, meta, "config", dict)
     known = set(EvalConfig.__dataclass_fields__)
-    cfg = EvalConfig(**{k: v for k, v in meta["config"].items() if k in known})
+    cfg = W.config_section(meta_path, {k: v for k, v in saved.items() if k in known}, EvalConfig)
     model = T2MEvaluator(cfg)
-    flat = load_file(str(weights))
+    flat = W.read_safetensors(weights)
+    W.check_state(weights, flat, {f"{p}.{k}": v for p, sd in model.official_state_dict().items() for k, v in sd.items()},
+                  "evaluator.json")
     nested: dict[str, dict] = {p: {} for p in T2MEvaluator.PARTS}
     for k, v in flat.items():
         part, _, name = k.partition(".")
