@@ -6,7 +6,7 @@ full disk, edited by hand or mixed up with another run's; every such case stops 
 
     read_safetensors(path)                  -> {name: tensor}; a truncated or non-safetensors file is an error
     load_module(module, path)               every tensor present, none extra, shapes as the module's, finite
-    config_sections(path, d, {"vae": ...})  saved config sections, type-checked by config.from_dict
+    config_sections(path, d, {"vae": ...})  saved config sections, checked by config.section_from_dict
     field(path, d, "step", int)             one typed JSON field (missing or wrong type is an error)
 """
 from __future__ import annotations
@@ -102,20 +102,16 @@ def field(path: str | Path, d: dict, key: str, kind: type | tuple, where: str = 
 
 
 def config_sections(path: str | Path, d: dict, sections: dict[str, type], profile: str = "lite") -> dict:
-    """Rebuild saved config sections {name: dataclass} from a JSON dict, through the config module's own checks
-    (types, and whatever else config.from_dict validates), so a saved section is read as `config.load` reads one.
-
-    Every section must be present and a JSON object. Returns {name: section instance}.
-    """
-    for name in sections:
-        field(path, d, name, dict)
-    try:
-        cfg = config_mod.from_dict({"profile": profile, **{name: d[name] for name in sections}})
-    except (ValueError, TypeError) as e:
-        raise WeightsError(f"{path}: {_short(e)}") from None
+    """Rebuild saved config sections {name: dataclass} from a JSON dict through config.section_from_dict, the
+    config module's own checks (types, ranges, choices, rules between fields), so a saved section is read
+    exactly as `config.load` reads one. Every section must be present and a JSON object. Returns {name: section}."""
     out = {}
     for name, cls in sections.items():
-        section = getattr(cfg, name)
+        values = field(path, d, name, dict)
+        try:
+            section = config_mod.section_from_dict(name, values, where=str(path), profile=profile)
+        except (ValueError, TypeError) as e:
+            raise WeightsError(_short(e)) from None
         if not isinstance(section, cls):
             raise WeightsError(f"{path}: section '{name}' is not a {cls.__name__}")
         out[name] = section

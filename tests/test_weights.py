@@ -96,6 +96,12 @@ CASES = [
      r"config\.json is not valid JSON"),
     ("config no longer builds", lambda p: _edit_json(p / "config.json", lambda d: d["denoiser"].update(dash_layer=99)),
      r"config\.json: .*dash_layer"),
+    ("heads do not divide the width", lambda p: _edit_json(p / "config.json", lambda d: d["denoiser"].update(n_heads=3)),
+     r"config\.json: .*n_heads"),                              # config.py's own range and cross-field checks
+    ("negative omega", lambda p: _edit_json(p / "config.json", lambda d: d["guidance"].update(omega=-1.0)),
+     r"config\.json: .*omega"),
+    ("unknown fusion", lambda p: _edit_json(p / "config.json", lambda d: d["denoiser"].update(fusion="magic")),
+     r"config\.json: .*fusion.*magic"),
     ("missing tensor", lambda p: _drop(p / "denoiser.safetensors", "latent_in.weight"),
      r"denoiser\.safetensors: missing tensor\(s\) 'latent_in\.weight'"),
     ("shape mismatch", lambda p: _shrink(p / "vae.safetensors", "embed.weight"),
