@@ -201,7 +201,8 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
     train(den, step_loss, den_cfg.steps, den_cfg.lr, folder / "ckpt", den_cfg, save_every=250, seed=seed,
           desc=run.name, progress=progress)
     if rank() == 0:
-        pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, bank.mean, bank.std)
+        pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, bank.mean, bank.std,
+                                  profile=cfg.profile, max_frames=cfg.data.max_frames)
         pipe.save(folder / "pipeline")
     barrier()
     return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
