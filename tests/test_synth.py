@@ -153,7 +153,7 @@ def test_token_format_and_mirror_words():
     assert CAP.caption_text(m) == "spinning counterclockwise to the left."
     with pytest.raises(ValueError, match="word/POS"):
         CAP.parse("kick", "3sg")
-    with pytest.raises(ValueError, match="4 '#'-separated"):
+    with pytest.raises(ValueError, match="4 fields"):
         parse_text_line("a person walks.#a/DET person/NOUN walk/VERB#0.0")
 
 

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import dataset as D
+
 
 class VideoSet:
     """Rendered clips, each (V, F, H, W, 3) uint8 with V views; indexable by clip number."""
@@ -112,16 +114,10 @@ def motion_targets(data_root, ids: list[str], num_frames: int, tubelet: int,
     Normalised with the dataset's Mean/Std (HumanML3D layout), so every feature group weighs alike in the loss.
     """
     root = Path(data_root)
-    for name in ("Mean.npy", "Std.npy"):
-        if not (root / name).is_file():
-            raise FileNotFoundError(f"expected {root / name} (HumanML3D layout); build the data stage first")
-    mean, std = np.load(root / "Mean.npy"), np.load(root / "Std.npy")
+    mean, std = D.load_mean_std(root)                     # one loading path: names the file in every error
     out = []
     for cid in ids:
-        path = root / "new_joint_vecs" / f"{cid}.npy"
-        if not path.is_file():
-            raise FileNotFoundError(f"expected motion features {path}")
-        x = (np.load(path) - mean) / np.where(std > 0, std, 1.0)
+        x = (D.load_motion(root / "new_joint_vecs" / f"{cid}.npy") - mean) / std
         # 263-features lose one frame (T-1 rows for T joint frames); render frame indices refer to joints.
         out.append(resample_to_tokens(x, num_frames, tubelet, (frames_by_id or {}).get(cid)))
     return np.stack(out)
@@ -137,10 +133,7 @@ def render_frames(render_root) -> dict:
 
 
 def read_split(data_root, name: str) -> list[str]:
-    path = Path(data_root) / f"{name}.txt"
-    if not path.is_file():
-        raise FileNotFoundError(f"expected split file {path}")
-    return [s.strip() for s in path.read_text().splitlines() if s.strip()]
+    return D.read_split(data_root, name)
 
 
 def clip_actions(data_root, ids: list[str]) -> list[str]:

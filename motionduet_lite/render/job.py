@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import config as config_mod
 from .. import paths
+from ..dataset import load_joints
 from ..io import atomic_path, atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
 
 _W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
@@ -116,7 +117,7 @@ def render_clip_id(cid: str) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"clip {cid}: no joints at {path}")
     raw = path.read_bytes()
-    joints = np.load(_io.BytesIO(raw), allow_pickle=False)
+    joints = load_joints(path)                    # the dataset's loader: names the file when it is bad
     anomaly = (_W["meta"].get(cid) or {}).get("anomaly")
     try:
         video, idx = render_motion(joints, anomaly)

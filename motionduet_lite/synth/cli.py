@@ -2,7 +2,8 @@
 
     motionduet-lite data build --profile lite --out DIR [--set data.n_base=500] [--workers 2]
     motionduet-lite data build --profile smoke                  # into the cache (paths.stage_dir)
-    motionduet-lite data stats DIR [--json]
+    motionduet-lite data check DIR                              # every problem, one a line; exit 1 if any
+    motionduet-lite data stats DIR [--json]                     # refuses (exit 1) a folder that fails the check
 """
 from __future__ import annotations
 
@@ -20,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     config.add_set_argument(b, "data.FIELD=VALUE", "data.n_base=500")
     b.add_argument("--workers", type=int, default=None, help="generator processes (default data.workers)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
-    s = sub.add_parser("stats", help="statistics of a HumanML3D-layout folder")
+    c = sub.add_parser("check", help="validate a HumanML3D-layout folder: list every problem, exit 1 if any")
+    c.add_argument("root", help="dataset folder")
+    s = sub.add_parser("stats", help="statistics of a HumanML3D-layout folder (after the check)")
     s.add_argument("root", help="dataset folder")
     s.add_argument("--sample", type=int, default=200, help="clips measured for skating / penetration")
     s.add_argument("--json", action="store_true", help="print JSON instead of text")
@@ -37,6 +40,19 @@ def run(args) -> int:
             return 0
         from .build import build_dataset
         build_dataset(cfg.data, args.out, workers=args.workers, progress=not args.quiet)
+        return 0
+    import sys
+    from pathlib import Path
+    from ..dataset import check_folder
+    problems = check_folder(args.root)
+    if problems:
+        for line in problems:
+            print(line, file=sys.stderr)
+        print(f"motionduet-lite data {args.data_command}: {len(problems)} problem(s) in {args.root}", file=sys.stderr)
+        return 1
+    if args.data_command == "check":
+        n = len(list((Path(args.root) / "new_joint_vecs").glob("*.npy")))
+        print(f"{args.root}: ok ({n} clips checked)")
         return 0
     from .stats import dataset_stats, format_stats
     stats = dataset_stats(args.root, args.sample)

@@ -12,29 +12,26 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import load_json, load_npy
+from .. import dataset as D
+from ..io import load_json
 from . import checks as K
 
 
 def read_ids(root: Path, name: str) -> list[str]:
-    path = Path(root) / f"{name}.txt"
-    if not path.is_file():
-        raise FileNotFoundError(f"expected a split file {path} (HumanML3D layout: train/val/test/train_val/all.txt)")
-    return [x.strip() for x in path.read_text().splitlines() if x.strip()]
+    """IDs of a split file (dataset.read_split: names the file when it is missing, empty or not UTF-8)."""
+    return D.read_split(root, name)
 
 
-def parse_text_line(line: str) -> tuple[str, list[tuple[str, str]], float, float]:
+def parse_text_line(line: str, where: str = "text line") -> tuple[str, list[tuple[str, str]], float, float]:
     """'caption#w/POS w/POS#start#end' -> (caption, [(word, POS)], start, end); raises on a malformed line."""
-    parts = line.rstrip("\n").split("#")
-    if len(parts) != 4:
-        raise ValueError(f"text line: expected 4 '#'-separated fields (caption#tokens#start#end), got {len(parts)}: {line!r}")
+    cap = D.parse_caption_line(line, where)
     toks = []
-    for t in parts[1].split():
-        word, sep, pos = t.rpartition("/")
-        if not sep or not word or not pos:
-            raise ValueError(f"text line: token {t!r} is not word/POS in {line!r}")
+    for t in cap.tokens:
+        word, _, pos = t.rpartition("/")
+        if not word or not pos:
+            raise D.DataError(f"{where}: token {t!r} is not word/POS in {line!r}")
         toks.append((word, pos))
-    return parts[0], toks, float(parts[2]), float(parts[3])
+    return cap.text, toks, cap.start, cap.end
 
 
 def dataset_stats(root, plausibility_sample: int = 200, seed: int = 0) -> dict:
@@ -44,13 +41,12 @@ def dataset_stats(root, plausibility_sample: int = 200, seed: int = 0) -> dict:
     lengths, n_caps, n_seg_caps = [], 0, 0
     vocab, words = set(), Counter()
     for cid in ids:
-        lengths.append(int(np.load(root / "new_joint_vecs" / f"{cid}.npy", mmap_mode="r").shape[0]))
-        for line in (root / "texts" / f"{cid}.txt").read_text().splitlines():
-            cap, toks, s, e = parse_text_line(line)
+        lengths.append(int(D.load_motion(root / "new_joint_vecs" / f"{cid}.npy", mmap=True).shape[0]))
+        for c in D.read_captions(root / "texts" / f"{cid}.txt"):
             n_caps += 1
-            n_seg_caps += (s, e) != (0.0, 0.0)
-            vocab.update(w for w, _ in toks)
-            words.update(cap.replace(",", " ").replace(".", " ").split())
+            n_seg_caps += (c.start, c.end) != (0.0, 0.0)
+            vocab.update(t.rpartition("/")[0] for t in c.tokens)
+            words.update(c.text.replace(",", " ").replace(".", " ").split())
     lengths = np.array(lengths)
     out = {"clips": len(ids), "mirrors": sum(x.startswith("M") for x in ids), "captions": n_caps,
            "segment_captions": n_seg_caps, "vocabulary_lemmas": len(vocab), "vocabulary_words": len(words),
@@ -72,7 +68,7 @@ def dataset_stats(root, plausibility_sample: int = 200, seed: int = 0) -> dict:
     sample = sorted(rng.choice(clean, size=min(plausibility_sample, len(clean)), replace=False).tolist())
     rows = []
     for cid in sample:
-        j = load_npy(root / "new_joints" / f"{cid}.npy").astype(np.float64)
+        j = D.load_joints(root / "new_joints" / f"{cid}.npy").astype(np.float64)
         sk, g, v = K.foot_skating(j), K.ground_contact(j), K.angle_violations(j)
         rows.append([sk["contact_speed_mean"], sk["contact_speed_p95"], sk["skate_ratio"], g["penetration"],
                      g["float_p05"], max(v.values())])
