@@ -43,14 +43,29 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     args = build_parser(command).parse_args(argv)
+    module = importlib.import_module(args._module)
     try:
-        return int(importlib.import_module(args._module).run(args) or 0)
+        return int(module.run(args) or 0)
     except (ValueError, FileNotFoundError) as e:   # bad input: say what is wrong, no traceback
         print(f"motionduet-lite {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:                           # the machine refused (disk full, read-only folder): one line
+        print(f"motionduet-lite {args.command}: error: {os_error_line(e)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
-        print(f"motionduet-lite {args.command}: interrupted; rerun the same command to resume", file=sys.stderr)
+        # a module whose work resumes mid-step (per clip) says so with RESUMES = True
+        then = ("rerun the same command to resume where it stopped" if getattr(module, "RESUMES", False) else
+                "finished outputs are kept; rerunning the same command redoes the unfinished step")
+        print(f"motionduet-lite {args.command}: interrupted; {then}", file=sys.stderr)
         return 130
+
+
+def os_error_line(e: OSError) -> str:
+    """One line for an OSError: io.WriteError already names the user's path; others get file + reason."""
+    from .io import WriteError
+    if isinstance(e, WriteError) or not e.filename:
+        return str(e)
+    return f"{e.filename}: {e.strerror or e}"
 
 
 if __name__ == "__main__":

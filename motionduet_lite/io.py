@@ -1,9 +1,14 @@
 """Safe file writing: every artifact is written to a temporary name and renamed, so an interrupted job never
-leaves a half-written file behind, and every artifact can carry its config as JSON beside it."""
+leaves a half-written file behind, and every artifact can carry its config as JSON beside it.
+
+A write that fails for a reason outside the program (a full disk, a read-only or unwritable folder) raises
+`WriteError`: one line naming the path the caller asked for (never the temporary name), after the temporary
+file is removed, so nothing partial is left and rerunning the job resumes it. The CLI prints that line."""
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import hashlib
 import io
 import json
@@ -19,6 +24,49 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
+# failures that come from the machine, not the program: reported as one line naming the user's path
+_WRITE_FAULTS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
+                 errno.EFBIG: "file too large for the file system", errno.EROFS: "the file system is read-only",
+                 errno.EACCES: "permission denied", errno.EPERM: "operation not permitted"}
+
+
+class WriteError(OSError):
+    """Writing `filename` failed (disk full, read-only or unwritable folder); str() is one line naming it."""
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
+def write_error(path: str | os.PathLike, e: OSError) -> WriteError:
+    """The one-line WriteError for a failed write of `path` (the path the caller asked for)."""
+    reason = _WRITE_FAULTS.get(e.errno, e.strerror or str(e))
+    hint = ("free some space" if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+            else "choose a writable folder or fix its permissions")
+    return WriteError(e.errno, f"cannot write {path}: {reason}; nothing partial was left there ({hint}, then "
+                               "rerun the same command)", str(path))
+
+
+def is_write_fault(e: BaseException, *names) -> bool:
+    """True for an OSError that means the disk or folder refused a write (not, e.g., a missing input file).
+    Permission errors count only when they concern one of `names` (or name no file)."""
+    if isinstance(e, WriteError):
+        return True
+    if not isinstance(e, OSError) or e.errno not in _WRITE_FAULTS:
+        return False
+    if e.errno in (errno.EACCES, errno.EPERM):
+        return e.filename is None or any(str(e.filename) == str(n) for n in names)
+    return True
+
+
+def _mkdir(folder: Path, path: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        if e.errno in _WRITE_FAULTS:
+            raise write_error(path, e) from e
+        raise
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike):
     """Yield a temporary path beside `path` (same suffix, so writers that go by it still work); on success it is
@@ -28,26 +76,40 @@ def atomic_path(path: str | os.PathLike):
             anim.save(tmp)
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
+    _mkdir(path.parent, path)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
+    except OSError as e:
+        if e.errno in _WRITE_FAULTS:
+            raise write_error(path, e) from e
+        raise
     os.close(fd)
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_UMASK)   # mkstemp makes 0600 files; give the usual permissions
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if is_write_fault(e, tmp, path, path.parent):
+            raise write_error(path, e) from e
         raise
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write `data` to `path` through a temporary file in the same folder, then rename (atomic on POSIX)."""
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, fsync: bool = True) -> Path:
+    """Write `data` to `path` through a temporary file in the same folder, then rename (atomic on POSIX).
+    fsync=False skips flushing to the disk (still atomic for the program; for many small files whose
+    build has its own commit point)."""
     with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+        fd = os.open(tmp, os.O_WRONLY | os.O_TRUNC)
+        try:
+            view = memoryview(data)
+            while view:                      # os.write may write less than asked (and is where ENOSPC shows)
+                view = view[os.write(fd, view):]
+            if fsync:
+                os.fsync(fd)
+        finally:
+            os.close(fd)
     return Path(path)
 
 

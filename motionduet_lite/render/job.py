@@ -32,6 +32,7 @@ from .. import paths
 from ..dataset import load_joints
 from ..io import atomic_path, atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
 
+RESUMES = True   # an interrupted job skips the clips already in its manifest (cli.py's Ctrl-C message)
 _W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
 
 

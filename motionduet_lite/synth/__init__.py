@@ -13,12 +13,14 @@ stats (dataset statistics), cli (`motionduet-lite data ...`). Walkthrough: noteb
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import shutil
 from pathlib import Path
 
 from .actions import ACTION_NAMES, ACTIONS
-from .build import GENERATOR_VERSION, build_dataset, code_fingerprint, generation_config
+from .build import GENERATOR_VERSION, build_dataset, clean_leftovers, code_fingerprint, generation_config
 from .clips import action_example, make_clip
 
 __all__ = ["ACTIONS", "ACTION_NAMES", "action_example", "build_dataset", "dataset_matches", "ensure_dataset",
@@ -45,7 +47,8 @@ def ensure_dataset(cfg="smoke", overrides=None, progress: bool = False) -> Path:
 
     The cache is paths.stage_dir(profile, "data"), keyed by the data section (build.generation_config): a cache
     built with other generation settings or by other generator code (build.code_fingerprint) is replaced: the
-    new one is built beside it, then swapped in.
+    new one is built beside it, then swapped in. An interrupted build resumes on the next call, and folders
+    left by killed builds are removed.
     """
     from .. import config, paths
     cfg = config.resolve(cfg, overrides)
@@ -56,18 +59,30 @@ def ensure_dataset(cfg="smoke", overrides=None, progress: bool = False) -> Path:
             raise FileNotFoundError(f"data.root={root}: expected a HumanML3D-layout folder with new_joint_vecs/")
         return root
     target = paths.stage_dir(profile, "data")
-    if dataset_matches(target, cfg.data):
-        return target
-    fresh = target.parent / f"{target.name}.new-{os.getpid()}"
-    if fresh.exists():
-        shutil.rmtree(fresh)
-    build_dataset(cfg.data, fresh, progress=progress)
-    if dataset_matches(target, cfg.data):                   # someone else finished first
-        shutil.rmtree(fresh, ignore_errors=True)
-        return target
-    old = target.parent / f"{target.name}.old-{os.getpid()}"
-    if target.exists():
-        os.rename(target, old)
-    os.rename(fresh, target)
-    shutil.rmtree(old, ignore_errors=True)
+    with _lock(target.parent / f".{target.name}.lock"):     # one builder at a time; the others wait, then reuse
+        if dataset_matches(target, cfg.data):
+            return target
+        clean_leftovers(target)
+        fresh = target.parent / f"{target.name}.new"       # complete but not swapped in when a kill came between
+        old = target.parent / f"{target.name}.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if not dataset_matches(fresh, cfg.data):
+            shutil.rmtree(fresh, ignore_errors=True)
+            clean_leftovers(fresh)
+            build_dataset(cfg.data, fresh, progress=progress)  # resumes a build of the same settings
+        if target.exists():
+            os.rename(target, old)
+        os.rename(fresh, target)
+        shutil.rmtree(old, ignore_errors=True)
     return target
+
+
+@contextlib.contextmanager
+def _lock(path: Path):
+    """An exclusive advisory lock (flock) on `path`, waiting for it; released when the process dies."""
+    with open(path, "a") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)

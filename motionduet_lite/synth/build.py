@@ -9,14 +9,23 @@
 
 Base clips are named 000000, 000001, ...; their mirrors M000000, ... (skeleton.mirror_joints, captions with
 left/right swapped) and sit in the same split. Clip i depends only on (seed, i), never on worker count or
-order, so the same seed gives identical bytes. The folder is built under a temporary name and renamed when
-complete. Walkthrough: notebooks/01_motion_data.ipynb
+order, so the same seed gives identical bytes. The folder is built under a hidden name beside it
+(`.NAME.partial`) and renamed when complete. The build resumes: each finished base clip is committed by a
+small record in `.NAME.partial/.done/`, so an interrupted build (Ctrl-C, a kill, a full disk) rerun with the
+same settings makes only the missing clips, and the result is byte-identical to an uninterrupted build.
+Leftovers of builds that were killed (`.NAME.building-PID`, `.NAME.new-PID...` of older code, or a partial
+build made with other settings) are removed by the next build. Walkthrough: notebooks/01_motion_data.ipynb
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import errno
+import fcntl
 import io
+import json
 import os
+import re
 import shutil
 import time
 from pathlib import Path
@@ -25,7 +34,7 @@ import numpy as np
 
 from .. import features as F
 from .. import skeleton as sk
-from ..io import atomic_write_bytes, atomic_write_text, save_json
+from ..io import _to_jsonable, atomic_write_bytes, atomic_write_text, is_write_fault, load_json, save_json, write_error
 from . import actions as A
 from . import anomalies as AN
 from . import captions as CAP
@@ -170,83 +179,189 @@ def _stream_mean_std(sums: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
     return mean.astype(np.float32), std.astype(np.float32)
 
 
+def staging_dir(out_dir: Path) -> Path:
+    """Where `out_dir` is built before it is renamed into place (kept across interruptions, for resuming)."""
+    return out_dir.parent / f".{out_dir.name}.partial"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+# folders that builds of older code made beside NAME, with the pid of the process that made them
+_LEFTOVER = r"\.{name}\.building-(\d+)|\.?{name}\.(?:new|old)-(\d+)(?:\.building-\d+)?"
+
+
+def clean_leftovers(out_dir: Path) -> list[Path]:
+    """Remove what killed builds left beside `out_dir` (their process is gone); returns what was removed."""
+    out_dir = Path(out_dir)
+    if not out_dir.parent.is_dir():
+        return []
+    pattern = re.compile(_LEFTOVER.format(name=re.escape(out_dir.name)))
+    removed = []
+    for q in sorted(out_dir.parent.iterdir()):
+        m = pattern.fullmatch(q.name)
+        if m and q.is_dir() and not _pid_alive(int(m.group(1) or m.group(2))):
+            shutil.rmtree(q, ignore_errors=True)
+            removed.append(q)
+    return removed
+
+
+@contextlib.contextmanager
+def _exclusive(folder: Path, out_dir: Path):
+    """Hold an exclusive lock on the staging folder (flock on the folder itself, so no lock file is left)."""
+    while True:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise ValueError(f"output {out_dir}: another process is building it right now (it holds "
+                             f"{folder}); wait for it or pick another --out") from None
+        try:
+            same = os.stat(folder).st_ino == os.fstat(fd).st_ino   # not renamed away while we waited
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        yield
+    finally:
+        os.close(fd)
+
+
+def _build_state(gen: dict) -> dict:
+    return {"generator": GENERATOR_VERSION, "code": code_fingerprint(), "generation": gen}
+
+
+def _open_staging(tmp: Path, state: dict) -> dict[int, dict]:
+    """Prepare the staging folder for `state`; return the clips it already holds ({base index: record})."""
+    try:
+        old = load_json(tmp / "build.json") if (tmp / "build.json").is_file() else None
+    except ValueError:
+        old = None
+    if old != state:                       # empty, or the leftover of a build with other settings: start over
+        for q in list(tmp.iterdir()):
+            shutil.rmtree(q) if q.is_dir() and not q.is_symlink() else q.unlink()
+    for sub in ("new_joint_vecs", "new_joints", "texts", ".done"):
+        (tmp / sub).mkdir(exist_ok=True)
+        for q in (tmp / sub).glob(".*.tmp*"):        # temporary names of writes a kill cut short
+            q.unlink()
+    if old != state:
+        save_json(tmp / "build.json", state)
+    done = {}
+    for q in (tmp / ".done").glob("*.json"):
+        try:
+            done[int(q.stem)] = json.loads(q.read_text())
+        except (ValueError, OSError):      # a record cut short: make that clip again
+            continue
+    return done
+
+
 def build_dataset(data_cfg, out_dir, workers: int | None = None, progress: bool = True) -> Path:
     """Generate the dataset described by `data_cfg` (config.DataConfig) into `out_dir` (empty or missing).
 
     Returns the folder. workers: processes (default data_cfg.workers); the bytes do not depend on it.
+    An interrupted build of the same settings resumes (see the module docstring).
     """
     check_config(data_cfg)
     out_dir = Path(out_dir).expanduser().resolve()
     _check_out_dir(out_dir)
     gen = generation_config(data_cfg)
     n = int(data_cfg.n_base)
-    workers = max(1, min(int(workers or data_cfg.workers), os.cpu_count() or 1, n))
     kinds = AN.assign_types(n, data_cfg.anomaly_rate, data_cfg.anomaly_mix, data_cfg.seed)
     splits = split_ids(n, data_cfg.split, data_cfg.seed)
     train = set(splits["train"])
-    tmp = out_dir.parent / f".{out_dir.name}.building-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    try:
-        for sub in ("new_joint_vecs", "new_joints", "texts"):
-            (tmp / sub).mkdir(parents=True)
-    except OSError as e:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise ValueError(f"output {out_dir}: cannot create folders there ({e}); expected a writable location") from None
-    jobs = [(i, gen, kinds[i]) for i in range(n)]
-    meta: dict[str, dict] = {}
-    train_sums = []
+    tmp = staging_dir(out_dir)
     t0 = time.time()
+    try:
+        removed = clean_leftovers(out_dir)
+        with _exclusive(tmp, out_dir):
+            if progress and removed:
+                print(f"removed {len(removed)} leftover folder(s) of killed builds: "
+                      f"{', '.join(q.name for q in removed)}")
+            done = _open_staging(tmp, _build_state(gen))
+            done = {i: r for i, r in done.items() if i < n}
+            todo = [i for i in range(n) if i not in done]
+            if progress and done:
+                print(f"resuming the build in {tmp}: {len(done)} of {n} base clips already made")
+            _make_clips(todo, gen, kinds, tmp, done, workers or data_cfg.workers, progress)
+            _finish(tmp, out_dir, data_cfg, gen, splits, train, done)
+    except OSError as e:
+        if is_write_fault(e, tmp, out_dir, out_dir.parent) or e.errno in (errno.ENOSPC, errno.EROFS):
+            raise write_error(out_dir, e) from e
+        raise
+    if progress:
+        print(f"wrote {sum(len(r['meta']) for r in done.values())} motions to {out_dir} in {time.time() - t0:.1f} s")
+    return out_dir
+
+
+def _make_clips(todo: list[int], gen: dict, kinds, tmp: Path, done: dict, workers: int, progress: bool) -> None:
+    workers = max(1, min(int(workers), os.cpu_count() or 1, len(todo) or 1))
+    jobs = [(i, gen, kinds[i]) for i in todo]
     from tqdm.auto import tqdm
-    bar = tqdm(total=n, desc="generating motions", unit="clip", disable=not progress)
+    bar = tqdm(total=len(todo), desc="generating motions", unit="clip", disable=not progress)
     try:
         if workers == 1:
             import torch
             threads = torch.get_num_threads()
             torch.set_num_threads(1)
             try:
-                results = map(make_files, jobs)
-                _collect(results, tmp, meta, train_sums, train, bar)
+                _collect(todo, map(make_files, jobs), tmp, done, bar)
             finally:
                 torch.set_num_threads(threads)
         else:
             import multiprocessing as mp
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
             with ctx.Pool(workers, initializer=_init_worker) as pool:
-                _collect(pool.imap(make_files, jobs, chunksize=4), tmp, meta, train_sums, train, bar)
+                _collect(todo, pool.imap(make_files, jobs, chunksize=4), tmp, done, bar)
+    finally:
         bar.close()
-        mean, std = _stream_mean_std(train_sums)
-        atomic_write_bytes(tmp / "Mean.npy", _npy_bytes(mean))
-        atomic_write_bytes(tmp / "Std.npy", _npy_bytes(std))
-        names = {k: [base_id(i) for i in v] + (["M" + base_id(i) for i in v] if data_cfg.mirror else [])
-                 for k, v in splits.items()}
-        names = {k: sorted(v) for k, v in names.items()}
-        names["train_val"] = sorted(names["train"] + names["val"])
-        names["all"] = sorted(meta)
-        for k, ids in names.items():
-            atomic_write_text(tmp / f"{k}.txt", "".join(f"{x}\n" for x in ids))
-        save_json(tmp / "metadata.json", {
-            "version": 1, "config": dataclasses.asdict(data_cfg),
-            "generator": {"version": GENERATOR_VERSION, "code": code_fingerprint(), "generation": gen,
-                          "actions": list(A.ACTION_NAMES), "fps": data_cfg.fps},
-            "clips": {k: meta[k] for k in sorted(meta)}})
-        if out_dir.is_dir():
-            out_dir.rmdir()                                 # empty (checked); rename needs the name free
-        os.rename(tmp, out_dir)
-    except BaseException:
-        bar.close()
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    if progress:
-        print(f"wrote {len(meta)} motions to {out_dir} in {time.time() - t0:.1f} s")
-    return out_dir
 
 
-def _collect(results, tmp: Path, meta: dict, train_sums: list, train: set, bar) -> None:
-    for i, res in enumerate(results):
+def _finish(tmp: Path, out_dir: Path, data_cfg, gen: dict, splits: dict, train: set, done: dict) -> None:
+    """Mean/Std, split files and metadata from the clip records, then the rename into place."""
+    meta = {k: v for i in sorted(done) for k, v in done[i]["meta"].items()}
+    train_sums = [(s[0], np.asarray(s[1]), np.asarray(s[2])) for i in sorted(done) if i in train
+                  for _, s in sorted(done[i]["sums"].items())]
+    mean, std = _stream_mean_std(train_sums)
+    atomic_write_bytes(tmp / "Mean.npy", _npy_bytes(mean))
+    atomic_write_bytes(tmp / "Std.npy", _npy_bytes(std))
+    names = {k: [base_id(i) for i in v] + (["M" + base_id(i) for i in v] if data_cfg.mirror else [])
+             for k, v in splits.items()}
+    names = {k: sorted(v) for k, v in names.items()}
+    names["train_val"] = sorted(names["train"] + names["val"])
+    names["all"] = sorted(meta)
+    for k, ids in names.items():
+        atomic_write_text(tmp / f"{k}.txt", "".join(f"{x}\n" for x in ids))
+    save_json(tmp / "metadata.json", {
+        "version": 1, "config": dataclasses.asdict(data_cfg),
+        "generator": {"version": GENERATOR_VERSION, "code": code_fingerprint(), "generation": gen,
+                      "actions": list(A.ACTION_NAMES), "fps": data_cfg.fps},
+        "clips": {k: meta[k] for k in sorted(meta)}})
+    shutil.rmtree(tmp / ".done")
+    (tmp / "build.json").unlink()
+    if out_dir.is_dir():
+        out_dir.rmdir()                                 # empty (checked); rename needs the name free
+    os.rename(tmp, out_dir)
+
+
+def _collect(todo: list[int], results, tmp: Path, done: dict, bar) -> None:
+    """Write each clip's files, then its record (the commit point: a clip without one is made again)."""
+    for i, res in zip(todo, results):
         for rel, data in res["files"].items():
-            (tmp / rel).write_bytes(data)
-        meta.update(res["meta"])
-        if i in train:
-            train_sums.extend(res["sums"][k] for k in sorted(res["sums"]))
+            atomic_write_bytes(tmp / rel, data, fsync=False)
+        rec = {"meta": res["meta"], "sums": {k: [int(v[0]), v[1].tolist(), v[2].tolist()]
+                                             for k, v in res["sums"].items()}}
+        text = json.dumps(_to_jsonable(rec))
+        atomic_write_bytes(tmp / ".done" / f"{i:06d}.json", text.encode(), fsync=False)
+        done[i] = json.loads(text)                      # exactly what a resumed build reads back
         bar.update(1)

@@ -12,6 +12,8 @@ import json
 
 from .. import config
 
+RESUMES = True        # an interrupted `data build` continues from its finished clips (cli.py's Ctrl-C message)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="data_command", required=True)
