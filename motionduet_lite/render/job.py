@@ -12,6 +12,12 @@ file exists and whose inputs (joints file and anomaly tag: source_sha256) are un
 dataset re-renders only what changed; rendering is deterministic, so the result is byte-identical to an
 uninterrupted run.
 
+Workers always run as separate processes, forked from a server process that has imported the render code
+but never opened OpenGL, so the job's own process holds no GL context. A worker that dies (an abort inside
+VTK / Mesa shows as `corrupted double-linked list`, exit code 134) is replaced with a logged warning and its
+clips are rendered again; finished clips are kept. Worker processes end with os._exit, so no GL teardown runs
+at interpreter shutdown either.
+
 Skinning-error anomalies (metadata tag type "skinning_error") are applied here, at render time.
 Walkthrough: notebooks/02_render_skinned_videos.ipynb
 """
@@ -21,8 +27,12 @@ import argparse
 import dataclasses
 import io as _io
 import json
+import logging
 import multiprocessing as mp
+import signal
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +43,8 @@ from ..dataset import load_joints
 from ..io import atomic_path, atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
 
 RESUMES = True   # an interrupted job skips the clips already in its manifest (cli.py's Ctrl-C message)
+MAX_RESTARTS = 3  # worker deaths in a row, with no clip finished between them, before the job gives up
+log = logging.getLogger(__name__)
 _W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
 
 
@@ -82,7 +94,11 @@ def parse_shard(text: str | None) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------------------------------------------- worker
-def init_worker(render_cfg: dict, root: str, out: str) -> None:
+def init_worker(render_cfg: dict, root: str, out: str, subprocess: bool = False) -> None:
+    """Set up this process's renderer. subprocess=True (a job's worker): Ctrl-C is left to the parent,
+    which stops the job after the clips in flight."""
+    if subprocess:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     from .body import build_body
     from .renderer import Renderer
     from .skinning import skinning_weights
@@ -118,9 +134,9 @@ def render_clip_id(cid: str) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"clip {cid}: no joints at {path}")
     raw = path.read_bytes()
-    joints = load_joints(path)                    # the dataset's loader: names the file when it is bad
     anomaly = (_W["meta"].get(cid) or {}).get("anomaly")
     try:
+        joints = load_joints(path)                # the dataset's loader: names the file when it is bad
         video, idx = render_motion(joints, anomaly)
     except ValueError as e:
         raise ValueError(f"clip {cid}: {e}") from None
@@ -199,16 +215,10 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
             _flush(mpath, manifest)
             last = time.time()
 
-    args = (dataclasses.asdict(cfg.render), str(root), str(out))
+    args = (dataclasses.asdict(cfg.render), str(root), str(out), True)
     try:
-        if n_workers == 1:
-            init_worker(*args)
-            for cid in todo:
-                record(render_clip_id(cid))
-        else:
-            with mp.get_context("spawn").Pool(n_workers, initializer=init_worker, initargs=args) as pool:
-                for rec in pool.imap_unordered(render_clip_id, todo, chunksize=1):
-                    record(rec)
+        if todo:
+            render_in_workers(todo, args, n_workers, record, cfg.render.backend)
     finally:
         bar.close()
         _flush(mpath, manifest)
@@ -216,9 +226,59 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
     if changed:   # the manifest says what was really rendered, so a rerun re-renders exactly these
         raise ValueError(f"the dataset at {root} changed while rendering ({len(changed)} clips, e.g. {changed[0]}; "
                          f"was it regenerated?); rerun the same command to re-render them")
-        if n_workers == 1 and "renderer" in _W:
-            _W.pop("renderer").close()
     return manifest
+
+
+class RenderWorkerDied(ChildProcessError):
+    """Render workers kept dying without finishing a clip (not a rare abort: something deterministic)."""
+
+
+def worker_context(backend: str = "egl"):
+    """The start method for render workers: forkserver, whose server imports the render code once and never
+    opens OpenGL, so starting or replacing a worker is a fork of a clean process (spawn where unavailable)."""
+    from .renderer import headless
+    headless(backend)             # the window class must be in the environment the server inherits
+    if "forkserver" not in mp.get_all_start_methods():
+        return mp.get_context("spawn")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["motionduet_lite.render.job", "motionduet_lite.render.body",
+                                "motionduet_lite.render.skinning", "motionduet_lite.render.cameras", "pyvista"])
+    return ctx
+
+
+def render_in_workers(todo: list[str], init_args: tuple, n_workers: int, record, backend: str = "egl") -> None:
+    """Render `todo` in `n_workers` processes, passing each clip's record to `record` as it finishes.
+
+    A worker that dies takes the pool with it: the pool is started again for the clips not finished, with a
+    logged warning. MAX_RESTARTS deaths in a row without a finished clip raise RenderWorkerDied.
+    """
+    ctx = worker_context(backend)
+    pending, deaths = list(todo), 0
+    while pending:
+        finished: set[str] = set()
+        broken = False
+        pool = ProcessPoolExecutor(n_workers, mp_context=ctx, initializer=init_worker, initargs=init_args)
+        try:
+            futures = {pool.submit(render_clip_id, c): c for c in pending}
+            for f in as_completed(futures):
+                try:
+                    rec = f.result()
+                except BrokenProcessPool:
+                    broken = True
+                    continue
+                finished.add(futures[f])
+                record(rec)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        pending = [c for c in pending if c not in finished]
+        if not broken:
+            break
+        deaths = 0 if finished else deaths + 1
+        if deaths > MAX_RESTARTS:
+            raise RenderWorkerDied(f"render workers died {deaths} times in a row without finishing a clip "
+                                   f"({len(pending)} clips left, e.g. {pending[0]}); finished clips are kept")
+        log.warning("render: a worker process died (e.g. an abort inside VTK/Mesa); %d clips finished since the "
+                    "last start are kept, starting a new worker for the %d left", len(finished), len(pending))
 
 
 def _flush(mpath: Path, manifest: dict) -> None:
