@@ -105,7 +105,7 @@ def parse_caption_line(line: str, where: str = "") -> Caption:
     return Caption(text.strip(), tokens, s, e)
 
 
-def _read_text(path: Path, what: str) -> str:
+def read_utf8(path: Path, what: str) -> str:
     try:
         return path.read_bytes().decode("utf-8")
     except UnicodeDecodeError as e:
@@ -118,7 +118,7 @@ def read_captions(path: Path) -> list[Caption]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"missing captions file {path} (HumanML3D layout: texts/ID.txt)")
-    numbered = [(i + 1, ln) for i, ln in enumerate(_read_text(path, "captions").splitlines()) if ln.strip()]
+    numbered = [(i + 1, ln) for i, ln in enumerate(read_utf8(path, "captions").splitlines()) if ln.strip()]
     if not numbered:
         raise DataError(f"{path}: captions: the file is empty; expected one 'caption#tokens#start#end' line or more")
     return [parse_caption_line(ln, f"{path}:{i}") for i, ln in numbered]
@@ -142,7 +142,7 @@ def read_split(root: str | Path, split: str | Path) -> list[str]:
     path = Path(split) if str(split) not in SPLITS else root / f"{split}.txt"
     if not path.is_file():
         raise FileNotFoundError(f"split file {path} not found; expected one of {SPLITS} in {root} or a path")
-    ids = [ln.strip() for ln in _read_text(path, "clip IDs").splitlines() if ln.strip()]
+    ids = [ln.strip() for ln in read_utf8(path, "clip IDs").splitlines() if ln.strip()]
     if not ids:
         raise ValueError(f"split file {path} is empty")
     return ids

@@ -12,7 +12,8 @@ composition with its own BiGRU, as in T2M.
     word_embs, pos_onehot, length = encode_tokens(["a/DET", "man/NOUN", "kick/VERB"], wv)
     # (22, 384), (22, 15), 5: sos + 3 words + eos, padded with unk to max_text_len + 2
 
-Users with the official T2M checkpoints use `GloVeVectorizer(glove_folder)` (300-d, word_dim = 300) instead.
+Users with the official T2M checkpoints use `GloVeVectorizer(glove_folder)` (300-d, word_dim = 300) instead,
+after converting T2M's pickled vocabulary once: `motionduet-lite data convert-glove glove_folder`.
 POS tags follow T2M's `POS_enumerator` (15 classes); words in T2M's "VIP" lists (directions, body parts,
 objects, actions, manner) get their own class. Walkthrough: notebooks/09_ablation_tables.ipynb (evaluator).
 """
@@ -20,10 +21,14 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import pickle
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from ..dataset import read_utf8, load_array
+from ..io import atomic_write_text, save_npy
 
 # T2M utils/word_vectorizer.py: POS_enumerator
 POS_ENUMERATOR: dict[str, int] = {
@@ -118,26 +123,99 @@ class WordVectorizer:
         return vec, pos_onehot(vip_class(word) or pos)
 
 
+GLOVE_PICKLES = ("words.pkl", "idx.pkl")            # T2M's release: a word list and a word -> row dict
+GLOVE_NPY = ("vectors.npy", "vocab.txt")          # the converted form: row k of vectors.npy is line k of vocab.txt
+
+
+def glove_paths(folder: str | os.PathLike, prefix: str = "our_vab") -> dict[str, Path]:
+    folder = Path(folder)
+    names = {"data": "data.npy", "words": "words.pkl", "idx": "idx.pkl", "vectors": "vectors.npy",
+             "vocab": "vocab.txt"}
+    return {k: folder / f"{prefix}_{v}" for k, v in names.items()}
+
+
+class _NoGlobals(pickle.Unpickler):
+    """Unpickles plain lists, dicts, strings and numbers only: any class or function (the way a pickle runs
+    code) is refused, so even the explicit opt-in cannot execute what a tampered file carries."""
+
+    def find_class(self, module, name):
+        raise pickle.UnpicklingError(f"refusing to load {module}.{name}: expected only lists, dicts, strings "
+                                     "and numbers")
+
+
+def _read_pickle(path: Path):
+    try:
+        with open(path, "rb") as f:
+            return _NoGlobals(f).load()
+    except (pickle.UnpicklingError, EOFError, ValueError, TypeError) as e:
+        raise ValueError(f"{path}: not a plain T2M GloVe pickle ({e})") from None
+
+
+def _glove_from_pickles(p: dict[str, Path]) -> tuple[list[str], np.ndarray]:
+    """(vocabulary, vectors (V, D)) from T2M's three files, row k of the vectors belonging to vocabulary[k]."""
+    for k in ("data", "words", "idx"):
+        if not p[k].is_file():
+            raise FileNotFoundError(f"expected T2M GloVe file {p[k]}, found nothing")
+    data = load_array(p["data"], "GloVe vectors", (None, None))
+    vocab, word2idx = _read_pickle(p["words"]), _read_pickle(p["idx"])
+    if not isinstance(vocab, list) or not all(isinstance(w, str) for w in vocab):
+        raise ValueError(f"{p['words']}: expected a list of words (str), got {type(vocab).__name__}")
+    if not isinstance(word2idx, dict):
+        raise ValueError(f"{p['idx']}: expected a dict word -> row, got {type(word2idx).__name__}")
+    rows = []
+    for w in vocab:
+        k = word2idx.get(w)
+        if not isinstance(k, int) or not 0 <= k < len(data):
+            raise ValueError(f"{p['idx']}: word {w!r}: expected a row in 0..{len(data) - 1} of {p['data'].name}, "
+                             f"got {k!r}")
+        rows.append(k)
+    return vocab, np.asarray(data, dtype=np.float32)[rows]
+
+
+def convert_glove(folder: str | os.PathLike, prefix: str = "our_vab") -> tuple[Path, Path]:
+    """One-time conversion of T2M's GloVe files (our_vab_data.npy, our_vab_words.pkl, our_vab_idx.pkl) to
+    our_vab_vectors.npy (V, D) float32 + our_vab_vocab.txt (one word a line, UTF-8), the form that
+    GloVeVectorizer reads by default. The pickles are read with an unpickler that refuses every class or
+    function, so converting cannot run code. Returns the two paths (written atomically)."""
+    p = glove_paths(folder, prefix)
+    vocab, vectors = _glove_from_pickles(p)
+    bad = [w for w in vocab if not w or any(c in w for c in "\n\r")]
+    if bad:
+        raise ValueError(f"{p['words']}: word {bad[0]!r}: expected a non-empty word without line breaks")
+    save_npy(p["vectors"], vectors)
+    atomic_write_text(p["vocab"], "".join(w + "\n" for w in vocab))
+    return p["vectors"], p["vocab"]
+
+
 class GloVeVectorizer(WordVectorizer):
     """T2M's own GloVe vocabulary, for users who have the official checkpoints (folder `glove/` of the T2M
-    release: our_vab_data.npy (V, 300), our_vab_words.pkl, our_vab_idx.pkl). Pair it with word_dim = 300."""
+    release). Pair it with word_dim = 300.
 
-    def __init__(self, folder: str | os.PathLike, prefix: str = "our_vab"):
-        import pickle
+    Reads the converted form (our_vab_vectors.npy + our_vab_vocab.txt, see convert_glove /
+    `motionduet-lite data convert-glove FOLDER`); T2M's pickles are read only with allow_pickle=True."""
 
+    def __init__(self, folder: str | os.PathLike, prefix: str = "our_vab", allow_pickle: bool = False):
         folder = Path(folder)
-        paths = [folder / f"{prefix}_{n}" for n in ("data.npy", "words.pkl", "idx.pkl")]
-        for path in paths:
-            if not path.is_file():
-                raise FileNotFoundError(f"expected T2M GloVe file {path}, found nothing")
-        vectors = np.load(paths[0]).astype(np.float32)
-        with open(paths[1], "rb") as f:
-            vocab = pickle.load(f)
-        with open(paths[2], "rb") as f:
-            word2idx = pickle.load(f)
-        self.word2vec = {w: vectors[word2idx[w]] for w in vocab}
+        p = glove_paths(folder, prefix)
+        if p["vectors"].is_file() and p["vocab"].is_file():
+            vectors = load_array(p["vectors"], "GloVe vectors", (None, None)).astype(np.float32)
+            vocab = [w for w in read_utf8(p["vocab"], "GloVe vocabulary").split("\n") if w]
+            if len(vocab) != len(vectors):
+                raise ValueError(f"{p['vocab']}: {len(vocab)} words; expected {len(vectors)}, one per row of "
+                                 f"{p['vectors'].name} (convert the GloVe files again)")
+        elif allow_pickle:
+            vocab, vectors = _glove_from_pickles(p)
+        elif p["words"].is_file() or p["idx"].is_file():
+            raise ValueError(f"{folder}: T2M's GloVe vocabulary is in pickles ({p['words'].name}, {p['idx'].name}), "
+                             f"which are not loaded by default (a pickle can run code); convert them once with "
+                             f"`motionduet-lite data convert-glove {folder}`, or pass allow_pickle=True")
+        else:
+            raise FileNotFoundError(f"expected T2M GloVe files {p['vectors']} and {p['vocab']} (or T2M's "
+                                    f"{p['data'].name}, {p['words'].name}, {p['idx'].name} to convert), found nothing")
+        self.word2vec = dict(zip(vocab, vectors))
         if "unk" not in self.word2vec:
-            raise ValueError(f"{paths[1]}: expected the vocabulary to contain 'unk'")
+            raise ValueError(f"{p['vocab'] if p['vocab'].is_file() else p['words']}: expected the vocabulary to "
+                             "contain 'unk'")
         self.model_dir = folder
         self.dim = int(vectors.shape[1])
         self.unk_vector = self.word2vec["unk"]

@@ -4,6 +4,7 @@
     motionduet-lite data build --profile smoke                  # into the cache (paths.stage_dir)
     motionduet-lite data check DIR                              # every problem, one a line; exit 1 if any
     motionduet-lite data stats DIR [--json]                     # refuses (exit 1) a folder that fails the check
+    motionduet-lite data convert-glove DIR/glove                # T2M's GloVe pickles -> .npy + text vocab, once
 """
 from __future__ import annotations
 
@@ -25,6 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     c = sub.add_parser("check", help="validate a HumanML3D-layout folder: list every problem, exit 1 if any")
     c.add_argument("root", help="dataset folder")
+    g = sub.add_parser("convert-glove", help="convert T2M's GloVe files (our_vab_*.pkl) to .npy + a text vocab "
+                                             "once; the evaluator reads only the converted form")
+    g.add_argument("folder", help="the glove/ folder of the T2M release")
+    g.add_argument("--prefix", default="our_vab", help="file prefix (default our_vab)")
     s = sub.add_parser("stats", help="statistics of a HumanML3D-layout folder (after the check)")
     s.add_argument("root", help="dataset folder")
     s.add_argument("--sample", type=int, default=200, help="clips measured for skating / penetration")
@@ -42,6 +47,11 @@ def run(args) -> int:
             return 0
         from .build import build_dataset
         build_dataset(cfg.data, args.out, workers=args.workers, progress=not args.quiet)
+        return 0
+    if args.data_command == "convert-glove":
+        from ..eval.words import convert_glove
+        for path in convert_glove(args.folder, args.prefix):
+            print(path)
         return 0
     import sys
     from pathlib import Path
