@@ -171,3 +171,51 @@ def test_leftovers_of_killed_builds_are_removed(tmp_path, monkeypatch):
     assert all(not j.exists() for j in junk) and alive.is_dir()
     assert sorted(q.name for q in cache.iterdir()) == sorted([".data.lock", "data", alive.name])
     assert (root / "metadata.json").is_file()
+
+
+
+def full_disk_at(cid):
+    """The render task, except that the disk is full (ENOSPC from os.write) for a clip with a marker file."""
+    from motionduet_lite.render import job
+    marker = job._W["out"] / f"full-{cid}"
+    if marker.exists():
+        marker.unlink()
+        real = os.write
+
+        def refuse(fd, data):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        os.write = refuse
+        try:
+            return _real_render(cid)
+        finally:
+            os.write = real
+    return _real_render(cid)
+
+
+def _real_render(cid):
+    from motionduet_lite.render import job
+    return job.__dict__.get("_real_render_clip_id", job.render_clip_id)(cid)
+
+
+@pytest.mark.render
+def test_render_full_disk_then_resume(tmp_path, monkeypatch, capsys):
+    from motionduet_lite.render import demo, job
+    root = demo.write_demo_dataset(tmp_path / "data", n=3, T=20)
+    over = ["--set", "render.resolution=16", "--set", "render.n_frames=2"]
+    clean = tmp_path / "clean"
+    assert cli.main(["render", "--profile", "smoke", "--root", str(root), "--out", str(clean), *over]) == 0
+    out = tmp_path / "out"
+    (out / "videos").mkdir(parents=True)
+    (out / "full-000001").touch()
+    monkeypatch.setattr(job, "_real_render_clip_id", job.render_clip_id, raising=False)
+    monkeypatch.setattr(job, "render_clip_id", full_disk_at)
+    argv = ["render", "--profile", "smoke", "--root", str(root), "--out", str(out), *over]
+    capsys.readouterr()
+    assert cli.main(argv) == 1
+    line = one_line_naming(capsys.readouterr().err, out / "videos" / "000001.npy")
+    assert "no space left on the device" in line
+    kept = sorted(mio.load_json(out / "manifest.json")["clips"])                  # finished clips are kept
+    assert "000000" in kept and "000001" not in kept
+    assert sorted(p.name for p in (out / "videos").iterdir()) == [f"{c}.npy" for c in kept]   # no partial video
+    assert cli.main(argv) == 0                                                    # the rerun resumes
+    assert mio.load_json(out / "manifest.json")["clips"] == mio.load_json(clean / "manifest.json")["clips"]

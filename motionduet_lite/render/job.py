@@ -258,6 +258,7 @@ def render_in_workers(todo: list[str], init_args: tuple, n_workers: int, record,
         finished: set[str] = set()
         broken = False
         pool = ProcessPoolExecutor(n_workers, mp_context=ctx, initializer=init_worker, initargs=init_args)
+        futures = {}
         try:
             futures = {pool.submit(render_clip_id, c): c for c in pending}
             for f in as_completed(futures):
@@ -270,6 +271,10 @@ def render_in_workers(todo: list[str], init_args: tuple, n_workers: int, record,
                 record(rec)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+            for f, c in futures.items():   # after an error: keep the clips that workers still finished
+                if c not in finished and f.done() and not f.cancelled() and f.exception() is None:
+                    finished.add(c)
+                    record(f.result())
         pending = [c for c in pending if c not in finished]
         if not broken:
             break
