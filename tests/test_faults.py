@@ -219,3 +219,20 @@ def test_render_full_disk_then_resume(tmp_path, monkeypatch, capsys):
     assert sorted(p.name for p in (out / "videos").iterdir()) == [f"{c}.npy" for c in kept]   # no partial video
     assert cli.main(argv) == 0                                                    # the rerun resumes
     assert mio.load_json(out / "manifest.json")["clips"] == mio.load_json(clean / "manifest.json")["clips"]
+
+
+def test_data_build_into_a_read_only_folder(tmp_path, monkeypatch, capsys):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    real_mkdir = Path.mkdir
+
+    def no_mkdir(self, *a, **k):                  # a read-only mount: nothing can be created under `ro`
+        if str(self).startswith(str(ro)):
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+        return real_mkdir(self, *a, **k)
+    monkeypatch.setattr(Path, "mkdir", no_mkdir)
+    out = ro / "data"
+    assert cli.main(["data", "build", "--profile", "smoke", "--set", "data.n_base=3", "--out", str(out), "--quiet"]) == 1
+    line = one_line_naming(capsys.readouterr().err, out)
+    assert "read-only" in line
+    assert list(ro.iterdir()) == []
