@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import errno
 import fcntl
 import io
 import json
@@ -296,8 +295,8 @@ def build_dataset(data_cfg, out_dir, workers: int | None = None, progress: bool 
             _make_clips(todo, gen, kinds, tmp, done, workers or data_cfg.workers, progress)
             _finish(tmp, out_dir, data_cfg, gen, splits, train, done)
     except OSError as e:
-        if is_write_fault(e, tmp, out_dir, out_dir.parent) or e.errno in (errno.ENOSPC, errno.EROFS):
-            raise write_error(out_dir, e) from e
+        if is_write_fault(e, tmp, out_dir, out_dir.parent) or str(e.filename or "").startswith(str(tmp)):
+            raise write_error(out_dir, e) from e     # name the user's folder, not the staging one
         raise
     if progress:
         print(f"wrote {sum(len(r['meta']) for r in done.values())} motions to {out_dir} in {time.time() - t0:.1f} s")
