@@ -276,7 +276,7 @@ def render_in_workers(todo: list[str], init_args: tuple, n_workers: int, record,
                     finished.add(c)
                     record(f.result())
         pending = [c for c in pending if c not in finished]
-        if not broken:
+        if not broken or not pending:
             break
         deaths = 0 if finished else deaths + 1
         if deaths > MAX_RESTARTS:
