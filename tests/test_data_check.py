@@ -151,3 +151,11 @@ def test_check_lists_every_problem(tmp_path, capsys):
     assert rc == 1 and "4 problem(s)" in text
     rc = cli.main(["data", "stats", str(root)])                       # stats refuses what the check refuses
     assert rc == 1
+
+
+def test_real_layout_folder_passes(tmp_path, capsys):
+    """The mixed folder of the real-HumanML3D path test (the real clip + generated clips, no metadata.json)."""
+    from test_real_layout import build_real_layout
+    root, _ = build_real_layout(tmp_path)
+    rc, text = check_cli(root, capsys)
+    assert rc == 0, text

@@ -169,7 +169,7 @@ def test_leftovers_of_killed_builds_are_removed(tmp_path, monkeypatch):
     alive.mkdir()
     root = ensure_dataset("smoke", ["data.n_base=4"])
     assert all(not j.exists() for j in junk) and alive.is_dir()
-    assert sorted(q.name for q in cache.iterdir()) == sorted([".data.lock", "data", alive.name])
+    assert sorted(q.name for q in cache.iterdir()) == sorted(["data", alive.name])
     assert (root / "metadata.json").is_file()
 
 

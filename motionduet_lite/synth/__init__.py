@@ -59,7 +59,7 @@ def ensure_dataset(cfg="smoke", overrides=None, progress: bool = False) -> Path:
             raise FileNotFoundError(f"data.root={root}: expected a HumanML3D-layout folder with new_joint_vecs/")
         return root
     target = paths.stage_dir(profile, "data")
-    with _lock(target.parent / f".{target.name}.lock"):     # one builder at a time; the others wait, then reuse
+    with _lock(target.parent):                 # one builder at a time per profile; the others wait, then reuse
         if dataset_matches(target, cfg.data):
             return target
         clean_leftovers(target)
@@ -78,11 +78,12 @@ def ensure_dataset(cfg="smoke", overrides=None, progress: bool = False) -> Path:
 
 
 @contextlib.contextmanager
-def _lock(path: Path):
-    """An exclusive advisory lock (flock) on `path`, waiting for it; released when the process dies."""
-    with open(path, "a") as f:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+def _lock(folder: Path):
+    """An exclusive advisory lock (flock) on a folder that is never renamed, waiting for it; released when the
+    process dies, and no lock file is left behind."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
