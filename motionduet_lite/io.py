@@ -25,25 +25,24 @@ os.umask(_UMASK)
 
 
 # failures that come from the machine, not the program: reported as one line naming the user's path
-_WRITE_FAULTS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
-                 errno.EFBIG: "file too large for the file system", errno.EROFS: "the file system is read-only",
-                 errno.EACCES: "permission denied", errno.EPERM: "operation not permitted"}
+_WRITE_FAULTS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES, errno.EPERM}
 
 
 class WriteError(OSError):
-    """Writing `filename` failed (disk full, read-only or unwritable folder); str() is one line naming it."""
+    """Writing `filename` failed (disk full, read-only or unwritable folder). `strerror` is the short reason;
+    str() is one line naming the file, the reason and what to do."""
 
     def __str__(self) -> str:
-        return self.strerror
+        hint = ("free some space" if self.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+                else "choose a writable folder or fix its permissions")
+        return (f"cannot write {self.filename}: {self.strerror}; nothing partial was left there ({hint}, then "
+                "rerun the same command)")
 
 
 def write_error(path: str | os.PathLike, e: OSError) -> WriteError:
     """The one-line WriteError for a failed write of `path` (the path the caller asked for)."""
-    reason = _WRITE_FAULTS.get(e.errno, e.strerror or str(e))
-    hint = ("free some space" if e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
-            else "choose a writable folder or fix its permissions")
-    return WriteError(e.errno, f"cannot write {path}: {reason}; nothing partial was left there ({hint}, then "
-                               "rerun the same command)", str(path))
+    reason = os.strerror(e.errno) if e.errno in _WRITE_FAULTS else (e.strerror or str(e))
+    return WriteError(e.errno, reason, str(path))
 
 
 def is_write_fault(e: BaseException, *names) -> bool:

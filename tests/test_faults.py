@@ -64,7 +64,7 @@ def test_full_disk_keeps_the_old_file_and_no_temp(tmp_path, monkeypatch):
     with pytest.raises(mio.WriteError) as e:
         mio.save_npy(target, np.zeros(1000))
     msg = str(e.value)
-    assert msg.startswith(f"cannot write {target}: no space left on the device") and "\n" not in msg
+    assert msg.startswith(f"cannot write {target}: No space left on device") and "\n" not in msg
     assert e.value.errno == errno.ENOSPC and e.value.filename == str(target)
     np.testing.assert_array_equal(np.load(target), np.arange(10.0))        # the previous version is intact
     assert sorted(p.name for p in target.parent.iterdir()) == ["x.npy"]   # no temporary left
@@ -74,19 +74,19 @@ def test_read_only_folder(tmp_path, monkeypatch):
     def refuse(*a, **k):
         raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(tmp_path / "ro" / ".x.abc.tmp.json"))
     monkeypatch.setattr(mio.tempfile, "mkstemp", refuse)
-    with pytest.raises(mio.WriteError, match=r"cannot write .*ro/x.json: the file system is read-only"):
+    with pytest.raises(mio.WriteError, match=r"cannot write .*ro/x.json: Read-only file system"):
         mio.save_json(tmp_path / "ro" / "x.json", {"a": 1})
     if os.geteuid() != 0:                                                # a real unwritable folder (root ignores modes)
         monkeypatch.undo()
         (tmp_path / "locked").mkdir(mode=0o555)
-        with pytest.raises(mio.WriteError, match="permission denied"):
+        with pytest.raises(mio.WriteError, match="Permission denied"):
             mio.save_json(tmp_path / "locked" / "y.json", {"a": 1})
 
 
 def test_library_writers_get_the_users_path(tmp_path):
     """A library that writes to the temporary path itself (imageio, matplotlib) still reports the user's path."""
     target = tmp_path / "fig.png"
-    with pytest.raises(mio.WriteError, match=f"cannot write {target}: no space"):
+    with pytest.raises(mio.WriteError, match=f"cannot write {target}: No space"):
         with mio.atomic_path(target) as tmp:
             raise OSError(errno.ENOSPC, "No space left on device", str(tmp))
     assert list(tmp_path.iterdir()) == []
@@ -103,7 +103,7 @@ def test_data_build_full_disk_then_resume(tmp_path, monkeypatch, capsys):
     FullDisk(monkeypatch, budget=600_000)                       # room for a few clips, not for all
     assert cli.main(argv + ["--quiet"]) == 1
     line = one_line_naming(capsys.readouterr().err, out)
-    assert "no space left" in line and "rerun" in line
+    assert "No space left on device" in line and "rerun" in line
     assert not out.exists()                                      # nothing partial at the user's path
     made = len(list((B.staging_dir(out) / ".done").glob("*.json")))
     assert 0 < made < 12
@@ -213,7 +213,7 @@ def test_render_full_disk_then_resume(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert cli.main(argv) == 1
     line = one_line_naming(capsys.readouterr().err, out / "videos" / "000001.npy")
-    assert "no space left on the device" in line
+    assert "No space left on device" in line
     kept = sorted(mio.load_json(out / "manifest.json")["clips"])                  # finished clips are kept
     assert "000000" in kept and "000001" not in kept
     assert sorted(p.name for p in (out / "videos").iterdir()) == [f"{c}.npy" for c in kept]   # no partial video
@@ -234,5 +234,5 @@ def test_data_build_into_a_read_only_folder(tmp_path, monkeypatch, capsys):
     out = ro / "data"
     assert cli.main(["data", "build", "--profile", "smoke", "--set", "data.n_base=3", "--out", str(out), "--quiet"]) == 1
     line = one_line_naming(capsys.readouterr().err, out)
-    assert "read-only" in line
+    assert "Read-only file system" in line
     assert list(ro.iterdir()) == []
