@@ -19,6 +19,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
     ("render", "motionduet_lite.render.job", "render every clip x 4 views (skinned body, headless pyvista)"),
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
+    ("clean-study", "motionduet_lite.clean.study", "score the cleaning rules on targeted anomalies: counts, lift over chance, ceilings"),
     ("show", "motionduet_lite.viz", "export a dataset clip or a generated file as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
     ("tables", "motionduet_lite.eval.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
     ("train", "motionduet_lite.experiments", "train the VAE and one denoiser run of the grid (works under torchrun)"),

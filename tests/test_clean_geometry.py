@@ -44,12 +44,36 @@ def test_literal_backface_rejects_a_normal_upright_frame():
 def test_corrected_backface_is_yaw_invariant_and_measures_head_turn(yaw):
     L = upright(yaw=yaw)
     assert G.frame_angles(L)["backface_corrected"][0] == pytest.approx(0, abs=1e-6)
-    # turn the nose 35 degrees to the side about the vertical through the mid-shoulder point
+    # turn the head 35 degrees about the vertical through the neck, which sits above and a little ahead of the
+    # mid-shoulder point (as the skeleton's neck joint does): the nose swings about the neck, so its level
+    # direction from the mid-shoulder point turns by less than the head
     mid = (L[0, G.IDX["left_shoulder"]] + L[0, G.IDX["right_shoulder"]]) / 2
+    fwd = np.array([np.sin(yaw), 0.0, np.cos(yaw)])
+    neck = mid + np.array([0, 0.12, 0]) + 0.03 * fwd
     c, s = np.cos(np.radians(35)), np.sin(np.radians(35))
     R = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-    L[0, G.IDX["nose"]] = mid + R @ (L[0, G.IDX["nose"]] - mid)
-    assert G.frame_angles(L)["backface_corrected"][0] == pytest.approx(35, abs=1e-6)
+    L[0, G.IDX["nose"]] = neck + R @ (L[0, G.IDX["nose"]] - neck)
+    nose = L[0, G.IDX["nose"]] - mid
+    expected = np.degrees(np.arctan2(abs(np.cross(fwd, nose)[1]), nose @ fwd))     # level nose vs forward
+    got = G.frame_angles(L)["backface_corrected"][0]
+    assert got == pytest.approx(expected, abs=1e-6) and 15 < got < 30 < 35
+
+
+def test_camera_reading_measures_facing_only():
+    """Body facing the camera (south view, yaw 0): 0 deg; turned by yaw about the vertical: |yaw|. The corrected
+    reading does not move."""
+    for yaw in (0.0, 0.6, np.pi / 2, np.pi):
+        a = G.frame_angles(upright(yaw=yaw))
+        assert a["backface_camera"][0] == pytest.approx(np.degrees(abs(yaw)), abs=1e-6)
+        assert a["backface_corrected"][0] == pytest.approx(0, abs=1e-6)
+    ok = G.frame_validity(G.frame_angles(upright(yaw=np.pi)), dataclasses.replace(CFG, backface_rule="camera"))
+    assert not ok["B"][0]
+
+
+def test_foot_knee_upper_bound_cannot_be_exceeded():
+    rng = np.random.default_rng(0)
+    L = np.repeat(upright(), 500, axis=0) + rng.normal(0, 0.3, (500, len(G.LANDMARKS), 3))
+    assert (G.frame_angles(L)["foot_knee"] <= 180).all()
 
 
 def test_swapped_left_right_fails_corrected_backface():

@@ -68,6 +68,41 @@ def test_view_of_is_fixed_and_covers_the_cameras():
     assert set(views) == {0, 1, 2, 3} and X.view_of("000123", 4) == X.view_of("000123", 4)
 
 
+def test_random_drop_control_drops_as_many_clips_seeded():
+    train = [f"{i:06d}" for i in range(200)]
+    filtered = [c for c in train if int(c) % 5]                         # the cleaning removed 40
+    keep0 = X.random_drop_ids(train, filtered, 0, 7)
+    assert len(keep0) == len(filtered) and keep0 <= set(train)           # same count, only training clips
+    assert X.random_drop_ids(train, filtered, 0, 7) == keep0            # seeded: same seed, same list
+    keep1 = X.random_drop_ids(train, filtered, 1, 7)
+    assert keep1 != keep0 and len(keep1) == len(filtered)
+    assert keep0 != set(filtered)                                         # not the cleaning's own choice
+    assert X.random_drop_ids(train, train, 3, 7) == set(train)           # nothing removed, nothing dropped
+    # the grid: one control per training seed of baseline_filtered, text-only, on the filtered test set
+    for prof in ("smoke", "lite"):
+        cfg = C.load(prof)
+        runs = {r.name: r for r in X.grid(cfg)}
+        drops = [r for r in runs.values() if r.split.startswith(X.RANDOM_DROP)]
+        seeds = sorted(r.seed for r in drops)
+        assert seeds == sorted((0, *cfg.exp.seeds))
+        assert all(r.denoiser == runs["baseline_filtered"].denoiser for r in drops)
+
+
+def test_random_drop_split_reads_the_cleaning_and_train_lists(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    root = tmp_path / "data"
+    root.mkdir()
+    train = [f"{i:06d}" for i in range(30)]
+    (root / "train.txt").write_text("\n".join(train))
+    cfg = C.load("smoke", [f"data.root={root}"])
+    with pytest.raises(FileNotFoundError, match="cleaning stage"):
+        X.train_ids(cfg, f"{X.RANDOM_DROP}0")
+    from motionduet_lite import paths
+    (paths.stage_dir("smoke", "clean") / "train_filtered.txt").write_text("\n".join(train[:21]))
+    got = X.train_ids(cfg, f"{X.RANDOM_DROP}0")
+    assert len(got) == 21 and got <= set(train) and got == X.train_ids(cfg, f"{X.RANDOM_DROP}0")
+
+
 def test_filtered_runs_need_the_cleaning_stage(tmp_path, monkeypatch):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     with pytest.raises(FileNotFoundError, match="cleaning stage"):

@@ -6,6 +6,8 @@ A video is sampled at N = 12 uniform frames; each frame's landmarks L (K, 3) go 
               theta_bf = angle(v_body, v_face), valid if theta_bf <= theta_0 = 20 deg
   head pose   v_head = nose - mid_shoulder, theta_head = angle(v_head, e_y), valid if <= theta_1 = 30 deg
   foot-knee   theta_fk = angle(hip - knee, foot - ankle) per side, valid if in [75, 180] deg on both sides
+              (an angle between two vectors is at most 180 deg, so the upper bound can never be exceeded: the
+              rule only checks theta_fk >= 75 deg)
 
 a frame is valid when all three hold (the text says "four constraints" and lists three; there are three), and
 the video is kept when P(v) = (1/N) sum_i 1[B_i and H_i and F_i] >= rho = 0.7.
@@ -19,8 +21,18 @@ compares what the rule evidently means to compare, the body's facing with the fa
   v_face_h = v_face without its component along torso_up   (where the nose points, seen from above the torso)
   theta_bf = angle(n_body, v_face_h) <= theta_0
 
-so a frame fails when the face looks away from the chest (a head turned > 20 deg, or landmarks whose left and
-right were swapped, as a pose estimator does on a back view). `backface_rule` picks "literal" or "corrected".
+so a frame fails when the face looks away from the chest: landmarks whose left and right were swapped (as a
+pose estimator does on a back view) give 180 deg, and a head turned about the neck. The turn is seen only in
+part: the nose is placed from the head bone, and a turn about the neck moves that bone only through its ~17 deg
+forward lean, so on the generator's skeleton a 30 / 45 / 60 / 90 deg turn measures about 9 / 14-17 / 20 / 29 deg
+and the rule needs a turn of about 60-90 deg to fail (measured by clean/study.py, notebook 03).
+
+A third reading, "camera": the paper's appendix introduces the rules as "body orientation consistency", which can
+also mean the body faces the camera: theta_bf = angle(n_body levelled, e_z), e_z pointing from the subject to
+the camera in camera space, valid if <= theta_0. It rejects side and back views of a clean motion (rotation
+about the vertical is the only thing it measures), where the other two readings, being 3D and
+rotation-invariant, give a back view the same angles as a front view. `backface_rule` picks "literal",
+"corrected" or "camera".
 
 The head rule is consistent but its threshold does not fit 3D landmarks: the nose sits ~10 cm in front of the
 neck, so on an upright, neutral head nose - mid_shoulder is already 25-40 degrees from vertical (measured on
@@ -39,7 +51,8 @@ LANDMARKS = ("nose", "left_shoulder", "right_shoulder", "left_hip", "right_hip",
              "left_ankle", "right_ankle", "left_foot", "right_foot", "left_ear", "right_ear")
 IDX = {n: i for i, n in enumerate(LANDMARKS)}
 E_Y = np.array([0.0, 1.0, 0.0])
-BACKFACE_RULES = ("literal", "corrected")
+E_Z = np.array([0.0, 0.0, 1.0])        # towards the camera, in camera space
+BACKFACE_RULES = ("literal", "corrected", "camera")
 HEAD_RULES = ("literal", "ears")
 
 
@@ -81,13 +94,15 @@ def body_vectors(L: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def frame_angles(L: np.ndarray) -> dict[str, np.ndarray]:
-    """Every rule's angle per frame (degrees): backface_literal, backface_corrected, head_literal, head_ears (N,),
-    foot_knee (N, 2)."""
+    """Every rule's angle per frame (degrees): backface_literal, backface_corrected, backface_camera (needs
+    camera-space landmarks), head_literal, head_ears (N,), foot_knee (N, 2)."""
     v = body_vectors(L)
     fk = np.stack([angle_deg(_g(L, f"{s}_hip") - _g(L, f"{s}_knee"), _g(L, f"{s}_foot") - _g(L, f"{s}_ankle"))
                    for s in ("left", "right")], axis=-1)
+    n_level = v["n_body"] * np.array([1.0, 0.0, 1.0])                  # the chest's facing, seen from above
     return dict(backface_literal=angle_deg(v["v_body"], v["v_face"]),
                 backface_corrected=angle_deg(v["n_body"], v["v_face_h"]),
+                backface_camera=angle_deg(n_level, E_Z),
                 head_literal=angle_deg(v["v_face"], E_Y),
                 head_ears=angle_deg(v["v_head_ears"], E_Y),
                 foot_knee=fk)

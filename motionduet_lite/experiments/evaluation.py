@@ -23,7 +23,7 @@ from ..eval.results import save_result
 from ..eval.training import WithWords
 from .bank import Bank, build_bank, video_rows, view_of
 from .common import base_id, data_root, threads
-from .runs import find_run, grid, kept_ids, split_hash
+from .runs import RANDOM_DROP, find_run, grid, kept_ids, split_hash
 from .training import train_or_load_evaluator, train_run, train_vae, word_vectorizer
 
 
@@ -38,7 +38,7 @@ def test_loader(cfg: C.Config, split: str, vectorizer):
     if 0 < cfg.exp.test_items < len(ds.items):
         pick = np.sort(np.random.default_rng(cfg.eval.seed).choice(len(ds.items), cfg.exp.test_items, replace=False))
         ds.items = [ds.items[i] for i in pick]
-    if split == "filtered":
+    if split == "filtered" or split.startswith(RANDOM_DROP):     # the random-drop control: the filtered test set
         kept = kept_ids(cfg)
         ds.items = [it for it in ds.items if base_id(it[0]) in kept]
     return WithWords(dataloader(ds, cfg.eval.r_precision_batch, shuffle=True, seed=cfg.eval.seed), vectorizer,

@@ -26,7 +26,8 @@ class Run:
     omega / perturb / p (overriding the GuidanceConfig). Results of one run share replications and test batches.
     """
     name: str
-    split: str                                  # "all" | "filtered" (the cleaning-filtered train and test sets)
+    split: str                                  # "all" | "filtered" (the cleaning-filtered train and test sets) |
+                                                # "random_drop:<seed>" (see random_drop_ids; filtered test set)
     denoiser: dict                              # DenoiserConfig overrides
     encoder: str = "finetuned"                  # which encoder's features (fusion "none" ignores them)
     rows: tuple = ()                            # ((ResultKey, setting), ...)
@@ -82,6 +83,11 @@ def grid(cfg: C.Config) -> list[Run]:
             runs.append(Run(key.key, "filtered", {**dash, "dash_weight": lam}, rows=((key, base),)))
     for loss in ("infonce", "token"):
         runs.append(Run(K.loss(loss).key, "filtered", {**dash, "dash_loss": loss}, rows=((K.loss(loss), base),)))
+    # the control for "filtering helps": the baseline trained on a random drop of as many training clips as the
+    # cleaning removes, one drop per training seed of baseline_filtered, evaluated on the same (filtered) test set
+    for seed in (0, *cfg.exp.seeds):
+        key = K.named("baseline_random_drop", seed=seed)
+        runs.append(Run(key.key, f"{RANDOM_DROP}{seed}", {"fusion": "none"}, rows=((key, bl),), seed=seed))
     # training-seed replicas: the protocol's intervals cover sampling only, these show how much training moves
     for seed in cfg.exp.seeds:
         for r in [r for r in runs if r.name in SEED_REPLICATED]:
@@ -116,10 +122,30 @@ def safe_name(name: str) -> str:
     return name.replace(":", "__").replace("+", "_")
 
 
+RANDOM_DROP = "random_drop:"    # split "random_drop:<seed>": train.txt less a seeded random drop (random_drop_ids)
+
+
+def random_drop_ids(train: list[str], filtered: list[str], seed: int, data_seed: int) -> set[str]:
+    """The random-drop control's training clips: `train` less a random sample of as many clips as the cleaning
+    removed (len(train) - len(filtered)), drawn from np.random.default_rng([data_seed, 7307, seed])."""
+    import numpy as np
+    train = sorted(set(train))
+    removed = len(train) - len(set(filtered) & set(train))
+    rng = np.random.default_rng([int(data_seed), 7307, int(seed)])
+    drop = set(rng.choice(train, size=removed, replace=False).tolist()) if removed else set()
+    return set(train) - drop
+
+
 def train_ids(cfg: C.Config, split: str) -> set[str] | None:
-    """Clip IDs allowed in a split: None for "all", the cleaning stage's train_filtered.txt for "filtered"."""
+    """Clip IDs allowed in a split: None for "all", the cleaning stage's train_filtered.txt for "filtered",
+    random_drop_ids for "random_drop:<seed>" (needs the cleaning stage too: it drops as many clips)."""
     if split == "all":
         return None
+    if split.startswith(RANDOM_DROP):
+        from .common import data_root
+        filtered = train_ids(cfg, "filtered")
+        train = (data_root(cfg) / "train.txt").read_text().split()
+        return random_drop_ids(train, sorted(filtered), int(split[len(RANDOM_DROP):]), cfg.data.seed)
     path = paths.stage_dir(cfg.profile, "clean") / "train_filtered.txt"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: the filtered runs need the cleaning stage (motionduet-lite clean)")

@@ -10,9 +10,24 @@
 
 data_quality and mild_deviation edit the PoseTrack (so bones keep their lengths and the feet their footprints)
 inside a window with smooth edges; params record the joints, the window (frames of the stored motion and
-seconds) and the magnitude. Magnitudes are drawn so that the paper's rules (head tilt > 30 deg, foot-knee angle
-outside [75, 180] deg, back-face consistency) catch some tagged clips and miss others, as they would in real
-data. Walkthrough: notebooks/01_motion_data.ipynb
+seconds) and the magnitude. Several of these kinds move no landmark that the paper's rules read (arm skinning
+errors, exaggerated / jittering arms, a bent-back elbow): no magnitude makes the rules catch them, and the
+cleaning study (clean/study.py, its VISIBILITY table) scores them as "not visible by construction".
+
+Targeted anomalies (`targeted`), for the cleaning study only (the generated dataset never draws them, so its
+bytes do not change), are aimed at one rule each, with a magnitude given by the caller, over the whole clip
+("clip") or over a window drawn like the ones above ("window"):
+
+    head_turn    the head turned about the neck (vertical axis of the chest), 30-90 deg     -> back-face
+    head_pitch   the head nodded down (or up) about the neck                                  -> head pose
+    toe_raise    the toe raised about the ankle; 90 deg points the foot up the shin           -> foot-knee
+    knee_flip    the knee bent backwards by the magnitude (PoseTrack.knee_flip), the foot
+                 following the shin (it keeps its angle to the shin)                          -> foot-knee
+    lr_swap      left and right landmark labels exchanged (torso, legs or all), as a pose
+                 estimator does on a back view; a tag only, applied to the landmarks          -> back-face
+    back_view    a clean motion seen from another camera (a tag only: the view to render)    -> camera-facing
+
+Walkthrough: notebooks/01_motion_data.ipynb, notebooks/03_cleaning_geometry.ipynb
 """
 from __future__ import annotations
 
@@ -20,6 +35,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from .. import skeleton as sk
+from ..quaternion import swing_matrix
 from . import compose as C
 from . import poses as P
 
@@ -158,3 +174,108 @@ def mirror_anomaly(anomaly: dict | None) -> dict | None:
     if "joints" in params:
         params["joints"] = [SWAP_JOINT.get(j, j) for j in params["joints"]]
     return {"type": anomaly["type"], "params": params}
+
+
+# --------------------------------------------------------------------------------------- targeted anomalies
+TARGETED = ("head_turn", "head_pitch", "toe_raise", "knee_flip", "lr_swap", "back_view")
+# the grades the cleaning study measures (degrees; for lr_swap which landmarks, for back_view which camera)
+GRADES = {"head_turn": (30, 45, 60, 75, 90), "head_pitch": (15, 30, 45, 60), "toe_raise": (15, 30, 60, 90),
+          "knee_flip": (10, 20, 40, 60), "lr_swap": ("torso", "legs", "all"), "back_view": ("east", "north", "west")}
+SCOPES = ("clip", "window")
+LR_GROUPS = {"torso": ("shoulder", "hip"), "legs": ("knee", "ankle", "foot"),
+             "all": ("shoulder", "hip", "knee", "ankle", "foot", "ear")}
+
+
+def window(rng: np.random.Generator, n: int, fps: int = 20) -> tuple[int, int, np.ndarray]:
+    """An anomaly window as the generator draws it: 30-70 % of the n frames, smooth edges. -> (a, b, envelope (n,)),
+    frames a..b-1 inside."""
+    return _window(rng, n, fps)
+
+
+def _foot_bone(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    return P.heading(yaw) * np.cos(pitch)[:, None] - np.array([0, 1.0, 0]) * np.sin(pitch)[:, None]
+
+
+def _set_foot(t: P.PoseTrack, k: int, ankle: np.ndarray, bone: np.ndarray) -> None:
+    """Point foot k along `bone` (n, 3) from `ankle`, keeping its heading (the pitch may pass the vertical)."""
+    h = (bone * P.heading(t.foot_yaw[k])).sum(-1)
+    t.foot_pitch[k] = np.arctan2(-bone[:, 1], h)
+    t.toe[k] = ankle + _foot_bone(t.foot_yaw[k], t.foot_pitch[k]) * P.FOOT_LENGTH[k]
+
+
+def knee_flip(t: P.PoseTrack, k: int, bend: np.ndarray) -> None:
+    """Bend leg k's knee backwards by `bend` (n,) radians (0 = as generated), in place, the foot following the shin.
+
+    The hip stays; the ankle comes towards it until thigh and shin make 180 deg + bend, the knee pole is
+    reversed (PoseTrack.knee_flip = 1 where bend > 0), and the foot turns with the shin (the minimal rotation
+    taking the generated shin onto the bent one), about the new ankle."""
+    on = np.asarray(bend) > 1e-4
+    if not on.any():
+        return
+    J0 = P.build_joints(t)
+    l1, l2 = P.L[P.KNEE[k]], P.L[P.ANKLE[k]]
+    hip = J0[:, P.HIP[k]]
+    u = J0[:, P.ANKLE[k]] - hip
+    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
+    d = np.sqrt(l1 ** 2 + l2 ** 2 + 2 * l1 * l2 * np.cos(bend))          # law of cosines, interior pi - bend
+    ankle = np.where(on[:, None], hip + u * np.minimum(d, 0.999 * (l1 + l2))[:, None], J0[:, P.ANKLE[k]])
+    pole = -P.heading(t.foot_yaw[k] + P.SIDE_SIGN[P.SIDES[k]] * t.knee_out[k])
+    knee, ankle, _ = P._two_bone(hip, ankle, l1, l2, pole)
+    R = swing_matrix(J0[:, P.ANKLE[k]] - J0[:, P.KNEE[k]], ankle - knee)
+    bone = (R @ _foot_bone(t.foot_yaw[k], t.foot_pitch[k])[..., None])[..., 0]
+    old = t.copy()
+    _set_foot(t, k, ankle, bone)
+    for name in ("toe", "foot_pitch"):
+        getattr(t, name)[k] = np.where(on[:, None] if name == "toe" else on, getattr(t, name)[k], getattr(old, name)[k])
+    t.knee_flip[k] = on.astype(np.float64)
+
+
+def targeted(track: P.PoseTrack, kind: str, magnitude, scope: str = "clip", side: str = "left",
+             rng: np.random.Generator | None = None, fps: int = 20) -> tuple[P.PoseTrack, dict]:
+    """A rule-aimed anomaly (TARGETED) of a given magnitude over the whole clip or a drawn window.
+
+    magnitude: degrees for head_turn / head_pitch (negative = up) / toe_raise / knee_flip, a LR_GROUPS key
+    for lr_swap, a camera name for back_view. Returns (new track, params) with params["window"] = [a, b - 1]
+    (frames of the track) and "scope"; lr_swap and back_view return the track unchanged (they act on landmarks
+    and on the camera)."""
+    if kind not in TARGETED:
+        raise ValueError(f"targeted anomaly: expected one of {TARGETED}, got {kind!r}")
+    if scope not in SCOPES:
+        raise ValueError(f"targeted anomaly scope: expected one of {SCOPES}, got {scope!r}")
+    if side not in P.SIDES:
+        raise ValueError(f"targeted anomaly side: expected one of {P.SIDES}, got {side!r}")
+    n = track.n
+    if scope == "clip":
+        a, b, env = 0, n, np.ones(n)
+    else:
+        a, b, env = _window(rng if rng is not None else np.random.default_rng(0), n, fps)
+    params = {"kind": kind, "scope": scope, "side": side, "window": [int(a), int(b - 1)], "magnitude": magnitude}
+    t = track.copy()
+    k = P.SIDES.index(side)
+    if kind in ("head_turn", "head_pitch", "toe_raise", "knee_flip"):
+        rad = np.radians(float(magnitude)) * env
+    if kind == "head_turn":
+        t.neck[:, 2] += P.SIDE_SIGN[side] * rad                                     # + turns to the left
+        params["joints"] = [15]
+    elif kind == "head_pitch":
+        t.neck[:, 0] += rad                                                          # + nods down
+        params.update(side="none", joints=[15])
+    elif kind == "toe_raise":
+        bone = _foot_bone(t.foot_yaw[k], t.foot_pitch[k])
+        ankle = t.toe[k] - bone * P.FOOT_LENGTH[k]
+        t.foot_pitch[k] = t.foot_pitch[k] - rad
+        t.toe[k] = ankle + _foot_bone(t.foot_yaw[k], t.foot_pitch[k]) * P.FOOT_LENGTH[k]   # about the ankle
+        params["joints"] = [LEG_JOINTS[side][2]]
+    elif kind == "knee_flip":
+        knee_flip(t, k, rad)
+        params["joints"] = LEG_JOINTS[side]
+    elif kind == "lr_swap":
+        if magnitude not in LR_GROUPS:
+            raise ValueError(f"lr_swap magnitude: expected one of {tuple(LR_GROUPS)}, got {magnitude!r}")
+        params["side"] = "none"
+    else:
+        from ..render.cameras import VIEW_DIRECTIONS
+        if magnitude not in VIEW_DIRECTIONS:
+            raise ValueError(f"back_view magnitude: expected a camera of {tuple(VIEW_DIRECTIONS)}, got {magnitude!r}")
+        params.update(side="none", window=[0, n - 1])
+    return t, params

@@ -63,8 +63,11 @@ def fit_durations(seconds: list[float], pads: list[int], fps: int, min_frames: i
 
 
 def make_clip(index: int, seed: int, fps: int = 20, min_frames: int = 40, max_frames: int = 196,
-              compose_prob: float = 0.35, n_captions: int = 3, anomaly: str | None = None) -> Clip:
-    """Generate base clip `index`. The stored motion has T-1 = joints.shape[0] - 1 frames in [min, max]."""
+              compose_prob: float = 0.35, n_captions: int = 3, anomaly: str | None = None, edit=None) -> Clip:
+    """Generate base clip `index`. The stored motion has T-1 = joints.shape[0] - 1 frames in [min, max].
+
+    edit: optional callable track -> (track, tag) applied after the anomaly (the cleaning study's targeted
+    anomalies, synth/anomalies.targeted); its tag replaces the clip's."""
     rng = np.random.default_rng([seed, index, 0])
     segs = plan(rng, compose_prob)
     while True:
@@ -97,6 +100,8 @@ def make_clip(index: int, seed: int, fps: int = 20, min_frames: int = 40, max_fr
         if "window" in params:                              # stored motion drops the last frame
             params["window"][1] = min(params["window"][1], track.n - 2)
         tag = {"type": anomaly, "params": params}
+    if edit is not None:
+        track, tag = edit(track)
     joints = P.build_joints(track)
     crng = np.random.default_rng([seed, index, 1])
     pairs = [(n, p) for n, p in segs]
