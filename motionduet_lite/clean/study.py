@@ -503,3 +503,74 @@ def run(args) -> int:
     print(kind_table(s))
     print(f"wrote {args.out or default_out(args.profile)} in {s['timing_s']['total']:.0f} s")
     return 0
+
+
+# ------------------------------------------------------------------------------------------- more tables
+def visibility_table() -> str:
+    """Markdown: VISIBILITY, kind x rule family (v = visible, - = not visible by construction)."""
+    rows = ["| kind | " + " | ".join(FAMILIES) + " |", "|---|" + "---|" * len(FAMILIES)]
+    for k, fam in VISIBILITY.items():
+        rows.append(f"| {k} | " + " | ".join("v" if fam[f] == V else "-" for f in FAMILIES) + " |")
+    return "\n".join(rows)
+
+
+def readings_table(study: dict, source: str = "skinned") -> str:
+    """Markdown: every rule reading side by side: clean rejection, pooled visible / not-visible recall and lift."""
+    rows = ["| reading | clean rejected | visible: rejected / n | lift [95 %] | not visible: rejected / n | lift [95 %] |",
+            "|---|---|---|---|---|---|"]
+    for rule, row in study["sources"][source].items():
+        c = row["clean"]
+        cells = []
+        for label in (V, NV):
+            x = row["pooled"].get(label)
+            cells += ["-", "-"] if x is None else [f"{x['rejected']}/{x['n']} ({x['recall']:.2f})",
+                                                    f"{x['lift']:.2f} [{x['lo']:.2f}, {x['hi']:.2f}]"]
+        rows.append(f"| {rule} | {c['rejected']}/{c['n']} ({c['rate']:.2f}) | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def lift_from_metrics(metrics: dict, reading: str = "corrected", rules=("backface", "head", "foot_knee", "combined")):
+    """Lift rows from a `clean` run's metrics.json (its P / R counts): per source, rule and anomaly type, the
+    type's rejection rate over the clean clips' rate, with the log-ratio interval. The clean counts are
+    recovered from each row's n - tp - fn and fp."""
+    out = []
+    for source, by_reading in metrics["sources"].items():
+        for rule in rules:
+            row = by_reading[reading][rule]
+            for t in ("all", "skinning_error", "data_quality", "mild_deviation"):
+                if t not in row:
+                    continue
+                x = row[t]
+                n1 = x["tp"] + x["fn"]
+                n0 = x["n"] - n1
+                out.append(dict(source=source, rule=rule, type=t, rejected=x["tp"], n=n1, clean_rejected=x["fp"],
+                                clean_n=n0, base_rate=n1 / x["n"] if x["n"] else float("nan"),
+                                precision=x["precision"], recall=x["recall"],
+                                **lift_interval(x["tp"], n1, x["fp"], n0)))
+    return out
+
+
+def lift_rows_table(rows) -> str:
+    head = ["| source | rule | type | rejected / n | clean rejected / n | base rate | P | R | lift [95 %] |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    return "\n".join(head + [f"| {r['source']} | {r['rule']} | {r['type']} | {r['rejected']}/{r['n']} | "
+                             f"{r['clean_rejected']}/{r['clean_n']} | {r['base_rate']:.2f} | {r['precision']:.2f} | "
+                             f"{r['recall']:.2f} | {r['lift']:.2f} [{r['lo']:.2f}, {r['hi']:.2f}] |" for r in rows])
+
+
+def mediapipe_table(study: dict, rule: str = "combined:corrected") -> str:
+    """Markdown: MediaPipe per view: clean rejection, each kind's rejected / n and lift, left/right exchanges."""
+    views = [k.split(":")[1] for k in study["sources"] if k.startswith("mediapipe:") and k != "mediapipe:views"]
+    if not views:
+        return "(no MediaPipe part: " + study.get("mediapipe", {}).get("skipped", "not run") + ")"
+    kinds = sorted(study["sources"][f"mediapipe:{views[0]}"][rule]["kinds"])
+    rows = ["| view | left/right exchanged frames | clean rejected | " + " | ".join(kinds) + " |",
+            "|---|---|---|" + "---|" * len(kinds)]
+    for v in views:
+        src = study["sources"][f"mediapipe:{v}"][rule]
+        fl = study["mediapipe"]["lr_flips"][v]
+        cells = [f"{src['kinds'][k]['rejected']}/{src['kinds'][k]['n']}, lift {src['kinds'][k]['lift']:.1f} "
+                 f"[{src['kinds'][k]['lo']:.1f}, {src['kinds'][k]['hi']:.1f}]" for k in kinds]
+        rows.append(f"| {v} | {fl['left_right_exchanged']}/{fl['detected_frames']} | {src['clean']['rejected']}/"
+                    f"{src['clean']['n']} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
