@@ -144,11 +144,13 @@ def test_lift_separates_skill_from_chance():
 
 def test_window_ceiling():
     assert S.needed_invalid(12, 0.7) == 4 and S.needed_invalid(10, 0.5) == 6
-    idx = G.sample_indices(100, 12)
-    hits = S.ceiling_hits([(idx[0], idx[3]), (idx[0], idx[2])], [100, 100], 12, 0.7)
-    assert hits.tolist() == [True, False]
+    assert G.sample_indices(100, 12)[:5].tolist() == [0, 9, 18, 27, 36]
+    # frames 9..36 inside (5, 40); the envelope rises over 6 frames, so 18 and 27 only are at full magnitude
+    assert S.ceiling_hits([(5, 40), (5, 30)], [100, 100], 12, 0.7).tolist() == [True, False]
+    assert S.ceiling_hits([(5, 40)], [100], 12, 0.7, level=0.99).tolist() == [False]
     c = S.simulated_ceiling([60, 120, 196], 12, 0.7, n=1000, seed=1)
-    assert 0.5 < c < 1 and c == S.simulated_ceiling([60, 120, 196], 12, 0.7, n=1000, seed=1)
+    full = S.simulated_ceiling([60, 120, 196], 12, 0.7, n=1000, seed=1, level=0.99)
+    assert 0.3 < full < c < 1 and c == S.simulated_ceiling([60, 120, 196], 12, 0.7, n=1000, seed=1)
 
 
 def test_run_study_smoke(tmp_path):

@@ -130,6 +130,17 @@ def test_one_text_only_run_trains_evaluates_and_is_skipped_when_done(tmp_path, m
     assert bank.latent.shape[0] == len(bank.item_ids) == len(bank.lengths)
     with pytest.raises(KeyError, match="no text feature"):
         bank.text_for(["a caption nobody wrote"])
+    # the random-drop control: trains on train.txt less as many clips as the cleaning removed (here a made-up
+    # cleaning that removed a quarter), evaluated on the filtered test set
+    from motionduet_lite import paths
+    root = X.data_root(cfg)
+    train = (root / "train.txt").read_text().split()
+    clean = paths.stage_dir("smoke", "clean")
+    (clean / "train_filtered.txt").write_text("\n".join(train[: len(train) * 3 // 4]))
+    (clean / "kept.txt").write_text((root / "all.txt").read_text())
+    drop = X.run_task("smoke", ["exp.runs=baseline_random_drop"], "baseline_random_drop")
+    assert drop["evaluated"] == ["baseline_random_drop"]
+    assert len(X.train_ids(cfg, f"{X.RANDOM_DROP}0")) == len(train) * 3 // 4
 
 
 def test_torchrun_two_gloo_processes_train_one_run(tmp_path):

@@ -120,11 +120,12 @@ def lift_interval(a: int, n1: int, c: int, n0: int, z: float = 1.959964) -> dict
     return dict(lift=lift, lo=lift * math.exp(-z * se), hi=lift * math.exp(z * se), corrected=corrected)
 
 
-def score_group(rej: np.ndarray, clean_rej: np.ndarray, base_rate: float, ceiling=None) -> dict:
+def score_group(rej: np.ndarray, clean_rej: np.ndarray, base_rate: float, ceiling=None, ceiling_full=None) -> dict:
     """Counts, recall, clean rejection, lift with interval, precision at the set's and at `base_rate`; with
     `ceiling` (per clip: rejectable by a perfect per-frame detector), its mean and `ceiling_chance` = ceiling +
     (1 - ceiling) * clean rate, the most a detector can reach when the unreachable clips are still rejected at
-    the clean rate (recall can pass `ceiling` by that much)."""
+    the clean rate (recall can pass `ceiling` by that much); with `ceiling_full` (rejectable on the frames at
+    the anomaly's full magnitude only), its mean."""
     a, n1, c, n0 = int(rej.sum()), int(rej.size), int(clean_rej.sum()), int(clean_rej.size)
     r1 = a / n1 if n1 else float("nan")
     r0 = c / n0 if n0 else float("nan")
@@ -135,22 +136,29 @@ def score_group(rej: np.ndarray, clean_rej: np.ndarray, base_rate: float, ceilin
     if ceiling is not None:
         out["ceiling"] = float(np.mean(ceiling)) if len(ceiling) else float("nan")
         out["ceiling_chance"] = out["ceiling"] + (1 - out["ceiling"]) * r0
+    if ceiling_full is not None:
+        out["ceiling_full"] = float(np.mean(ceiling_full)) if len(ceiling_full) else float("nan")
     return out
 
 
-def ceiling_hits(windows: list, lengths: list, n_sample: int, rho: float) -> np.ndarray:
-    """Per clip: could a perfect per-frame detector reject it (enough sampled frames inside its window)?"""
+def ceiling_hits(windows: list, lengths: list, n_sample: int, rho: float, level: float = 0.0, fps: int = 20) -> np.ndarray:
+    """Per clip: could a perfect per-frame detector reject it? True when more than n_sample (1 - rho) of the
+    sampled frames fall where the anomaly's envelope exceeds `level` (0: any trace of it; 0.99: full magnitude).
+    windows: (a, b) first and last frame, the envelope rising and falling as anomalies.window's does."""
+    from ..synth import compose as C
     m = needed_invalid(n_sample, rho)
     out = []
     for (a, b), T in zip(windows, lengths):
         idx = G.sample_indices(T, n_sample)
-        out.append(int(((idx >= a) & (idx <= b)).sum()) >= m)
+        env = C.envelope(T, min(0.3 * fps, (b + 1 - a) / 3), None, a, b + 1)
+        out.append(int((env[idx] > level).sum()) >= m)
     return np.array(out, bool)
 
 
-def simulated_ceiling(lengths, n_sample: int, rho: float, n: int = 4000, seed: int = 0, fps: int = 20) -> float:
+def simulated_ceiling(lengths, n_sample: int, rho: float, n: int = 4000, seed: int = 0, fps: int = 20,
+                      level: float = 0.0) -> float:
     """Share of `n` windows drawn from the generator's window distribution (anomalies.window) on clip lengths
-    drawn from `lengths` that cover enough sampled frames to be rejectable at all."""
+    drawn from `lengths` that a perfect per-frame detector could reject (ceiling_hits at `level`)."""
     from ..synth import anomalies as AN
     rng = np.random.default_rng([seed, 4000])
     Ts = rng.choice(np.asarray(lengths), size=n)
@@ -158,7 +166,7 @@ def simulated_ceiling(lengths, n_sample: int, rho: float, n: int = 4000, seed: i
     for T in Ts:
         a, b, _ = AN.window(rng, int(T), fps)
         wins.append((a, b - 1))
-    return float(ceiling_hits(wins, list(Ts), n_sample, rho).mean())
+    return float(ceiling_hits(wins, list(Ts), n_sample, rho, level, fps).mean())
 
 
 # ---------------------------------------------------------------------------------------------- the set
@@ -274,7 +282,7 @@ def rejections(angles: list[dict], cc, detected=None) -> dict[str, np.ndarray]:
 
 
 def score_source(entries: list[Entry], rej: dict, source: str, cc, base_rate: float, ceil: np.ndarray,
-                 ref_view: str = "south") -> dict:
+                 ref_view: str = "south", ceil_full: np.ndarray | None = None) -> dict:
     """Per rule reading: pooled by visibility, per kind, per kind x grade x scope, each against the clean
     clips seen in `ref_view`."""
     kinds = np.array([e.kind for e in entries])
@@ -282,6 +290,7 @@ def score_source(entries: list[Entry], rej: dict, source: str, cc, base_rate: fl
     scopes = np.array([e.scope for e in entries])
     views = np.array([e.view for e in entries])
     ref = (kinds == "clean") & (views == ref_view)
+    ceil_full = ceil if ceil_full is None else ceil_full
     out = {}
     for rule, r in rej.items():
         row = {"pooled": {}, "kinds": {}, "grades": [],
@@ -291,15 +300,15 @@ def score_source(entries: list[Entry], rej: dict, source: str, cc, base_rate: fl
         for label in (V, NV):
             m = vis == label
             if m.any():
-                row["pooled"][label] = score_group(r[m], r[ref], base_rate, ceil[m])
+                row["pooled"][label] = score_group(r[m], r[ref], base_rate, ceil[m], ceil_full[m])
         for k in sorted(set(kinds) - {"clean"}):
             m = kinds == k
-            row["kinds"][k] = {"visibility": visibility(k, rule, source), **score_group(r[m], r[ref], base_rate, ceil[m])}
+            row["kinds"][k] = {"visibility": visibility(k, rule, source), **score_group(r[m], r[ref], base_rate, ceil[m], ceil_full[m])}
             for g in sorted(set(grades[m]), key=lambda x: (len(x), x)):
                 for sc in sorted(set(scopes[m & (grades == g)])):
                     mm = m & (grades == g) & (scopes == sc)
                     row["grades"].append({"kind": k, "grade": g, "scope": sc, "visibility": visibility(k, rule, source),
-                                          **score_group(r[mm], r[ref], base_rate, ceil[mm])})
+                                          **score_group(r[mm], r[ref], base_rate, ceil[mm], ceil_full[mm])})
         out[rule] = row
     return out
 
@@ -370,7 +379,7 @@ def run_study(profile: str = "lite", overrides=None, bases: int | None = None, m
     cc = cfg.clean
     bases = bases if bases is not None else (40 if profile == "lite" else 4)
     extra_clean = extra_clean if extra_clean is not None else (160 if profile == "lite" else 4)
-    mediapipe_bases = mediapipe_bases if mediapipe_bases is not None else (8 if profile == "lite" else 0)
+    mediapipe_bases = mediapipe_bases if mediapipe_bases is not None else (4 if profile == "lite" else 0)
     seed = cfg.data.seed + 1000
     t0 = time.perf_counter()
     d = cfg.data
@@ -380,21 +389,24 @@ def run_study(profile: str = "lite", overrides=None, bases: int | None = None, m
     base_rate = float(cfg.data.anomaly_rate)
     lengths = [len(e.joints) for e in entries if e.kind == "clean"]
     N = cc.n_sample_frames
-    ceil = np.array([True if e.scope in ("clip", "clean") else bool(ceiling_hits([e.window], [len(e.joints)], N, cc.rho)[0])
-                     for e in entries])
+    win = [e.scope == "window" for e in entries]
+    ceil, ceil_full = (np.array([bool(ceiling_hits([e.window], [len(e.joints)], N, cc.rho, level, d.fps)[0]) if w else True
+                                 for e, w in zip(entries, win)]) for level in (0.0, 0.99))
     result = {
         "profile": profile, "seed": seed, "bases": bases, "extra_clean": extra_clean, "clips": len(entries), "n_sample_frames": N, "rho": cc.rho,
         "needed_invalid_frames": needed_invalid(N, cc.rho), "base_rate": base_rate,
         "kinds": {k: int(sum(e.kind == k for e in entries)) for k in sorted({e.kind for e in entries})},
         "visibility": VISIBILITY, "blind_sources": {k: list(v) for k, v in BLIND_SOURCES.items()},
-        "ceiling_sim": simulated_ceiling(lengths, N, cc.rho, seed=seed),
-        "ceiling_sim_note": "4000 windows from anomalies.window on the study's clean clip lengths",
+        "ceiling_sim": simulated_ceiling(lengths, N, cc.rho, seed=seed, fps=d.fps),
+        "ceiling_sim_full": simulated_ceiling(lengths, N, cc.rho, seed=seed, fps=d.fps, level=0.99),
+        "ceiling_sim_note": "4000 windows from anomalies.window on the study's clean clip lengths; ceiling_sim counts "
+                            "frames with any trace of the anomaly, ceiling_sim_full frames at its full magnitude",
         "sources": {}, "timing_s": {}}
     for source in ("projected", "skinned"):
         t1 = time.perf_counter()
         angles = [G.frame_angles(entry_landmarks(e, source, ctx)) for e in entries]
         rej = rejections(angles, cc)
-        result["sources"][source] = score_source(entries, rej, source, cc, base_rate, ceil)
+        result["sources"][source] = score_source(entries, rej, source, cc, base_rate, ceil, ceil_full=ceil_full)
         result["timing_s"][source] = time.perf_counter() - t1
         if source == "skinned":   # measured angles per targeted grade (median over the clips' sampled frames)
             result["angles"] = measured_angles(entries, angles)
@@ -419,6 +431,10 @@ def run_study(profile: str = "lite", overrides=None, bases: int | None = None, m
         result["timing_s"]["mediapipe"] = mp["total_s"]
     elif mediapipe_bases:
         result["mediapipe"] = {"skipped": f"no pose environment; {LM.POSE_INSTALL}"}
+    try:
+        result["filter"] = filter_composition(profile)
+    except FileNotFoundError as e:
+        result["filter"] = {"skipped": str(e)}
     result["timing_s"]["total"] = time.perf_counter() - t0
     out = Path(out) if out else default_out(profile)
     save_json(out, result)
@@ -475,15 +491,15 @@ def kind_table(study: dict, source: str = "skinned", rules=("backface:corrected"
 
 def grade_table(study: dict, source: str = "skinned", rule: str = "combined:corrected", kinds=None) -> str:
     """Markdown: per targeted kind, grade and scope: rejected/n, recall beside its ceiling, lift."""
-    rows = ["| kind | grade | scope | rejected / n | recall | ceiling | ceiling + chance | lift [95 %] | visibility |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = ["| kind | grade | scope | rejected / n | recall | ceiling | ceiling + chance | ceiling, full magnitude | lift [95 %] | visibility |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for g in study["sources"][source][rule]["grades"]:
         if kinds and g["kind"] not in kinds:
             continue
         if not g["grade"]:
             continue
         rows.append(f"| {g['kind']} | {g['grade']} | {g['scope']} | {g['rejected']}/{g['n']} | {g['recall']:.2f} | "
-                    f"{g['ceiling']:.2f} | {g['ceiling_chance']:.2f} | {g['lift']:.1f} [{g['lo']:.1f}, {g['hi']:.1f}] | {g['visibility']} |")
+                    f"{g['ceiling']:.2f} | {g['ceiling_chance']:.2f} | {g.get('ceiling_full', g['ceiling']):.2f} | {g['lift']:.1f} [{g['lo']:.1f}, {g['hi']:.1f}] | {g['visibility']} |")
     return "\n".join(rows)
 
 
@@ -493,7 +509,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bases", type=int, default=None, help="base clips given anomalies (default 40 lite, 4 otherwise)")
     p.add_argument("--extra-clean", type=int, default=None, help="clean-only base clips (default 160 lite, 4 otherwise)")
     p.add_argument("--mediapipe-bases", type=int, default=None,
-                   help="base clips rendered for MediaPipe (default 8 lite, 0 otherwise; needs .venv-pose)")
+                   help="base clips rendered for MediaPipe (default 4 lite, 0 otherwise; needs .venv-pose)")
     p.add_argument("--out", default=None, help="output JSON (default results/lite/clean/study.json for lite)")
     p.add_argument("--set", action="append", default=[], metavar="clean.FIELD=VALUE", help="config override")
 
@@ -574,3 +590,41 @@ def mediapipe_table(study: dict, rule: str = "combined:corrected") -> str:
         rows.append(f"| {v} | {fl['left_right_exchanged']}/{fl['detected_frames']} | {src['clean']['rejected']}/"
                     f"{src['clean']['n']} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
+
+
+def filter_composition(profile: str = "lite", filtered_path: Path | None = None) -> dict:
+    """What the filtered split removes from train.txt, by anomaly type, and what a seeded random drop of the
+    same size removes (experiments.random_drop_ids, drop seed 0). Types and splits are recomputed from the
+    generator's seeded assignment (synth/anomalies.assign_types, synth/build.split_ids; a mirror shares its
+    clip's type), so the motions need not be built. filtered_path: default results/lite/clean/train_filtered.txt
+    for lite, the profile's cleaning stage otherwise."""
+    from ..experiments import random_drop_ids
+    from ..synth import anomalies as AN
+    from ..synth.build import base_id, split_ids
+    cfg = config_mod.load(profile)
+    d = cfg.data
+    if filtered_path is None:
+        filtered_path = (paths.REPO_ROOT / "results" / "lite" / "clean" if profile == "lite"
+                         else paths.stage_dir(profile, "clean")) / "train_filtered.txt"
+    if not Path(filtered_path).is_file():
+        raise FileNotFoundError(f"{filtered_path}: needs the cleaning stage (motionduet-lite clean --profile {profile})")
+    kinds = AN.assign_types(d.n_base, d.anomaly_rate, d.anomaly_mix, d.seed)
+    types = {}
+    for i, k in enumerate(kinds):
+        types[base_id(i)] = k or "clean"
+        types["M" + base_id(i)] = k or "clean"
+    tr = split_ids(d.n_base, d.split, d.seed)["train"]
+    train = sorted([base_id(i) for i in tr] + (["M" + base_id(i) for i in tr] if d.mirror else []))
+    filtered = Path(filtered_path).read_text().split()
+    unknown = sorted(set(filtered) - set(train))
+    if unknown:
+        raise ValueError(f"{filtered_path}: {len(unknown)} ids are not in the generated train split (e.g. {unknown[0]}); "
+                         f"expected a split of profile {profile!r}'s dataset")
+    removed = sorted(set(train) - set(filtered))
+    drop = sorted(set(train) - random_drop_ids(train, filtered, 0, d.seed))
+    count = lambda ids: {t: sum(types[c] == t for c in ids) for t in ("clean",) + AN.TYPES}
+    anom = [c for c in train if types[c] != "clean"]
+    return {"train": len(train), "filtered": len(filtered), "removed": len(removed), "removed_by_type": count(removed),
+            "random_drop_by_type": count(drop), "train_by_type": count(train),
+            "anomalous_kept": sum(c in set(filtered) for c in anom), "anomalous": len(anom),
+            "precision_of_removal": (len(removed) - count(removed)["clean"]) / max(len(removed), 1)}
