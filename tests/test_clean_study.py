@@ -138,6 +138,9 @@ def test_lift_separates_skill_from_chance():
     assert r_skill["set_base_rate"] == pytest.approx(0.5)
     z = S.lift_interval(0, 20, 3, 60)                               # zero cell: Haldane-Anscombe
     assert z["corrected"] and np.isfinite(z["lift"]) and z["lo"] < 1
+    assert np.isnan(S.lift_interval(0, 20, 0, 60)["lift"]) and S.fmt_lift(S.lift_interval(0, 20, 0, 60)).startswith("n/a")
+    inf = S.lift_interval(5, 20, 0, 60)                             # no clean clip rejected: infinite, bounded below
+    assert np.isinf(inf["lift"]) and inf["lo"] > 1 and S.fmt_lift(inf).startswith("inf [")
     exact = S.lift_interval(30, 100, 10, 100)
     assert exact["lift"] == pytest.approx(3) and exact["lo"] < 3 < exact["hi"] and not exact["corrected"]
 

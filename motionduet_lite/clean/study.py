@@ -31,6 +31,12 @@ the kinds each rule can / cannot see):
   precision   at the set's own base rate (n1 / (n1 + n0), stated as base_rate) and at the dataset's stated
               base rate (cfg.data.anomaly_rate): P = pi r1 / (pi r1 + (1 - pi) r0)
 
+Caveat: every kind is built on the same `bases` clips, so clips of different kinds (and grades) share their base
+motion and are not independent; the intervals treat them as independent and are narrower than they should be,
+and a kind's clean reference (the `bases + extra_clean` clean clips) can differ by chance from its own base
+clips' clean rejection rate (for the rotation-invariant readings, the back_view rows are exactly those base
+clips' clean rejections).
+
 VISIBILITY says, for every kind and rule, whether the rule reads a landmark the kind moves ("visible") or not
 ("not visible by construction"); a not-visible kind can only be rejected at the clean rate (lift ~ 1), so a
 finding about it is about the test, and a visible kind that is missed is a finding about the rule.
@@ -110,14 +116,27 @@ def needed_invalid(n: int, rho: float) -> int:
 
 
 def lift_interval(a: int, n1: int, c: int, n0: int, z: float = 1.959964) -> dict:
-    """Lift = (a / n1) / (c / n0) with a log-ratio Wald interval (Haldane-Anscombe 0.5 when a or c is 0)."""
+    """Lift = (a / n1) / (c / n0) with a log-ratio Wald interval.
+
+    When a or c is 0 the interval comes from the Haldane-Anscombe corrected counts (0.5 added to a and c, 1 to
+    n1 and n0; `corrected` true) and the lift itself stays the raw ratio: infinite when no clean clip but some
+    anomalous one is rejected, undefined (NaN) when neither is."""
     if n1 == 0 or n0 == 0:
         return dict(lift=float("nan"), lo=float("nan"), hi=float("nan"), corrected=False)
     corrected = a == 0 or c == 0
     a_, c_, n1_, n0_ = (a + 0.5, c + 0.5, n1 + 1, n0 + 1) if corrected else (a, c, n1, n0)
-    lift = (a_ / n1_) / (c_ / n0_)
+    est = (a_ / n1_) / (c_ / n0_)
     se = math.sqrt(max(1 / a_ - 1 / n1_ + 1 / c_ - 1 / n0_, 0.0))
-    return dict(lift=lift, lo=lift * math.exp(-z * se), hi=lift * math.exp(z * se), corrected=corrected)
+    lift = (a / n1) / (c / n0) if c else (float("inf") if a else float("nan"))
+    return dict(lift=lift, lo=est * math.exp(-z * se), hi=est * math.exp(z * se), corrected=corrected)
+
+
+def fmt_lift(x: dict) -> str:
+    """'1.23 [0.90, 1.70]'; an infinite lift prints as 'inf [lo, hi]', an undefined one as 'n/a'."""
+    if x["lift"] != x["lift"]:
+        return "n/a (none rejected)"
+    head = "inf" if math.isinf(x["lift"]) else f"{x['lift']:.2f}"
+    return f"{head} [{x['lo']:.2f}, {x['hi']:.2f}]"
 
 
 def score_group(rej: np.ndarray, clean_rej: np.ndarray, base_rate: float, ceiling=None, ceiling_full=None) -> dict:
@@ -324,7 +343,9 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
     inverted) for the first `bases` base clips, each in MP_VIEWS (each view of a clip is a video).
 
     Also counts how often MediaPipe exchanges left and right: frames where its shoulder line points the other
-    way along the camera's x from the skeleton's."""
+    way along the camera's x from the skeleton's (MediaPipe world axes taken as x right, y down, z away from
+    the camera, from_mediapipe), and of those, the frames where its nose is also on the other side of the
+    shoulders in depth: it takes the body to face the other way (a front seen as a back, or the reverse)."""
     from .score import _save_npz, render_for_pose, sampled
     want = {(k, g) for k, g in MP_KINDS}
     sel = [e for e in entries if int(e.cid[:4]) < bases and (e.kind, e.grade) in want and e.scope in ("clean", "clip")]
@@ -336,7 +357,7 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
     t0 = time.perf_counter()
     infer_s, frames_n = 0.0, 0
     out_e, angles, det = [], [], []
-    flips = {v: [0, 0] for v in MP_VIEWS}
+    flips = {v: [0, 0, 0] for v in MP_VIEWS}
     for e in sel:
         f = cache / f"{e.cid}.npz"
         if f.is_file():
@@ -363,10 +384,15 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
             truth = LM.in_camera(truth_w, cams, view)
             s_mp = np.sign(L[:, G.IDX["right_shoulder"], 0] - L[:, G.IDX["left_shoulder"], 0])
             s_true = np.sign(truth[:, G.IDX["right_shoulder"], 0] - truth[:, G.IDX["left_shoulder"], 0])
+            mid = lambda X: (X[:, G.IDX["left_shoulder"]] + X[:, G.IDX["right_shoulder"]]) / 2
+            f_mp = np.sign(L[:, G.IDX["nose"], 2] - mid(L)[:, 2])            # + : nose nearer the camera
+            f_true = np.sign(truth[:, G.IDX["nose"], 2] - mid(truth)[:, 2])
             flips[view][0] += int(detected[v].sum())
             flips[view][1] += int(((s_mp != s_true) & detected[v]).sum())
+            flips[view][2] += int(((s_mp != s_true) & (f_mp != f_true) & detected[v]).sum())
     return dict(entries=out_e, angles=angles, detected=np.stack(det) if det else None,
-                lr_flips={v: {"detected_frames": n, "left_right_exchanged": k} for v, (n, k) in flips.items()},
+                lr_flips={v: {"detected_frames": n, "left_right_exchanged": k, "seen_from_the_other_side": b}
+                          for v, (n, k, b) in flips.items()},
                 seconds_per_frame=infer_s / max(frames_n, 1), total_s=time.perf_counter() - t0, clips=len(sel))
 
 
@@ -481,7 +507,7 @@ def kind_table(study: dict, source: str = "skinned", rules=("backface:corrected"
                 cells.append("-")
                 continue
             mark = "v" if x["visibility"] == V else "nv"
-            cells.append(f"{mark} {x['rejected']}/{x['n']}, lift {x['lift']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}]")
+            cells.append(f"{mark} {x['rejected']}/{x['n']}, lift {fmt_lift(x)}")
         n = src[rules[0]]["kinds"][k]["n"] if k in src[rules[0]]["kinds"] else "-"
         rows.append(f"| {k} | {n} | " + " | ".join(cells) + " |")
     rows.append(f"| clean ({src[rules[0]]['clean']['view']}, reference) | {src[rules[0]]['clean']['n']} | " +
@@ -499,7 +525,7 @@ def grade_table(study: dict, source: str = "skinned", rule: str = "combined:corr
         if not g["grade"]:
             continue
         rows.append(f"| {g['kind']} | {g['grade']} | {g['scope']} | {g['rejected']}/{g['n']} | {g['recall']:.2f} | "
-                    f"{g['ceiling']:.2f} | {g['ceiling_chance']:.2f} | {g.get('ceiling_full', g['ceiling']):.2f} | {g['lift']:.1f} [{g['lo']:.1f}, {g['hi']:.1f}] | {g['visibility']} |")
+                    f"{g['ceiling']:.2f} | {g['ceiling_chance']:.2f} | {g.get('ceiling_full', g['ceiling']):.2f} | {fmt_lift(g)} | {g['visibility']} |")
     return "\n".join(rows)
 
 
@@ -539,8 +565,7 @@ def readings_table(study: dict, source: str = "skinned") -> str:
         cells = []
         for label in (V, NV):
             x = row["pooled"].get(label)
-            cells += ["-", "-"] if x is None else [f"{x['rejected']}/{x['n']} ({x['recall']:.2f})",
-                                                    f"{x['lift']:.2f} [{x['lo']:.2f}, {x['hi']:.2f}]"]
+            cells += ["-", "-"] if x is None else [f"{x['rejected']}/{x['n']} ({x['recall']:.2f})", fmt_lift(x)]
         rows.append(f"| {rule} | {c['rejected']}/{c['n']} ({c['rate']:.2f}) | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
@@ -571,7 +596,7 @@ def lift_rows_table(rows) -> str:
             "|---|---|---|---|---|---|---|---|---|"]
     return "\n".join(head + [f"| {r['source']} | {r['rule']} | {r['type']} | {r['rejected']}/{r['n']} | "
                              f"{r['clean_rejected']}/{r['clean_n']} | {r['base_rate']:.2f} | {r['precision']:.2f} | "
-                             f"{r['recall']:.2f} | {r['lift']:.2f} [{r['lo']:.2f}, {r['hi']:.2f}] |" for r in rows])
+                             f"{r['recall']:.2f} | {fmt_lift(r)} |" for r in rows])
 
 
 def mediapipe_table(study: dict, rule: str = "combined:corrected") -> str:
@@ -585,8 +610,7 @@ def mediapipe_table(study: dict, rule: str = "combined:corrected") -> str:
     for v in views:
         src = study["sources"][f"mediapipe:{v}"][rule]
         fl = study["mediapipe"]["lr_flips"][v]
-        cells = [f"{src['kinds'][k]['rejected']}/{src['kinds'][k]['n']}, lift {src['kinds'][k]['lift']:.1f} "
-                 f"[{src['kinds'][k]['lo']:.1f}, {src['kinds'][k]['hi']:.1f}]" for k in kinds]
+        cells = [f"{src['kinds'][k]['rejected']}/{src['kinds'][k]['n']}, lift {fmt_lift(src['kinds'][k])}" for k in kinds]
         rows.append(f"| {v} | {fl['left_right_exchanged']}/{fl['detected_frames']} | {src['clean']['rejected']}/"
                     f"{src['clean']['n']} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
