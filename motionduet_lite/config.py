@@ -522,7 +522,7 @@ VIEW_NAMES = ("east", "south", "west", "north")                          # = ren
 CLEAN_SOURCES = ("projected", "skinned", "mediapipe")
 CHOICES = {
     "render.backend": ("egl", "osmesa", "xvfb"),
-    "clean.backface_rule": ("literal", "corrected"),
+    "clean.backface_rule": ("literal", "corrected", "camera"),
     "clean.head_rule": ("literal", "ears"),
     "clean.landmarks": CLEAN_SOURCES,
     "text.name": ("minilm", "clip", "hash"),

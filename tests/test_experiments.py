@@ -138,7 +138,7 @@ def test_one_text_only_run_trains_evaluates_and_is_skipped_when_done(tmp_path, m
     clean = paths.stage_dir("smoke", "clean")
     (clean / "train_filtered.txt").write_text("\n".join(train[: len(train) * 3 // 4]))
     (clean / "kept.txt").write_text((root / "all.txt").read_text())
-    drop = X.run_task("smoke", ["exp.runs=baseline_random_drop"], "baseline_random_drop")
+    drop = X.run_task(C.load("smoke", ["exp.runs=baseline_random_drop"]), "baseline_random_drop")
     assert drop["evaluated"] == ["baseline_random_drop"]
     assert len(X.train_ids(cfg, f"{X.RANDOM_DROP}0")) == len(train) * 3 // 4
 

@@ -537,7 +537,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mediapipe-bases", type=int, default=None,
                    help="base clips rendered for MediaPipe (default 4 lite, 0 otherwise; needs .venv-pose)")
     p.add_argument("--out", default=None, help="output JSON (default results/lite/clean/study.json for lite)")
-    p.add_argument("--set", action="append", default=[], metavar="clean.FIELD=VALUE", help="config override")
+    config_mod.add_set_argument(p, "SECTION.FIELD=VALUE", "clean.rho=0.8")
 
 
 def run(args) -> int:
