@@ -28,11 +28,14 @@ def test_projected_landmarks_are_the_joints_in_camera_space(body):
         d_world = np.linalg.norm(j[:, 4] - j[:, 7], axis=-1)
         np.testing.assert_allclose(d_cam, d_world, atol=1e-9)
         assert (L[..., 2] < 0).all()                                   # in front of the camera
-    # the rules are yaw-invariant: every view gives the same angles
+    # the rules are yaw-invariant: every view gives the same angles, except the camera-facing reading, which
+    # measures the body's facing relative to the camera and so is the only one that tells the views apart
     a = [G.frame_angles(LM.projected(j, cams, v, body.rest, 64)[0]) for v in cams.views]
     for other in a[1:]:
         for k in a[0]:
-            np.testing.assert_allclose(other[k], a[0][k], atol=1e-6)
+            if k != "backface_camera":
+                np.testing.assert_allclose(other[k], a[0][k], atol=1e-6)
+    assert np.ptp([x["backface_camera"][0] for x in a]) > 60
 
 
 def test_nose_is_in_front_of_the_face(body):

@@ -91,7 +91,7 @@ def test_random_drop_control_drops_as_many_clips_seeded():
 def test_random_drop_split_reads_the_cleaning_and_train_lists(tmp_path, monkeypatch):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     root = tmp_path / "data"
-    root.mkdir()
+    (root / "new_joint_vecs").mkdir(parents=True)
     train = [f"{i:06d}" for i in range(30)]
     (root / "train.txt").write_text("\n".join(train))
     cfg = C.load("smoke", [f"data.root={root}"])
@@ -199,6 +199,6 @@ def test_sweep_rows_pass_their_guidance_per_call_and_leave_the_pipeline_alone():
 def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
     runs = X.grid(C.load("lite"))
     replicas = [k for r in runs for k, _ in r.rows if k.seed]
-    assert {k.base.key for k in replicas} == {"baseline_filtered", "fusion:duet", "ours_filtered"}
+    assert {k.base.key for k in replicas} == {"baseline_filtered", "fusion:duet", "ours_filtered", "baseline_random_drop"}
     assert all(X.result_path(C.load("lite"), k).name == k.filename + ".json" for r in runs for k, _ in r.rows)
     assert X.result_path(C.load("lite"), "guidance:dropout0.1:omega1").name == "guidance__dropout0.1__omega1.json"
