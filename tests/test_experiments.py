@@ -68,6 +68,41 @@ def test_view_of_is_fixed_and_covers_the_cameras():
     assert set(views) == {0, 1, 2, 3} and X.view_of("000123", 4) == X.view_of("000123", 4)
 
 
+def test_random_drop_control_drops_as_many_clips_seeded():
+    train = [f"{i:06d}" for i in range(200)]
+    filtered = [c for c in train if int(c) % 5]                         # the cleaning removed 40
+    keep0 = X.random_drop_ids(train, filtered, 0, 7)
+    assert len(keep0) == len(filtered) and keep0 <= set(train)           # same count, only training clips
+    assert X.random_drop_ids(train, filtered, 0, 7) == keep0            # seeded: same seed, same list
+    keep1 = X.random_drop_ids(train, filtered, 1, 7)
+    assert keep1 != keep0 and len(keep1) == len(filtered)
+    assert keep0 != set(filtered)                                         # not the cleaning's own choice
+    assert X.random_drop_ids(train, train, 3, 7) == set(train)           # nothing removed, nothing dropped
+    # the grid: one control per training seed of baseline_filtered, text-only, on the filtered test set
+    for prof in ("smoke", "lite"):
+        cfg = C.load(prof)
+        runs = {r.name: r for r in X.grid(cfg)}
+        drops = [r for r in runs.values() if r.split.startswith(X.RANDOM_DROP)]
+        seeds = sorted(r.seed for r in drops)
+        assert seeds == sorted((0, *cfg.exp.seeds))
+        assert all(r.denoiser == runs["baseline_filtered"].denoiser for r in drops)
+
+
+def test_random_drop_split_reads_the_cleaning_and_train_lists(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    root = tmp_path / "data"
+    (root / "new_joint_vecs").mkdir(parents=True)
+    train = [f"{i:06d}" for i in range(30)]
+    (root / "train.txt").write_text("\n".join(train))
+    cfg = C.load("smoke", [f"data.root={root}"])
+    with pytest.raises(FileNotFoundError, match="cleaning stage"):
+        X.train_ids(cfg, f"{X.RANDOM_DROP}0")
+    from motionduet_lite import paths
+    (paths.stage_dir("smoke", "clean") / "train_filtered.txt").write_text("\n".join(train[:21]))
+    got = X.train_ids(cfg, f"{X.RANDOM_DROP}0")
+    assert len(got) == 21 and got <= set(train) and got == X.train_ids(cfg, f"{X.RANDOM_DROP}0")
+
+
 def test_filtered_runs_need_the_cleaning_stage(tmp_path, monkeypatch):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     with pytest.raises(FileNotFoundError, match="cleaning stage"):
@@ -95,6 +130,17 @@ def test_one_text_only_run_trains_evaluates_and_is_skipped_when_done(tmp_path, m
     assert bank.latent.shape[0] == len(bank.item_ids) == len(bank.lengths)
     with pytest.raises(KeyError, match="no text feature"):
         bank.text_for(["a caption nobody wrote"])
+    # the random-drop control: trains on train.txt less as many clips as the cleaning removed (here a made-up
+    # cleaning that removed a quarter), evaluated on the filtered test set
+    from motionduet_lite import paths
+    root = X.data_root(cfg)
+    train = (root / "train.txt").read_text().split()
+    clean = paths.stage_dir("smoke", "clean")
+    (clean / "train_filtered.txt").write_text("\n".join(train[: len(train) * 3 // 4]))
+    (clean / "kept.txt").write_text((root / "all.txt").read_text())
+    drop = X.run_task(C.load("smoke", ["exp.runs=baseline_random_drop"]), "baseline_random_drop")
+    assert drop["evaluated"] == ["baseline_random_drop"]
+    assert len(X.train_ids(cfg, f"{X.RANDOM_DROP}0")) == len(train) * 3 // 4
 
 
 def test_torchrun_two_gloo_processes_train_one_run(tmp_path):
@@ -153,6 +199,6 @@ def test_sweep_rows_pass_their_guidance_per_call_and_leave_the_pipeline_alone():
 def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
     runs = X.grid(C.load("lite"))
     replicas = [k for r in runs for k, _ in r.rows if k.seed]
-    assert {k.base.key for k in replicas} == {"baseline_filtered", "fusion:duet", "ours_filtered"}
+    assert {k.base.key for k in replicas} == {"baseline_filtered", "fusion:duet", "ours_filtered", "baseline_random_drop"}
     assert all(X.result_path(C.load("lite"), k).name == k.filename + ".json" for r in runs for k, _ in r.rows)
     assert X.result_path(C.load("lite"), "guidance:dropout0.1:omega1").name == "guidance__dropout0.1__omega1.json"
