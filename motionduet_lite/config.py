@@ -132,6 +132,7 @@ class VideoEncoderConfig:
     batch_size: int = 32
     lr: float = 1e-3              # pretraining and distillation peak LR (warm-up 5%, cosine); short runs, tiny nets
     finetune_lr: float = 2e-3     # measured on 800 lite renders, 150 steps: 3e-3 -> loss 0.80, 5e-4 -> 0.94 (var 1.26)
+    seed: int = 0                 # pretraining seed; fine-tuning seed + 1, distillation seed + 2 (+ 3: its fine-tuning)
     PROFILES: ClassVar[dict] = {
         "smoke": dict(image_size=32, patch_size=8, num_frames=8, hidden_size=32, num_layers=2, num_heads=2,
                       decoder_hidden_size=32, decoder_num_layers=1, decoder_num_heads=2,
@@ -224,9 +225,8 @@ class DiffusionConfig:
     sample_steps: int = 50        # DDIM, eta = 0
     eta: float = 0.0
     # what the denoiser outputs: epsilon (paper Eq. 14, MLD) | sample (the clean latent z0, MDM's choice; DDIM
-    # reads it through Diffusion.to_eps). Lite measured (baseline, 2,000 steps): epsilon leaves x0 errors of
-    # 10.5 at t = 999 (latent variance 0.47) and R-precision@3 0.14-0.25; a linear map text -> latent reaches
-    # 0.74. See experiments/ and notebook 09.
+    # reads it through Diffusion.to_eps). At lite length (2,000 steps) epsilon left every row near chance:
+    # results/lite/epsilon_prediction/ (its README has the rows and the reason). See notebook 09.
     prediction: str = "epsilon"
     PROFILES: ClassVar[dict] = {"smoke": dict(sample_steps=4), "lite": dict(prediction="sample"), "paper": dict()}
 
@@ -299,7 +299,8 @@ class ExperimentConfig:
     omegas: tuple[float, ...] = PAPER_OMEGAS                  # paper App. D.2 (eval/paper.py, written once)
     baseline_guidance: str = "cfg"  # how text-only MLD baselines sample: cfg (MLD's recipe, cfg_scale) | auto | none
     runs: str = ""                # comma-separated run names to restrict the grid to ("" = every run)
-    seeds: tuple[int, ...] = (1, 2)  # extra training seeds of baseline_filtered, fusion:duet, ours_filtered
+    seeds: tuple[int, ...] = (1, 2)  # extra training seeds (replicas <run>@seed<k>) of the runs in seed_runs
+    seed_runs: tuple[str, ...] = ("baseline_filtered", "fusion:duet", "ours_filtered")  # names | claims | all
     PROFILES: ClassVar[dict] = {"smoke": dict(workers=1, test_items=0, sample_steps=4, lambdas=(1.0,), seeds=(),
                                               sweep=("dropout:0.05", "noise:0.1"), omegas=(1.0, 1.25)),
                                 "lite": dict(), "paper": dict(workers=1, test_items=0, sample_steps=50,
@@ -638,6 +639,7 @@ def _check_video(c):
            "decoder_hidden_size", "decoder_num_layers", "decoder_num_heads", "student_hidden_size",
            "student_num_layers", "student_num_heads", "batch_size")
     c.ints("pretrain_steps", "finetune_steps", "distill_steps", "student_finetune_steps", lo=0)
+    c.ints("seed", lo=0)
     c.range("mlp_ratio", 0, lo_open=True)
     c.prob("mask_ratio", hi_open=True)
     c.lr("lr")
@@ -725,6 +727,8 @@ def _check_exp(c):
         c.fail("omegas", "distinct non-negative numbers")
     if any(not s >= 1 for s in c.val("seeds")) or len(set(c.val("seeds"))) != len(c.val("seeds")):
         c.fail("seeds", "distinct training seeds >= 1 (0 is the grid's own seed)")
+    if not c.val("seed_runs") or any(not isinstance(x, str) or not x for x in c.val("seed_runs")):
+        c.fail("seed_runs", "run names of the grid, 'claims' or 'all' (checked against the grid when it is built)")
     for item in c.val("sweep"):
         kind, sep, p = item.partition(":")
         try:

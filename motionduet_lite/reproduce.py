@@ -57,7 +57,8 @@ def stage_tables(cfg: C.Config) -> dict:
     if not results.is_dir() or not any(results.glob("*.json")):
         return {"built": [], "note": f"no evaluated runs in {results} yet: tables need the training stages"}
     out = paths.figures_dir(cfg.profile)
-    summary = tables.regenerate_all(results, out)
+    readme = paths.REPO_ROOT / "README.md" if cfg.profile == "lite" else None     # lite: the reported run
+    summary = tables.regenerate_all(results, out, readme)
     return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
 
 

@@ -133,3 +133,26 @@ def test_cli_all_on_a_small_render_folder(tmp_path, capsys):
                              str(data), "--out", str(out), "--set", "video.num_frames=16"])
     with pytest.raises(ValueError, match="expects 16 frames"):
         cli.run(bad)
+
+
+def test_stage_jobs_give_the_same_bytes_for_the_same_seed(c, tmp_path):
+    """Each stage seeds its own model (MAE, regression head, student): whatever torch's global RNG did before,
+    the same seed writes the same weights, another seed other weights."""
+    import dataclasses
+    c = dataclasses.replace(c, pretrain_steps=3, finetune_steps=3, distill_steps=3, student_finetune_steps=3)
+    vids, motion, _ = toy_clips(12, c.num_frames, c.image_size, seed=2)
+    vs = VideoSet(vids)
+    train = np.arange(8)
+    from motionduet_lite.encoders.finetune import check_targets
+    y = check_targets(motion, 12, c.num_frames // c.tubelet_size, c.num_frames, c.tubelet_size)
+
+    def run(root, seed, noise):
+        torch.manual_seed(noise)                                    # unrelated global RNG state
+        jobs.run_pretrain(c, vs, root / "pretrained", clips=train, seed=seed)
+        jobs.run_finetune(c, vs, y, root / "finetuned", root / "pretrained", clips=train, seed=seed + 1)
+        jobs.run_distill(c, vs, y, root / "distilled", root / "finetuned", clips=train, seed=seed + 2)
+        return {s: (root / s / "model.safetensors").read_bytes() for s in store.STAGES}
+
+    a, b, other = run(tmp_path / "a", 5, 0), run(tmp_path / "b", 5, 123), run(tmp_path / "c", 6, 0)
+    assert a == b
+    assert all(a[s] != other[s] for s in store.STAGES)

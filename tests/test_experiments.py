@@ -42,6 +42,33 @@ def test_grid_names_are_unique_and_restriction_is_checked():
         X.grid(C.load("smoke", ["exp.runs=nope"]))
 
 
+def test_seed_replicas_cover_every_claim_row():
+    from motionduet_lite.eval import claims
+    cfg = C.load("lite", ["exp.seeds=1,2,3,4", "exp.seed_runs=claims"])
+    runs = {r.name: r for r in X.grid(cfg)}
+    base = {r.name: r for r in X.grid(C.load("lite", ["exp.seeds="]))}
+    for name in X.claim_runs(cfg):
+        for k in (1, 2, 3, 4):
+            rep = runs[f"{name}@seed{k}"]
+            assert rep.seed == k and rep.aliases == {} and rep.real_key is None
+            assert [str(key) for key, _ in rep.rows] == [f"{key}@seed{k}" for key, _ in base[name].rows]
+            assert [st for _, st in rep.rows] == [st for _, st in base[name].rows]
+    # the CFG row of seed k samples seed k's ours_filtered weights
+    assert runs["sweep:cfg@seed3"].train_from == "ours_filtered@seed3"
+    # every row a claim compares is a row of a replicated run (or an alias of one)
+    keys = {str(k) for r in X.grid(cfg) for k, _ in r.rows}
+    for key in ("baseline", "baseline_auto", "ours_text_only", "ours_filtered_text_only", "fusion:add",
+                "fusion:concat", "loss:infonce", paper.CFG_KEY, paper.lambda_key(100.0), "encoder:big_zeroshot"):
+        assert f"{key}@seed4" in keys, key
+    assert set(claims.STANDARD_FUSIONS) <= {n.split(":", 1)[1] for n in X.claim_runs(cfg) if n.startswith("fusion:")}
+    names = [r.name for r in X.grid(cfg)]
+    assert len(names) == len(set(names))
+    with pytest.raises(ValueError, match="seed_runs: unknown run"):
+        X.grid(C.load("lite", ["exp.seed_runs=nope"]))
+    with pytest.raises(ValueError, match="seeds"):
+        X.grid(C.load("lite", ["exp.seeds=0"]))
+
+
 def test_sweep_runs_reuse_the_weights_of_ours_filtered():
     runs = X.grid(C.load("lite"))
     sweeps = [r for r in runs if r.train_from]

@@ -100,12 +100,20 @@ def test_multimodality_on_known_point_sets():
     assert np.mean(values) == pytest.approx(2.0 * np.sqrt(2) * (1 - 1 / R), rel=1e-2)
 
 
-def test_mean_interval_is_t2m_formula():
-    mean, half = metrics.mean_interval([1.0, 2.0, 3.0, 4.0])
+def test_t2m_mean_interval_is_t2m_formula():
+    mean, half = metrics.t2m_mean_interval([1.0, 2.0, 3.0, 4.0])
     assert mean == 2.5 and half == pytest.approx(1.96 * np.sqrt(1.25) / 2)
-    m, h = metrics.mean_interval([[1.0, 0.0], [3.0, 0.0]])       # vectors (R-precision top-k) work too
+    m, h = metrics.t2m_mean_interval([[1.0, 0.0], [3.0, 0.0]])       # vectors (R-precision top-k) work too
     np.testing.assert_allclose(m, [2.0, 0.0])
     np.testing.assert_allclose(h, [1.96 / np.sqrt(2), 0.0])
+
+
+def test_mean_interval_is_student_t():
+    mean, half = metrics.mean_interval([1.0, 2.0, 3.0, 4.0])          # s = sqrt(5/3), t(0.975, 3) = 3.1824
+    assert mean == 2.5 and half == pytest.approx(3.182446 * np.sqrt(5 / 3) / 2, rel=1e-6)
+    _, h = metrics.mean_interval([[1.0, 0.0], [3.0, 0.0]])
+    np.testing.assert_allclose(h, [12.706205 * np.sqrt(2) / np.sqrt(2), 0.0], rtol=1e-6)
+    assert metrics.mean_interval([5.0]) == (5.0, 0.0)                    # one replication: no spread
 
 
 def test_bad_inputs_give_clear_errors():

@@ -6,6 +6,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from motionduet_lite.eval import claims, paper, tables
@@ -101,7 +102,7 @@ def test_names_match_the_other_modules():
 
 def metrics(fid, r3=0.7, mm=3.0, h=0.01, mmod=True):
     m = {"R_precision_top1": {"mean": r3 - 0.2, "interval": h}, "R_precision_top2": {"mean": r3 - 0.1, "interval": h},
-         "R_precision_top3": {"mean": r3, "interval": h}, "FID": {"mean": fid, "interval": h, "values": [fid] * 3},
+         "R_precision_top3": {"mean": r3, "interval": h}, "FID": {"mean": fid, "interval": h, "values": [fid - h, fid, fid + h]},
          "MM_Dist": {"mean": mm, "interval": h}, "Diversity": {"mean": 9.0, "interval": h}}
     if mmod:
         m["MultiModality"] = {"mean": 2.0, "interval": h}
@@ -152,8 +153,9 @@ def test_regenerate_all_from_stored_results(tmp_path):
     index = (out / "tables.md").read_text()
     assert "**skipped** `guidance`" in index and "DASH lowers FID" in index
     md = (out / "table_comparison.md").read_text()
-    # the paper's numbers exactly as printed, and ours beside them
-    for s in ("0.179 ± 0.024", "0.473 ± 0.013", "9.503 ± 0.000", "1.067 ± 0.024", "0.321 ± 0.045", "ours (n=3)"):
+    # the paper's numbers exactly as printed, and ours beside them (FID: the t interval of its stored
+    # replications 0.276, 0.321, 0.366 = 4.303 * 0.045 / sqrt(3), not the file's "interval")
+    for s in ("0.179 ± 0.024", "0.473 ± 0.013", "9.503 ± 0.000", "1.067 ± 0.024", "0.321 ± 0.112", "ours (n=3)"):
         assert s in md, s
     assert "14.676 ± 0.012" in (out / "table_lambda_dash.md").read_text()
     assert "lambda_dash:1000" in (out / "table_lambda_dash.md").read_text()       # our extra sweep point
@@ -182,25 +184,32 @@ def R(*items):
 
 
 def test_verdicts_on_constructed_cases():
+    # FID replications fid - h, fid, fid + h: a t interval of 4.30 h / sqrt(3) each, Welch on the difference
     base = result("fusion:add", 0.50, h=0.01)
     assert claims.duet_beats_add(R(result("fusion:duet", 0.40, 0.75, 2.9), base)).verdict == "reproduced"
-    # overlapping FID intervals, others resolved -> inconclusive
+    # FID difference inside its interval, others resolved -> inconclusive
     assert claims.duet_beats_add(R(result("fusion:duet", 0.49, 0.75, 2.9), base)).verdict == "inconclusive"
-    # FID reversed beyond the intervals -> not reproduced, even though the other metrics improve
+    # FID reversed beyond the interval -> not reproduced, even though the other metrics improve
     assert claims.duet_beats_add(R(result("fusion:duet", 0.60, 0.75, 2.9), base)).verdict == "not reproduced"
-    # one replication: no interval, no verdict
-    assert claims.duet_beats_add(R(result("fusion:duet", 0.40, 0.75, 2.9, n=1), base)).verdict == "inconclusive"
+    # one replication (stored values ignored when fewer than 2): no interval, no verdict
+    one = result("fusion:duet", 0.40, 0.75, 2.9, n=1)
+    for m in one["metrics"].values():
+        m.pop("values", None)
+    assert claims.duet_beats_add(R(one, base)).verdict == "inconclusive"
     # a run aliased to both sides compares nothing
     same = R(result("fusion:duet", 0.4, aliases=["fusion:add"]))
     assert claims.duet_beats_add(same).verdict == "inconclusive" and "same run" in claims.duet_beats_add(same).why
-    # exactly touching intervals count as overlapping
-    v, _ = claims.compare(R(result("a", 0.48), result("b", 0.50)), "a", "b", "FID")
-    assert v == "inconclusive"
-    v, _ = claims.compare(R(result("a", 0.5, r3=0.8), result("b", 0.5, r3=0.7)), "a", "b", "R_precision_top3")
-    assert v == "reproduced"                                     # higher R-precision is better
-    v, _ = claims.compare(R(result("a", 0.5, r3=0.6), result("b", 0.5, r3=0.7)), "a", "b", "R_precision_top3")
-    assert v == "not reproduced"
+    # printed ± only (no values): the halves add in quadrature
+    c = claims.compare(R(result("a", 0.5, r3=0.8), result("b", 0.5, r3=0.7)), "a", "b", "R_precision_top3")
+    assert c.verdict == "reproduced" and c.diff.half == pytest.approx(math.hypot(0.01, 0.01))
+    assert c.basis == "single seed"
+    c = claims.compare(R(result("a", 0.5, r3=0.6), result("b", 0.5, r3=0.7)), "a", "b", "R_precision_top3")
+    assert c.verdict == "not reproduced"
+    c = claims.compare(R(result("a", 0.5, r3=0.71), result("b", 0.5, r3=0.7)), "a", "b", "R_precision_top3")
+    assert c.verdict == "inconclusive"                                   # 0.01 < sqrt(2) * 0.01
     with pytest.raises(ValueError, match="better direction"):
+        claims.compare(R(result("a", 0.8), result("b", 0.7)), "a", "b", "Precision")
+    with pytest.raises(ValueError, match="distance to a Real row"):
         claims.compare(R(result("a", 0.8), result("b", 0.7)), "a", "b", "Diversity")
 
 
@@ -210,7 +219,7 @@ def test_close_and_stability_and_lambda():
     assert claims.small_close_to_big(R(result("encoder:small_distilled", 0.50), big, base)).verdict == "not reproduced"
     assert claims.small_close_to_big(R(result("encoder:small_distilled", 0.31), big,
                                        result("baseline", 0.305))).verdict == "inconclusive"
-    flat, wild = [0.10, 0.11, 0.10], [0.10, 0.40, 0.20]
+    flat, wild = [0.10, 0.11, 0.10], [0.10, 0.60, 0.20]
     sweep = lambda d, n: [result(paper.guidance_key(k, 0.05, w), f) for k, fs in (("dropout", d), ("noise", n))
                           for w, f in zip((0.75, 1.0, 1.25), fs)]
     assert claims.dropout_more_stable(R(*sweep(flat, wild))).verdict == "reproduced"
@@ -220,11 +229,27 @@ def test_close_and_stability_and_lambda():
     assert claims.large_lambda_hurts(lam).verdict == "reproduced"
 
 
+def test_seeds_table_gives_the_interval_over_seeds_beside_each_seeds_sampling_interval(tmp_path):
+    from scipy import stats as st
+    items = [result("fusion:duet", 0.4), result("fusion:duet@seed1", 0.6), result("fusion:duet@seed2", 0.9),
+             result("fusion:add", 0.5)]
+    t = tables.seeds_table(R(*items))
+    assert [r.label for r in t.rows] == ["fusion:duet: over 3 seeds", "fusion:duet, seed 0", "fusion:duet, seed 1",
+                                         "fusion:duet, seed 2"]
+    over = t.rows[0].cells["FID"]
+    assert over.mean == pytest.approx(0.6333333)
+    assert over.interval == pytest.approx(st.t.ppf(0.975, 2) * np.std([0.4, 0.6, 0.9], ddof=1) / np.sqrt(3))
+    assert t.rows[1].cells["FID"].interval == pytest.approx(st.t.ppf(0.975, 2) * 0.01 / np.sqrt(3))   # fid -+ h
+    assert tables.seeds_table(R(result("fusion:add", 0.5))) is None
+
+
 def test_claims_on_the_papers_own_numbers():
     v = {c["claim"]: c["paper_verdict"] for c in claims.evaluate_claims({})}
     assert v["auto-guidance (dropout 5%, ω 1.25) beats CFG"] == "reproduced"
     assert v["DASH lowers FID (DUET + DASH vs DUET)"] == "inconclusive"          # 0.084 ± .012 vs 0.101 ± .024
     assert v["dropout perturbation is more stable than noise across ω (FID range)"] == "not reproduced"
+    assert v["DUET has the lowest FID of all fusion strategies"] == "inconclusive"
+    assert v["Tab. 3 step + Filtering (baseline_filtered vs baseline)"] == "not reproduced"   # R@3 .772 -> .734
     assert all(c["verdict"] == "inconclusive" and c["ours"] == "not run" for c in claims.evaluate_claims({}))
 
 
@@ -265,7 +290,8 @@ def test_protocol_output_round_trip(tmp_path):
                                  names={"Real": "real_filtered", "DUET": "fusion:duet"}, setting={"profile": "t"})
     res = tables.load_results(tmp_path)
     assert set(res) == {"real_filtered", "fusion:duet"} and res["fusion:duet"].replications == 2
-    assert res["fusion:duet"].metrics["FID"] == (0.3, 0.01)
+    assert res["fusion:duet"].metrics["FID"] == pytest.approx((0.3, 4.302653 * 0.01 / math.sqrt(3)))
+    assert res["fusion:duet"].metrics["MM_Dist"] == (3.0, 0.01)           # no values stored: as written
     assert res["fusion:duet"].setting == {"profile": "t", "protocol": {"replications": 2}}
     t = tables.fusion_table(res)
     ours = [r for r in t.rows if r.source == "ours"]

@@ -106,11 +106,13 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
     for step in steps:
         print(f"[encoders] {step} -> {out}", flush=True)
         if step == "pretrain":
-            _, hist = jobs.run_pretrain(c, videos, out / "pretrained", clips=train_clips)
+            _, hist = jobs.run_pretrain(c, videos, out / "pretrained", clips=train_clips, seed=c.seed)
         elif step == "finetune":
-            _, hist = jobs.run_finetune(c, videos, targets, out / "finetuned", out / "pretrained", clips=train_clips)
+            _, hist = jobs.run_finetune(c, videos, targets, out / "finetuned", out / "pretrained", clips=train_clips,
+                                        seed=c.seed + 1)
         elif step == "distill":
-            _, hist = jobs.run_distill(c, videos, targets, out / "distilled", out / "finetuned", clips=train_clips)
+            _, hist = jobs.run_distill(c, videos, targets, out / "distilled", out / "finetuned", clips=train_clips,
+                                       seed=c.seed + 2)
         elif step == "features":
             print(json.dumps(jobs.run_features(out, videos), indent=1))
             continue

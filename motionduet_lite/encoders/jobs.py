@@ -8,6 +8,8 @@
 
 <dir> = paths.stage_dir(profile, "encoders"). The functions take a VideoSet and motion targets, so the notebook
 runs them on toy clips and the CLI on the rendered dataset. Each stage saves its config beside its weights.
+Seeds (the CLI passes video.seed + 0 / 1 / 2): each stage seeds torch before it builds its model (MAE, regression
+head, student) and draws every batch and mask from (seed, step), so the same seed gives the same bytes.
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import torch
 from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
@@ -39,7 +42,9 @@ def run_pretrain(c, videos, folder, clips=None, seed: int = 0, on_log=None,
     mae: the (fresh) model to train, e.g. one an on_log callback also looks at; default build_mae(c).
     """
     folder = Path(folder)
-    mae = mae if mae is not None else build_mae(c)
+    if mae is None:
+        torch.manual_seed(seed)                                 # the same initial weights on every machine
+        mae = build_mae(c)
     if store.is_done(folder) and (folder / "mae.safetensors").is_file():
         mae.load_state_dict(st_load((folder / "mae.safetensors").read_bytes()))
         return mae.eval(), mio.load_json(folder / "history.json")
@@ -57,6 +62,7 @@ def run_finetune(c, videos, targets, folder, init_folder, clips=None, seed: int 
     folder = Path(folder)
     if store.is_done(folder):
         return store.load_encoder(folder), mio.load_json(folder / "history.json")
+    torch.manual_seed(seed)                                     # the regression head's initial weights
     reg = MotionRegressor(store.load_encoder(init_folder), np.asarray(targets).shape[-1])
     hist = finetune(reg, videos, targets, c, steps=steps, ckpt=folder / "ckpt", seed=seed, clips=clips)
     mio.save_json(folder / "history.json", hist)
@@ -72,6 +78,7 @@ def run_distill(c, videos, targets, folder, teacher_folder, clips=None, seed: in
         return store.load_encoder(folder), mio.load_json(folder / "history.json")
     raw = folder / "student"
     if not store.is_done(raw):
+        torch.manual_seed(seed)                                 # the student's initial weights
         dis = Distiller(VideoViT.from_config(c, student=True), store.load_encoder(teacher_folder))
         hist = distill(dis, videos, c, ckpt=raw / "ckpt", seed=seed, clips=clips)
         mio.save_json(raw / "history.json", hist)

@@ -5,6 +5,9 @@
     words.py      word vectors (MiniLM input embeddings) and T2M's POS one-hots for captions
     metrics.py    R-precision, MM-Dist, FID, Diversity, MultiModality, intervals (numpy)
     protocol.py   generators x replications over a test loader -> JSON-able results with a "Real" row
+    stats.py      Student-t intervals over replications and training seeds, paired differences, effect sizes
+    claims.py     the paper's claims, judged on the interval of the difference (seeds where they exist)
+    report.py     the README's generated blocks: claims headline, protocol differences
 
 Modules are imported on use (`from motionduet_lite.eval import metrics`), so importing the package is cheap.
 """

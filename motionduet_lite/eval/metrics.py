@@ -8,7 +8,9 @@ All functions take numpy arrays of embeddings (N, E) and return floats or small 
     FID            ||mu_1 - mu_2||^2 + Tr(S_1 + S_2 - 2 sqrt(S_1 S_2)) between Gaussian fits
     Diversity      mean distance between 300 random pairs of motion embeddings
     MultiModality  per text, mean distance between 10 random pairs of its 30 generations, averaged over texts
-    intervals      over replications: mean and 1.96 * std / sqrt(n) (population std, as np.std)
+    intervals      over replications: mean and the Student-t 95% half-width t(0.975, n-1) * s / sqrt(n)
+                   (sample std s); T2M prints 1.96 * population std / sqrt(n) (`t2m_mean_interval`), which for
+                   n = 3 replications is about 2.7 times too narrow to be a 95% interval (eval/stats.py)
 
 The loop that produces the embeddings (generators, replications, the Real row) is in eval/protocol.py.
 Walkthrough: notebooks/09_ablation_tables.ipynb.
@@ -142,9 +144,24 @@ def multimodality(emb, n_pairs: int = 10, rng: np.random.Generator | None = None
 
 
 def mean_interval(values) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """Replications (n, ...) -> (mean, 1.96 * std / sqrt(n)), population std as in T2M's get_metric_statistics."""
+    """Replications (n, ...) -> (mean, Student-t 95% half-width t(0.975, n-1) * s / sqrt(n)), s with ddof = 1.
+
+    One replication has no spread to measure: its half-width is 0 and the claims treat it as "no interval".
+    """
+    from scipy import stats as st
     v = np.asarray(values, dtype=np.float64)
     if v.ndim == 0 or v.shape[0] == 0:
         raise ValueError("mean_interval: expected at least one replication")
+    n = v.shape[0]
+    mean = v.mean(axis=0)
+    half = np.zeros_like(mean) if n < 2 else st.t.ppf(0.975, n - 1) * v.std(axis=0, ddof=1) / np.sqrt(n)
+    return (float(mean), float(half)) if v.ndim == 1 else (mean, half)
+
+
+def t2m_mean_interval(values) -> tuple[np.ndarray | float, np.ndarray | float]:
+    """T2M's get_metric_statistics: (mean, 1.96 * population std / sqrt(n)), the ± the paper prints."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 0 or v.shape[0] == 0:
+        raise ValueError("t2m_mean_interval: expected at least one replication")
     mean, half = v.mean(axis=0), 1.96 * v.std(axis=0) / np.sqrt(v.shape[0])
     return (float(mean), float(half)) if v.ndim == 1 else (mean, half)

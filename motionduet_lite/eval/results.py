@@ -2,6 +2,8 @@
 
     results = load_results("runs/results")            # {key: Result}, a key per "name" and per "alias"
     save_protocol_results(dir, evaluate(...), names={"Real": "real_filtered"})   # one file per protocol row
+Where a metric stores its replications ("values"), its interval is recomputed from them as the Student-t 95%
+interval (eval/stats.py): files written before that change hold T2M's 1.96 * std / sqrt(n) in "interval".
 Bad input (a missing or unknown metric, NaN, a key claimed twice, broken JSON) is an error naming the file.
 Walkthrough: notebooks/09_ablation_tables.ipynb.
 """
@@ -15,6 +17,7 @@ from pathlib import Path
 from .. import io as mio
 from .keys import ResultKey
 from .paper import METRICS
+from .stats import sampling_interval
 
 REQUIRED = METRICS[:-1]                    # MultiModality is optional (Real rows have none)
 
@@ -30,6 +33,7 @@ class Result:
     kind: str = "metrics"
     extra: dict = field(default_factory=dict)      # the whole JSON, for params / inference results
     source: str = ""                              # file it came from
+    values: dict[str, tuple[float, ...]] = field(default_factory=dict)   # per metric: the replications, if stored
 
 
 def _finite(x, where: str) -> float:
@@ -77,7 +81,7 @@ def parse_result(d: Mapping, source: str = "<dict>") -> Result:
     missing = [m for m in REQUIRED if m not in metrics]
     if missing:
         raise ValueError(f"{source}: result {name!r} is missing metrics {missing} (required: {', '.join(REQUIRED)})")
-    out = {}
+    out, values = {}, {}
     for m, v in metrics.items():
         if not isinstance(v, Mapping) or "mean" not in v or "interval" not in v:
             raise ValueError(f"{source}: {name!r} {m}: expected {{'mean': x, 'interval': h}}, got {v!r}")
@@ -85,11 +89,18 @@ def parse_result(d: Mapping, source: str = "<dict>") -> Result:
         half = _finite(v["interval"], f"{source}: {name!r} {m} interval")
         if half < 0:
             raise ValueError(f"{source}: {name!r} {m} interval must be >= 0, got {half}")
+        if "values" in v:
+            vals = v["values"]
+            if not isinstance(vals, list) or not vals:
+                raise ValueError(f"{source}: {name!r} {m} values: expected a non-empty list of numbers, got {vals!r}")
+            values[m] = tuple(_finite(x, f"{source}: {name!r} {m} values[{i}]") for i, x in enumerate(vals))
+            if len(values[m]) >= 2:      # the Student-t interval of the replications (older files: T2M's 1.96)
+                half = sampling_interval(values[m]).half
         out[m] = (mean, half)
     n = d.get("replications")
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"{source}: result {name!r} needs 'replications' >= 1, got {n!r}")
-    return Result(name, out, n, dict(d.get("setting", {})), aliases, kind, {}, source)
+    return Result(name, out, n, dict(d.get("setting", {})), aliases, kind, {}, source, values)
 
 
 def as_results(items) -> dict[str, Result]:

@@ -10,7 +10,7 @@ Results format: one JSON file per evaluated model/setting, anywhere under a resu
                  "R_precision_top2": ..., "R_precision_top3": ..., "FID": ..., "MM_Dist": ...,
                  "Diversity": ..., "MultiModality": ...}}
 
-Metric names and "mean" / "interval" (1.96 std / sqrt(n)) are those eval/protocol.py's `evaluate` writes;
+Metric names and "mean" / "interval" (Student-t 95% over the replications, eval/stats.py) are those eval/protocol.py's `evaluate` writes;
 "values" is optional. MultiModality may be missing (Real rows); every other metric is required.
 `save_protocol_results(dir, evaluate(...), names={"Real": "real_filtered", "DUET": "fusion:duet"})` writes one
 file per row of a protocol result. Two more kinds feed the parameter and inference-time tables:
@@ -286,24 +286,56 @@ def inference_table(results: Mapping[str, Result]) -> Table | None:
                  row("ours", r.extra)], [], list(paper.PAPER_NOTES["inference"]))
 
 
+def seeds_table(results: Mapping[str, Result]) -> Table | None:
+    """Rows with training-seed replicas (`<key>@seed<k>`): the mean over seeds with its Student-t 95% interval
+    over seeds, then each seed's model with its sampling interval (Student-t over its replications)."""
+    from . import stats
+    keys = {k: rk for k in results if (rk := ResultKey.parse(k)) is not None}
+    bases = sorted({rk.base.key for rk in keys.values() if rk.seed and rk.base.key in results})
+    if not bases:
+        return None
+    cols = [Column(m, LABELS[m], ARROWS[m]) for m in METRICS]
+    rows = []
+    for key in bases:
+        runs = {0: results[key]} | {rk.seed: results[k] for k, rk in keys.items() if rk.seed and rk.base.key == key}
+        over = {}
+        for m in METRICS:
+            vals = [r.metrics[m][0] for r in runs.values() if m in r.metrics]
+            if len(vals) == len(runs):
+                iv = stats.t_interval(vals)
+                over[m] = Cell(iv.mean, iv.half)
+        rows.append(Row(f"{key}: over {len(runs)} seeds", "ours", key, over))
+        for seed, r in sorted(runs.items()):
+            rows.append(Row(f"{key}, seed {seed}", "ours", r.name,
+                            {m: Cell(*r.metrics[m]) for m in METRICS if m in r.metrics}, r.replications))
+    notes = ["'over N seeds': mean of the seeds' models ± the Student-t 95% interval over seeds (n = seeds); "
+             "'seed k': that model ± its sampling interval (Student-t over its replications, n = replications). "
+             "Seed 0 is the grid's own run."]
+    return Table("seeds", "Training-seed replicas: the interval over seeds vs the sampling interval",
+                 "not in the paper", cols, rows, notes)
+
+
 BUILDERS = {"comparison": comparison_table, "fusion": fusion_table, "fusion_full": fusion_full_table,
             "components": components_table, "components_full": components_full_table,
             "video_encoders": video_encoders_table, "video_encoders_full": video_encoders_full_table,
             "guidance": guidance_table, "guidance_full": guidance_full_table, "lambda_dash": lambda_dash_table,
-            "loss": loss_table, "params": params_table, "inference": inference_table}
+            "loss": loss_table, "params": params_table, "inference": inference_table, "seeds": seeds_table}
 
 
 def expected_keys(name: str) -> list[str]:
     """The result keys (or kind) a table needs."""
     if name in ("params", "inference"):
         return [f"a result of kind {name!r}"]
+    if name == "seeds":
+        return ["<key>@seed<k> seed replicas (exp.seeds)"]
     pt = paper.table(name)
     keys = [r.key for r in pt.rows if r.key is not None]
     return list(dict.fromkeys(keys)) + ([f"{pt.extra_family}:*"] if pt.extra_family else [])
 
 
-def regenerate_all(results_dir, out_dir) -> dict:
-    """Build every table that has results, the claim verdicts, and the index <out_dir>/tables.md."""
+def regenerate_all(results_dir, out_dir, readme=None) -> dict:
+    """Build every table that has results, the claim verdicts, and the index <out_dir>/tables.md; the README's
+    generated blocks go to <out_dir>/readme_<name>.md and, with `readme`, between its markers (eval/report.py)."""
     from . import claims                      # claims builds on this module
     if Path(results_dir).resolve() in (Path(out_dir).resolve(), *Path(out_dir).resolve().parents):
         raise ValueError(f"out_dir {out_dir} must not be inside results_dir {results_dir} (tables would be read "
@@ -322,12 +354,19 @@ def regenerate_all(results_dir, out_dir) -> dict:
         used |= {r.key for r in t.rows if r.source == "ours"}
     verdicts = claims.evaluate_claims(results)
     mio.save_json(Path(out_dir) / "claims.json", verdicts)
+    from . import report
+    blocks = report.readme_blocks(results, verdicts)
+    report.write_blocks(out_dir, blocks)
+    if readme is not None:
+        report.update_readme(readme, blocks)
     unused = sorted(k for k, r in results.items() if r.kind == "metrics" and k not in used)
     src = Path(results_dir).resolve()
     src = src.relative_to(paths.REPO_ROOT) if src.is_relative_to(paths.REPO_ROOT) else src
     lines = ["# Tables regenerated from stored results", "",
              f"Generated by `motionduet_lite.eval.tables.regenerate_all` from `{src}`; do not edit.",
-             "Each table shows the paper's rows (as printed) and ours beneath them, mean ± 95% interval.", "",
+             "Each table shows the paper's rows (as printed) and ours beneath them, mean ± 95% interval: ours "
+             "are Student-t intervals over the sampling replications of one trained model (t for their n), the "
+             "paper's are T2M's 1.96 · std / √n as printed.", "",
              "## Tables", ""]
     for name, t in built.items():
         n_ours = sum(r.source == "ours" for r in t.rows)
@@ -336,15 +375,21 @@ def regenerate_all(results_dir, out_dir) -> dict:
     for name, keys in skipped.items():
         shown = ", ".join(keys[:6]) + (f", … ({len(keys) - 6} more, see eval/paper.py)" if len(keys) > 6 else "")
         lines.append(f"- **skipped** `{name}`: no results yet (needs {shown})")
-    lines += ["", "## Claims", "", "| Claim | Paper | Paper's own numbers | Ours | Verdict | Why |",
-              "|---|---|---|---|---|---|"]
+    lines += ["", "## Claims", "", "| Claim | Metrics (direction) | Paper | Paper's own numbers | Ours | Verdict | "
+              "Basis | Why |", "|---|---|---|---|---|---|---|---|"]
     for v in verdicts:
-        lines.append(f"| {v['claim']} | {v['paper_says']} | {v['paper_verdict']} | {v['ours']} | "
-                     f"**{v['verdict']}**{' (not run)' if v['ours'] == 'not run' else ''} | {v['why']} |")
-    lines += ["", "Verdict rule: reproduced when ours differs in the claimed direction with non-overlapping 95% "
-              "intervals, not reproduced when it differs the other way beyond them, inconclusive otherwise "
-              "(or when the runs are missing or have fewer than 2 replications). 'Paper's own numbers' applies "
-              "the same rule to the paper's printed values."]
+        metrics = ", ".join(LABELS[m] for m in v["metrics"]) + f" ({v['direction']})"
+        lines.append(f"| {v['claim']} | {metrics} | {v['paper_says']} | {v['paper_verdict']} | {v['ours']} | "
+                     f"**{v['verdict']}**{' (not run)' if v['ours'] == 'not run' else ''} | {v['basis']} | "
+                     f"{v['why']} |")
+    lines += ["", "Verdict rule (eval/claims.py): the 95% interval of the difference A - B in the claimed "
+              "direction, over training seeds where both rows have several (paired by seed when they share "
+              "them), else over one trained model's sampling replications ('single seed'); reproduced when it "
+              "excludes 0 on the better side, not reproduced when it excludes 0 on the worse side, inconclusive "
+              "otherwise (or when runs are missing or have no interval). Each comparison gives Δ [interval] and "
+              "an effect size (d_z paired, Hedges' g otherwise) with its interval. 'Paper's own numbers' applies "
+              "the same rule to the paper's printed values (one seed, 20 replications, its ± turned into Student-t "
+              "half-widths: the claims columns print those, the tables the ± as printed)."]
     if unused:
         lines += ["", f"Results in no table: {', '.join(unused)}"]
     mio.atomic_write_text(Path(out_dir) / "tables.md", "\n".join(lines) + "\n")
@@ -364,7 +409,8 @@ def run(args) -> int:
         out = Path(args.out)
     else:
         out = paths.figures_dir(args.profile)
-    summary = regenerate_all(results, out)
+    readme = paths.REPO_ROOT / "README.md" if out.resolve() == (paths.REPO_ROOT / "figures").resolve() else None
+    summary = regenerate_all(results, out, readme)
     print(f"tables: built {len(summary['built'])} ({', '.join(summary['built']) or 'none'}), skipped "
           f"{len(summary['skipped'])}; index {out / 'tables.md'}")
     for v in summary["claims"]:

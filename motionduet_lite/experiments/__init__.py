@@ -37,14 +37,14 @@ from .common import base_id, data_root, root_hash
 from .evaluation import (eval_hash, is_done, make_generator, result_path, row_guidance, run_task, stage_denoisers,
                          test_loader)
 from .extras import stage_extras
-from .runs import (ENCODER_KEYS, RANDOM_DROP, Run, find_run, grid, guidance_rows, kept_ids, random_drop_ids, safe_name,
-                   split_hash, train_ids)
+from .runs import (ENCODER_KEYS, RANDOM_DROP, Run, claim_runs, find_run, grid, guidance_rows, kept_ids, random_drop_ids,
+                   safe_name, seed_replicas, split_hash, train_ids)
 from .training import (LengthBuckets, evaluator_dir, make_step_loss, run_config, run_dir, stage_evaluator,
                        stage_vae, train_or_load_evaluator, train_run, train_vae, vae_dir, word_vectorizer)
 
-__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "add_arguments", "base_id", "build_bank", "data_root",
+__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
            "eval_hash", "evaluator_dir", "find_run", "grid", "guidance_rows", "is_done", "kept_ids",
            "make_generator", "make_step_loss", "random_drop_ids", "result_path", "root_hash", "row_guidance", "run", "run_config",
-           "run_dir", "run_task", "safe_name", "split_hash", "stage_denoisers", "stage_evaluator", "stage_extras",
+           "run_dir", "run_task", "safe_name", "seed_replicas", "split_hash", "stage_denoisers", "stage_evaluator", "stage_extras",
            "stage_vae", "test_loader", "train_ids", "train_one", "train_or_load_evaluator", "train_run", "train_vae",
            "vae_dir", "video_features", "video_rows", "view_of", "word_vectorizer"]

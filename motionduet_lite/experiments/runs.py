@@ -15,7 +15,6 @@ from ..models.fusion import FUSIONS
 
 ENCODER_KEYS = {"finetuned": ResultKey.encoder("big_finetuned"), "pretrained": ResultKey.encoder("big_zeroshot"),
                 "distilled": ResultKey.encoder("small_distilled")}
-SEED_REPLICATED = ("baseline_filtered", "fusion:duet", "ours_filtered")     # runs with exp.seeds replicas
 
 
 @dataclasses.dataclass
@@ -88,15 +87,12 @@ def grid(cfg: C.Config) -> list[Run]:
     for seed in (0, *cfg.exp.seeds):
         key = K.named("baseline_random_drop", seed=seed)
         runs.append(Run(key.key, f"{RANDOM_DROP}{seed}", {"fusion": "none"}, rows=((key, bl),), seed=seed))
-    # training-seed replicas: the protocol's intervals cover sampling only, these show how much training moves
-    for seed in cfg.exp.seeds:
-        for r in [r for r in runs if r.name in SEED_REPLICATED]:
-            runs.append(dataclasses.replace(r, name=f"{r.name}@seed{seed}", seed=seed, aliases={}, real_key=None,
-                                            rows=tuple((k.with_seed(seed), st) for k, st in r.rows[:1])))
     for item, rows in guidance_rows(cfg).items():
         part = tuple((k, st) for k, st in rows if k != best)             # best = ours_filtered's own row
         if part:
             runs.append(Run(f"sweep:{item}", "filtered", dash, rows=part, train_from="ours_filtered"))
+    # training-seed replicas: the protocol's intervals cover sampling only, these show how much training moves
+    runs += seed_replicas(cfg, runs)
     if cfg.exp.runs:
         wanted = {r.strip() for r in cfg.exp.runs.split(",") if r.strip()}
         unknown = wanted - {r.name for r in runs}
@@ -104,6 +100,48 @@ def grid(cfg: C.Config) -> list[Run]:
             raise ValueError(f"exp.runs: unknown run(s) {sorted(unknown)}; known: {', '.join(r.name for r in runs)}")
         runs = [r for r in runs if r.name in wanted]
     return runs
+
+
+def claim_runs(cfg: C.Config) -> tuple[str, ...]:
+    """The runs whose rows the claims compare (eval/claims.py), for `exp.seed_runs=claims`."""
+    from ..eval.claims import STANDARD_FUSIONS
+    from ..eval.paper import lambda_key
+    lams = [lam for lam in cfg.exp.lambdas if lam != cfg.denoiser.dash_weight]
+    return ("baseline", "baseline_filtered", "ours", "ours_filtered", "encoder_zeroshot", "encoder_distilled",
+            *(f"fusion:{f}" for f in ("add", "concat", "duet", *STANDARD_FUSIONS)), "loss:infonce", "loss:token",
+            *([lambda_key(max(lams))] if lams else []), "sweep:cfg")
+
+
+def seed_replicas(cfg: C.Config, runs: list[Run]) -> list[Run]:
+    """Every run of `exp.seed_runs` again for each training seed of `exp.seeds`, as `<run>@seed<k>` with rows
+    `<row>@seed<k>` (eval/claims.py pairs them by seed). Seed k changes the initialisation and the batch order;
+    two runs with the same k on the same split share both. A replica that evaluates another run's weights
+    (the guidance sweep) reads that run's replica of the same seed, which is added when missing.
+    exp.seed_runs: run names, "claims" (the runs the claims compare, `claim_runs`) or "all"."""
+    names = set()
+    for item in cfg.exp.seed_runs:
+        names |= {r.name for r in runs if not r.seed} if item == "all" else set(claim_runs(cfg)) if item == "claims" \
+            else {item}
+    known = {r.name: r for r in runs}
+    unknown = names - set(known)
+    if unknown and cfg.exp.seeds:
+        raise ValueError(f"exp.seed_runs: unknown run(s) {sorted(unknown)}; known: {', '.join(known)}, claims, all")
+    names |= {known[n].train_from for n in names if n in known and known[n].train_from}
+    out = []
+    for seed in cfg.exp.seeds:
+        if seed == 0:
+            raise ValueError("exp.seeds: seed 0 is the grid's own run; give the extra seeds (1, 2, ...)")
+        for r in [r for r in runs if r.name in names and f"{r.name}@seed{seed}" not in known]:
+            out.append(dataclasses.replace(
+                r, name=f"{r.name}@seed{seed}", seed=seed, aliases={}, real_key=None,
+                train_from=f"{r.train_from}@seed{seed}" if r.train_from else None,
+                rows=tuple((_with_seed(k, seed), st) for k, st in r.rows)))
+    return out
+
+
+def _with_seed(key, seed: int):
+    """A row key's replica for a training seed: `<key>@seed<k>` (a typed key's own with_seed when it has one)."""
+    return key.with_seed(seed) if hasattr(key, "with_seed") else f"{key}@seed{seed}"
 
 
 def find_run(cfg: C.Config, name: str) -> tuple[Run, Run]:

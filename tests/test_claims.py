@@ -1,0 +1,114 @@
+"""Claims judged on the interval of the difference: over training seeds when there are several, else one seed."""
+import math
+
+import pytest
+from scipy import stats as st
+
+from motionduet_lite.eval import claims, paper, tables
+
+
+def row(name, fid, r3=0.7, mm=3.0, div=9.0, mmod=2.0, spread=0.01, aliases=()):
+    """A result whose replications are value - spread, value, value + spread for every metric."""
+    vals = {"R_precision_top1": r3 - 0.2, "R_precision_top2": r3 - 0.1, "R_precision_top3": r3, "FID": fid,
+            "MM_Dist": mm, "Diversity": div, "MultiModality": mmod}
+    return {"name": name, "aliases": list(aliases), "replications": 3,
+            "metrics": {m: {"mean": v, "interval": 0.0, "values": [v - spread, v, v + spread]}
+                        for m, v in vals.items()}}
+
+
+def R(*items):
+    return tables.as_results(items)
+
+
+def seeded(name, fids, **kw):
+    """A row and its seed replicas <name>@seed<k>, one FID per seed (seed 0 first)."""
+    return [row(name if k == 0 else f"{name}@seed{k}", f, **kw) for k, f in enumerate(fids)]
+
+
+def test_seed_replicas_decide_over_the_sampling_interval():
+    # one seed each: a clear sampling-level win; with seeds, the training spread swallows it
+    one = R(row("fusion:duet", 0.40), row("ours_filtered", 0.30))
+    assert claims.dash_lowers_fid(one).verdict == "reproduced"
+    assert claims.dash_lowers_fid(one).comparisons[0].basis == "single seed"
+    many = R(*seeded("fusion:duet", [0.40, 1.2, 0.7]), *seeded("ours_filtered", [0.30, 1.5, 0.5]))
+    c = claims.dash_lowers_fid(many).comparisons[0]
+    assert c.basis == "paired over 3 seeds" and c.verdict == "inconclusive"
+    ci = st.ttest_rel([0.30, 1.5, 0.5], [0.40, 1.2, 0.7]).confidence_interval(0.95)
+    assert (c.diff.low, c.diff.high) == pytest.approx((ci.low, ci.high))
+    assert c.effect.kind == "d_z" and c.effect.low < c.effect.value < c.effect.high
+
+
+def test_a_shared_seed_effect_is_paired_away():
+    duet = seeded("fusion:duet", [0.50, 1.50, 0.90, 1.20])
+    ours = seeded("ours_filtered", [0.40, 1.41, 0.79, 1.12])          # always 0.08-0.11 lower
+    c = claims.dash_lowers_fid(R(*duet, *ours)).comparisons[0]
+    assert c.verdict == "reproduced" and c.diff.high < 0
+
+
+def test_aliases_follow_their_run_to_its_replicas():
+    res = R(*seeded("ours_filtered", [0.3, 0.5, 0.4], aliases=()), row("loss:infonce", 0.9), row("loss:token", 0.9))
+    res["loss:dash"] = res["ours_filtered"]                           # as the grid's alias does
+    assert sorted(claims.seeds_of(res, "loss:dash")) == [0, 1, 2]
+    c = claims.compare(res, "loss:dash", "loss:infonce", "FID")
+    assert c.basis == "3 seeds of loss:dash vs 1 of loss:infonce" and c.verdict == "reproduced"
+
+
+def test_welch_when_seeds_are_not_shared():
+    # seed 0 is shared, seeds 1, 2 and 3, 4 are not: fewer than 2 shared -> Welch over the seed means
+    a = [row("fusion:duet", 0.5)] + [row(f"fusion:duet@seed{k}", f) for k, f in ((1, 0.6), (2, 0.55))]
+    b = [row("fusion:add", 0.9)] + [row(f"fusion:add@seed{k}", f) for k, f in ((3, 1.0), (4, 0.95))]
+    c = claims.compare(R(*a, *b), "fusion:duet", "fusion:add", "FID")
+    assert c.basis == "unpaired, 3 and 3 seeds" and c.effect.kind == "g"
+    ci = st.ttest_ind([0.5, 0.6, 0.55], [0.9, 1.0, 0.95], equal_var=False).confidence_interval(0.95)
+    assert (c.diff.low, c.diff.high) == pytest.approx((ci.low, ci.high))
+
+
+def test_duet_best_fusion_counts_variants_not_seed_replicas():
+    items = [*seeded("fusion:duet", [0.2, 0.25, 0.3]), row("fusion:add", 0.9), row("fusion:concat", 0.8)]
+    o = claims.duet_best_fusion(R(*items))
+    assert "vs 2 others" in o.ours and "of 2" in o.why and "seed" not in o.ours.split("vs")[1]
+    assert {c.b for c in o.comparisons} == {"fusion:add", "fusion:concat"}
+
+
+def test_diversity_is_judged_by_the_distance_to_real():
+    base = [row("real_filtered", 0.0, div=9.5), row("guidance:cfg", 0.3, div=8.5, mmod=1.0)]
+    auto = row("ours_filtered", 0.3, div=9.4, mmod=2.0, aliases=[paper.guidance_key("dropout", 0.05, 1.25)])
+    o = claims.auto_keeps_diversity(R(*base, auto))
+    assert o.verdict == "reproduced" and {c.metric for c in o.comparisons} == {"MultiModality", "Diversity"}
+    div = next(c for c in o.comparisons if c.metric == "Diversity")
+    assert div.diff.mean == pytest.approx(abs(9.4 - 9.5) - abs(8.5 - 9.5))
+    # overshooting Real by more is worse, even though the number is larger
+    far = row("ours_filtered", 0.3, div=11.0, mmod=2.0, aliases=[paper.guidance_key("dropout", 0.05, 1.25)])
+    assert claims.auto_keeps_diversity(R(*base, far)).verdict == "not reproduced"
+
+
+def test_tab3_steps_each_on_three_metrics():
+    res = R(row("baseline", 0.9, 0.6, 3.5), row("baseline_filtered", 0.8, 0.62, 3.4),
+            row("fusion:concat", 0.85, 0.64, 3.3), row("fusion:duet", 0.5, 0.7, 3.2),
+            row("ours_filtered", 0.45, 0.71, 3.1))
+    steps = [c for c in claims.CLAIMS if c.claim.startswith("Tab. 3 step")]
+    assert len(steps) == 4 and all(c.metrics == claims.TAB3 for c in steps)
+    got = {c.claim.split("(")[0].strip(): c.check(res).verdict for c in steps}
+    assert got["Tab. 3 step + Video"] == "not reproduced"            # FID 0.85 vs 0.8: worse
+    assert got["Tab. 3 step + DUET"] == "reproduced"
+
+
+def test_every_claim_names_metrics_direction_and_test():
+    out = claims.evaluate_claims({})
+    assert len(out) == len(claims.CLAIMS) >= 19
+    for c in out:
+        assert c["metrics"] and c["direction"] and c["test"] and c["basis"] == "none"
+
+
+def test_paper_intervals_become_t_half_widths():
+    ref = claims.paper_results()
+    m, h = ref["ours"].metrics["FID"]
+    assert m == 0.179 and h == pytest.approx(0.024 / 1.96 * math.sqrt(20 / 19) * 2.093024, rel=1e-5)
+
+
+def test_headline_counts():
+    v = claims.evaluate_claims(R(row("fusion:duet", 0.4), row("fusion:add", 0.9, 0.6, 3.5)))
+    h = claims.headline(v)
+    assert h["claims"] == len(claims.CLAIMS)
+    assert h["reproduced"] + h["not reproduced"] + h["inconclusive"] == h["claims"]
+    assert h["reproduced"] >= 1 and h["not run"] == h["claims"] - 2    # duet vs add, best fusion

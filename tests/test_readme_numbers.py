@@ -1,0 +1,68 @@
+"""The README's claims headline and the numbers it quotes from results are the ones the committed results give."""
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from motionduet_lite import io as mio
+from motionduet_lite.eval import claims, report, tables
+
+REPO = Path(__file__).resolve().parent.parent
+RESULTS = REPO / "results" / "lite" / "runs" / "results"
+README = REPO / "README.md"
+
+
+@pytest.fixture(scope="module")
+def committed():
+    results = tables.load_results(RESULTS)
+    return results, claims.evaluate_claims(results)
+
+
+def test_readme_blocks_are_generated_from_the_committed_results(committed):
+    results, verdicts = committed
+    blocks = report.readme_blocks(results, verdicts)
+    assert set(blocks) == {"claims", "protocol"}
+    assert report.stale_blocks(README, blocks) == [], \
+        "README is stale: run `motionduet-lite tables --profile lite --results results/lite/runs/results`"
+    for name, body in blocks.items():
+        assert (REPO / "figures" / f"readme_{name}.md").read_text() == body
+
+
+def test_headline_matches_figures_claims_json(committed):
+    results, verdicts = committed
+    stored = json.loads((REPO / "figures" / "claims.json").read_text())
+    assert stored == json.loads(json.dumps(verdicts))          # figures/claims.json is current
+    h = claims.headline(stored)
+    text = README.read_text()
+    m = re.search(r"\*\*(\d+) of (\d+) claims reproduce\*\*, (\d+) do not and (\d+) are inconclusive", text)
+    assert m, "the README has no claims headline"
+    assert tuple(map(int, m.groups())) == (h["reproduced"], h["claims"], h["not reproduced"], h["inconclusive"])
+    for v in stored:
+        if v["verdict"] == "reproduced":
+            assert v["claim"] in text
+
+
+def test_epsilon_prediction_numbers_quoted_in_the_readme():
+    folder = REPO / "results" / "lite" / "epsilon_prediction"
+    rows = [mio.load_json(p) for p in sorted(folder.glob("*.json")) if p.name != "grid_log.json"]
+    gen = [r for r in rows if not r["name"].startswith("real")]
+    r3 = [r["metrics"]["R_precision_top3"]["mean"] for r in gen]
+    quoted = f"R-precision@3 {min(r3):.3f}-{max(r3):.3f} over its {len(gen)} generated rows"
+    assert quoted in " ".join(README.read_text().split())
+    eps_readme = " ".join((folder / "README.md").read_text().split())
+    for r in rows:                              # every row of that folder's table, as its file gives it
+        res = tables.parse_result(r)
+        m = res.metrics
+        cells = f"| {m['R_precision_top3'][0]:.3f} | {m['FID'][0]:.2f} ± {m['FID'][1]:.2f} | {m['MM_Dist'][0]:.2f} |"
+        assert f"`{r['name']}` {cells}" in eps_readme, r["name"]
+
+
+def test_epsilon_schedule_numbers_are_the_configs():
+    import math
+    from motionduet_lite import config, diffusion
+    a = float(diffusion.Diffusion(config.load("lite").diffusion).alphas_cumprod[999])
+    text = " ".join((REPO / "results" / "lite" / "epsilon_prediction" / "README.md").read_text().split())
+    assert f"alpha_bar at t = 999 is {a:.4f}" in text
+    assert f"sqrt((1 - a) / a) = {math.sqrt((1 - a) / a):.1f} (its variance by {(1 - a) / a:.0f})" in text
+    assert "3/32 = 0.094" in text and f"{3 / 32:.3f}" == "0.094"
