@@ -69,8 +69,13 @@ def test_duet_best_fusion_does_not_count_seed_replicas_as_rivals():
     res["fusion:duet@seed1"] = _res("fusion:duet@seed1", 0.9)         # a replica, worse: not a rival
     res["fusion:duet@seed2"] = _res("fusion:duet@seed2", 0.2)
     out = claims.duet_best_fusion(res)
-    assert len(names) == 14 and "vs 14 other variants" in out.ours
-    assert out.verdict == claims.REPRODUCED and "14 of 14" in out.why and "seed" not in out.why
+    assert len(names) == 14 and "vs 14 others" in out.ours and "of 14" in out.why
+    assert {c.b for c in out.comparisons} == {paper.fusion_key(n) for n in names}          # replicas are no rivals
+    # the replicas count as DUET's own seeds: its spread over seeds (0.5, 0.9, 0.2) decides, not one seed
+    assert all(c.basis == "3 seeds of fusion:duet vs 1 of " + c.b for c in out.comparisons)
+    assert out.verdict == claims.INCONCLUSIVE
+    single = claims.duet_best_fusion({k: v for k, v in res.items() if "@" not in k})
+    assert single.verdict == claims.REPRODUCED and "14 of 14" in single.why
 
 
 def test_fusion_names_in_config_match_the_models():
