@@ -226,6 +226,8 @@ def test_sweep_rows_pass_their_guidance_per_call_and_leave_the_pipeline_alone():
 def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
     runs = X.grid(C.load("lite"))
     replicas = [k for r in runs for k, _ in r.rows if k.seed]
-    assert {k.base.key for k in replicas} == {"baseline_filtered", "fusion:duet", "ours_filtered", "baseline_random_drop"}
+    # every row of a replicated run (exp.seed_runs) is replicated: the claims compare the auto / text-only rows too
+    assert {k.base.key for k in replicas} == {"baseline_filtered", "baseline_filtered_auto", "fusion:duet",
+                                              "ours_filtered", "ours_filtered_text_only", "baseline_random_drop"}
     assert all(X.result_path(C.load("lite"), k).name == k.filename + ".json" for r in runs for k, _ in r.rows)
     assert X.result_path(C.load("lite"), "guidance:dropout0.1:omega1").name == "guidance__dropout0.1__omega1.json"
