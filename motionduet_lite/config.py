@@ -167,6 +167,10 @@ class VAEConfig:
     latent_dim: int = 128
     dropout: float = 0.1
     kl_weight: float = 1e-4       # MLD
+    kl_reduction: str = "mean"    # mean: KL averaged over every latent element (MLD) | sum: summed over n x d
+    joint_weight: float = 1.0     # MLD LAMBDA_JOINT: SmoothL1 on joints rebuilt from the de-normalised features
+    precision: str = "fp32"       # fp32 | bf16 (autocast of the forward pass; benchmarks/bench_vae_flops.py)
+    scale_latents: bool = True    # the denoiser sees mu / std(mu) (latent diffusion's scale_factor); MLD: no
     steps: int = 3000
     batch_size: int = 64
     lr: float = 1e-4              # paper: AdamW 1e-4
@@ -176,7 +180,8 @@ class VAEConfig:
         # alone 15% of it; 3 layers, no dropout, batch 32 of similar lengths ~0.6 s. 1500 steps ~15 min.
         # lr 5e-4: ~1/100 of MLD's steps; the paper profile keeps AdamW 1e-4
         "lite": dict(n_layers=3, dropout=0.0, steps=1500, batch_size=32, lr=5e-4),
-        "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256),
+        "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256,
+                      scale_latents=False),
     }
 
 
@@ -199,7 +204,11 @@ class DenoiserConfig:
     dash_layer: int = 2           # which denoiser layer's hidden states DASH reads (paper: "layer d")
     dash_weight: float = 0.1      # paper best lambda_DASH = 0.1
     dash_loss: str = "dash"       # dash | token | infonce | none
-    m_cos: float = 0.2
+    # paper: raw clip-mean video features, margins below | centred / view_centred / whitened: features centred
+    # (on the mean of all clips or of each camera's clips; whitened) with the training bank's stats, margins from
+    # their spread between camera views, no DASH on fully dropped conditions (losses.py)
+    dash_reading: str = "paper"
+    m_cos: float = 0.2            # paper reading's margins (the others set them from the features)
     m_pair: float = 0.1
     steps: int = 6000
     batch_size: int = 64
@@ -208,10 +217,11 @@ class DenoiserConfig:
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, steps=20, batch_size=8, video_dim=48,
                       video_tokens=4, dash_layer=1),
         # lite: 70 ms a step at batch 64 on one thread; 27 runs x 2000 steps ~ 65 core-minutes. lr 5e-4 for the
-        # short runs (paper profile: AdamW 1e-4)
-        "lite": dict(steps=2000, lr=5e-4),
+        # short runs (paper profile: AdamW 1e-4). DASH view_centred: on held-out clips the paper's reading is met
+        # by a constant head (token term 0; results/lite/probe_guidance_dash.json), the camera-centred one is not
+        "lite": dict(steps=2000, lr=5e-4, dash_reading="view_centred"),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, steps=0, batch_size=256, text_dim=768,
-                      video_dim=1408, dash_layer=4),
+                      video_dim=1408, dash_layer=4, dash_reading="paper"),
     }
 
 
@@ -238,8 +248,12 @@ class GuidanceConfig:
     omega: float = 1.25
     perturb: str = "dropout"      # dropout | noise
     p: float = 0.05               # dropout rate, or noise std as a fraction of the feature scale
+    perturb_at: str = "H"         # H: the fused condition before the condition head (paper) | tokens: after it
     cfg_scale: float = 6.5        # paper's CFG row; MLD uses 7.5
-    PROFILES: ClassVar[dict] = {"smoke": dict(), "lite": dict(), "paper": dict()}
+    # lite: on the condition tokens. Shipped lite model, 12 test clips x 4 views, t = 100..900
+    # (results/lite/probe_guidance_dash.json): dropout 5% moves the prediction by 2.1% on H, 5.0% on the tokens
+    # (CFG's null condition: 52%)
+    PROFILES: ClassVar[dict] = {"smoke": dict(), "lite": dict(perturb_at="tokens"), "paper": dict(perturb_at="H")}
 
 
 @dataclass
@@ -530,6 +544,10 @@ CHOICES = {
     "denoiser.fusion": FUSION_NAMES,
     "denoiser.dmm_reading": ("closer", "literal"),
     "denoiser.dash_loss": ("dash", "token", "infonce", "none"),
+    "denoiser.dash_reading": ("paper", "centred", "view_centred", "whitened"),
+    "vae.kl_reduction": ("mean", "sum"),
+    "vae.precision": ("fp32", "bf16"),
+    "guidance.perturb_at": ("H", "tokens"),
     "diffusion.beta_schedule": ("scaled_linear", "linear"),
     "diffusion.prediction": ("epsilon", "sample"),
     "guidance.mode": ("auto", "cfg", "none"),
@@ -663,6 +681,9 @@ def _check_vae(c):
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)
     c.range("kl_weight", 0)
+    c.range("joint_weight", 0)
+    c.choice("kl_reduction")
+    c.choice("precision")
     c.lr("lr")
 
 
@@ -674,7 +695,7 @@ def _check_denoiser(c):
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)
     c.prob("cond_drop", "video_drop")
-    for n in ("fusion", "dmm_reading", "dash_loss"):
+    for n in ("fusion", "dmm_reading", "dash_loss", "dash_reading"):
         c.choice(n)
     c.range("dash_layer", 1, max(1, c.val("n_layers")))
     c.range("dash_weight", 0)
@@ -696,6 +717,7 @@ def _check_diffusion(c):
 def _check_guidance(c):
     c.choice("mode")
     c.choice("perturb")
+    c.choice("perturb_at")
     c.range("omega", 0)
     c.range("cfg_scale", 0)
     c.range("p", 0, 1)

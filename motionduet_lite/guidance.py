@@ -5,6 +5,16 @@ Both combine a strong and a weak noise prediction the same way (Eq. 13; Karras e
     CFG:  weak = the dropped condition H_null (T = 0, V = 0), learnt through condition dropout in training
     auto: weak = the same network on a perturbed H~: feature dropout (Eq. 11) or Gaussian noise (Eq. 12)
 Strong and weak go through the network as ONE batch of 2B, so auto-guidance costs what CFG costs.
+
+Where the perturbation acts (`GuidanceConfig.perturb_at`). H (B, N_h, D), N_h = 2 Tv tokens for DUET, reaches the
+denoiser only through its condition head: H is flattened (N_h x D = 16 x 128 = 2,048 lite entries) and one
+Linear maps it to `cond_tokens` tokens of width D, which join [z_t; time] in every self-attention layer.
+    "H"       the paper's place: dropout / noise on the entries of H, before the head. The head sums 2,048
+              perturbed entries into each output, so independent zeroing largely averages out there.
+    "tokens"  on the condition tokens after the head (what the transformer reads): the same dropout or noise
+              acts on the D entries of each token directly.
+A model without `condition_tokens` (the toy MLP of notebook 07) only has "H". `prediction_gap` measures how much
+weaker the weak model is: mean ||eps_strong - eps_weak|| / ||eps_strong||.
 The paper's CFG row omega = 6.5 in this form equals MLD's guidance scale 7.5 (uncond + 7.5 (cond - uncond)).
 `model` is anything called model(z_t, t, H) -> eps (the Denoiser, or the toy MLP of notebook 07).
 Walkthrough: notebooks/07_auto_guidance.ipynb.
@@ -16,13 +26,15 @@ from torch import Tensor
 
 MODES = ("none", "cfg", "auto")
 PERTURBATIONS = ("dropout", "noise")
+PERTURB_AT = ("H", "tokens")
 
 
 def drop_conditions(text: Tensor, video_mask: Tensor, cond_drop: float, video_drop: float,
-                    generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+                    generator: torch.Generator | None = None, return_dropped: bool = False):
     """Training-time condition dropout (MLD: p = 0.1): drop everything -> T = 0, V = 0; or the video alone.
 
-    text: (B, Dt); video_mask: (B,) bool, True where the sample has video. Returns text, video_mask after drops.
+    text: (B, Dt); video_mask: (B,) bool, True where the sample has video. Returns text, video_mask after drops
+    (and, with return_dropped, the (B,) bool mask of the samples whose whole condition was dropped).
     """
     B = text.shape[0]
     u = torch.rand(B, generator=generator).to(text.device)
@@ -30,7 +42,7 @@ def drop_conditions(text: Tensor, video_mask: Tensor, cond_drop: float, video_dr
     drop_all = u < cond_drop
     text = text * (~drop_all)[:, None].to(text.dtype)
     video_mask = video_mask.to(text.device) & ~drop_all & ~(w < video_drop)
-    return text, video_mask
+    return (text, video_mask, drop_all) if return_dropped else (text, video_mask)
 
 
 def perturb(H: Tensor, kind: str, p: float, generator: torch.Generator | None = None) -> Tensor:
@@ -95,6 +107,58 @@ def weak_condition(H: Tensor, mode: str, kind: str = "dropout", p: float = 0.05,
     raise ValueError(f"weak_condition: mode must be cfg | auto, got {mode!r}")
 
 
+def _check_at(at: str, model) -> None:
+    if at not in PERTURB_AT:
+        raise ValueError(f"guidance perturb_at must be one of {PERTURB_AT}, got {at!r}")
+    if at == "tokens" and not hasattr(model, "condition_tokens"):
+        raise ValueError("perturb_at='tokens' needs a model with condition_tokens(H) (the Denoiser)")
+
+
+def weak_tokens(model, H: Tensor, kind: str = "dropout", p: float = 0.05,
+                generator: torch.Generator | None = None) -> Tensor:
+    """Strong and weak condition tokens for perturb_at="tokens": cat([c, perturb(c)]) with c =
+    model.condition_tokens(H). (2B, n_cond, D)."""
+    _check_at("tokens", model)
+    cond = model.condition_tokens(H)
+    return torch.cat([cond, perturb(cond, kind, p, generator)])
+
+
+@torch.no_grad()
+def prediction_gap(model, z_t: Tensor, t: Tensor, H: Tensor, kind: str = "dropout", p: float = 0.05,
+                   at: str = "H", H_null: Tensor | None = None, seed: int = 0) -> dict:
+    """How much weaker the weak model is: mean over samples of ||pred_strong - pred_weak|| / ||pred_strong||.
+
+    kind: dropout | noise (auto-guidance, perturbed at `at`) or "null" (CFG's weak model: H_null). Also returns
+    the relative change the perturbation makes to H and to the condition tokens (what the transformer reads).
+    z_t (B, n, d), t (B,), H (B, N_h, D).
+    """
+    g = torch.Generator().manual_seed(seed)
+    _check_at(at, model)
+    B = H.shape[0]
+    fast = hasattr(model, "condition_tokens")
+    if kind == "null":
+        if H_null is None:
+            raise ValueError("prediction_gap: kind='null' needs H_null (Denoiser.null_condition)")
+        H_w = H_null
+    elif at == "H":
+        H_w = perturb(H, kind, p, g)
+    else:
+        H_w = None
+    if H_w is not None:
+        cond = model.condition_tokens(torch.cat([H, H_w])) if fast else None
+        dH = float(((H_w - H).flatten(1).norm(dim=1) / H.flatten(1).norm(dim=1)).mean())
+    else:
+        cond = weak_tokens(model, H, kind, p, g)
+        dH = 0.0
+    zz, tt = torch.cat([z_t, z_t]), torch.cat([t, t])
+    eps = model(zz, tt, cond=cond) if fast else model(zz, tt, torch.cat([H, H_w]))
+    strong, weak = eps[:B].flatten(1), eps[B:].flatten(1)
+    gap = float(((strong - weak).norm(dim=1) / strong.norm(dim=1)).mean())
+    dc = float(((cond[B:] - cond[:B]).flatten(1).norm(dim=1) / cond[:B].flatten(1).norm(dim=1)).mean()) \
+        if cond is not None else float("nan")
+    return {"gap": gap, "H_change": dH, "token_change": dc, "kind": kind, "p": p, "at": at}
+
+
 def make_eps_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator: torch.Generator | None = None,
                 mode: str | None = None, omega: float | None = None):
     """A closure eps_fn(z_t, t) for Diffusion.sample, from a GuidanceConfig (mode, omega, perturb, p, cfg_scale).
@@ -108,10 +172,17 @@ def make_eps_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator:
         raise ValueError(f"guidance mode must be one of {MODES}, got {mode!r}")
     if omega is None:
         omega = gcfg.cfg_scale if mode == "cfg" else gcfg.omega
+    at = getattr(gcfg, "perturb_at", "H")
     guided = mode != "none" and omega != 0
-    HH = torch.cat([H, weak_condition(H, mode, gcfg.perturb, gcfg.p, H_null, generator)]) if guided else H
     fast = hasattr(model, "condition_tokens")
-    cond = model.condition_tokens(HH) if fast else None
+    if guided and mode == "auto" and at == "tokens":
+        cond = weak_tokens(model, H, gcfg.perturb, gcfg.p, generator)        # (2B, n_cond, D): strong, weak
+        HH = None
+    else:
+        if at not in PERTURB_AT:
+            raise ValueError(f"guidance perturb_at must be one of {PERTURB_AT}, got {at!r}")
+        HH = torch.cat([H, weak_condition(H, mode, gcfg.perturb, gcfg.p, H_null, generator)]) if guided else H
+        cond = model.condition_tokens(HH) if fast else None
     B = H.shape[0]
 
     def eps_fn(z_t: Tensor, t: Tensor) -> Tensor:

@@ -205,7 +205,7 @@ class MotionDuetPipeline:
         lengths = lengths.to(device)
         if not decode:
             return MotionDuetOutput(None, None, lengths, texts, latent=z)
-        feats_norm = self.vae.decode(z, lengths)                                   # (B, T, 263)
+        feats_norm = self.vae.decode(self.vae.from_diffusion(z), lengths)         # (B, T, 263)
         valid = (torch.arange(feats_norm.shape[1], device=device)[None] < lengths[:, None])[..., None]
         std, mean = (torch.from_numpy(a).to(device, dtype) for a in (self.std, self.mean))
         feats = (feats_norm * std + mean) * valid

@@ -90,6 +90,23 @@ def test_length_buckets_are_deterministic_and_tight():
         X.LengthBuckets([], 4)
 
 
+def test_length_buckets_draw_every_item_about_equally():
+    rng = np.random.default_rng(1)
+    lengths = rng.integers(40, 197, 1000).tolist()
+    b = X.LengthBuckets(lengths, 32, seed=0)
+    epochs = 8
+    counts = np.bincount(np.concatenate([b.sample(s) for s in range(epochs * b.n_batches)]), minlength=1000)
+    assert counts.min() == counts.max() == epochs                     # once per epoch, longest items included
+    sizes = {len(b.sample(s)) for s in range(b.n_batches)}
+    assert max(sizes) - min(sizes) <= 1 and min(sizes) >= 32
+    # batches change between epochs, and stay tight apart from the one run that wraps around
+    assert not any(np.array_equal(np.sort(b.sample(0)), np.sort(x)) for x in b.epoch(1))
+    spreads = np.sort([np.ptp(np.asarray(lengths)[x]) for x in b.epoch(3)])
+    assert spreads[-2] < 0.1 * np.ptp(lengths)
+    # a step drawn out of order (a resumed run) gives the same batch
+    assert np.array_equal(X.LengthBuckets(lengths, 32, seed=0).sample(5 * b.n_batches + 3), b.sample(5 * b.n_batches + 3))
+
+
 def test_view_of_is_fixed_and_covers_the_cameras():
     views = [X.view_of(f"{i:06d}", 4) for i in range(200)]
     assert set(views) == {0, 1, 2, 3} and X.view_of("000123", 4) == X.view_of("000123", 4)

@@ -1,4 +1,6 @@
 """CFG and auto-guidance: omega = 0 is the strong prediction, p = 0 makes weak = strong, one batched pass."""
+import dataclasses
+
 import pytest
 import torch
 
@@ -94,3 +96,38 @@ def test_make_eps_fn_matches_guided_eps(mode):
     plain = lambda zz, tt, hh: den(zz, tt, hh)                          # any model(z, t, H) works too
     c = make_eps_fn(plain, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)
     assert torch.allclose(a, c, atol=1e-5)
+
+
+def test_perturbing_the_condition_tokens_reaches_the_transformer():
+    from motionduet_lite.guidance import prediction_gap, weak_tokens
+    den, H, z, t = _setup()
+    gaps = {at: prediction_gap(den, z, t, H, "dropout", 0.3, at=at) for at in ("H", "tokens")}
+    assert gaps["tokens"]["H_change"] == 0.0 and gaps["H"]["H_change"] > 0.3
+    for g in gaps.values():
+        assert g["gap"] > 0 and g["token_change"] > 0
+    # dropout on the tokens changes what the transformer reads by about sqrt(p / (1 - p))
+    assert abs(gaps["tokens"]["token_change"] - (0.3 / 0.7) ** 0.5) < 0.2
+    assert prediction_gap(den, z, t, H, "dropout", 0.0, at="tokens")["gap"] == 0.0
+    null = prediction_gap(den, z, t, H, "null", at="H", H_null=den.null_condition(H.shape[0]))
+    assert null["gap"] > 0
+    cond = weak_tokens(den, H, "noise", 0.1, torch.Generator().manual_seed(0))
+    assert cond.shape == (2 * H.shape[0], den.n_cond, den.cfg.d_model)
+
+
+def test_make_eps_fn_perturbs_where_told():
+    from motionduet_lite.guidance import weak_tokens
+    den, H, z, t = _setup()
+    g = config.load("smoke").guidance
+    at_tokens = dataclasses.replace(g, mode="auto", perturb="dropout", p=0.2, perturb_at="tokens")
+    eps = make_eps_fn(den, H, at_tokens, generator=torch.Generator().manual_seed(3))(z, t)
+    cond = weak_tokens(den, H, "dropout", 0.2, torch.Generator().manual_seed(3))
+    both = den(torch.cat([z, z]), torch.cat([t, t]), cond=cond)
+    B = z.shape[0]
+    assert torch.allclose(eps, combine(both[:B], both[B:], g.omega), atol=1e-6)
+    at_H = make_eps_fn(den, H, dataclasses.replace(at_tokens, perturb_at="H"),
+                       generator=torch.Generator().manual_seed(3))(z, t)
+    assert not torch.allclose(eps, at_H)
+    with pytest.raises(ValueError, match="perturb_at"):
+        make_eps_fn(den, H, dataclasses.replace(at_tokens, perturb_at="middle"))
+    with pytest.raises(ValueError, match="condition_tokens"):
+        make_eps_fn(lambda z_t, t_, H_: z_t, H, at_tokens)

@@ -83,3 +83,121 @@ def test_baseline_has_no_dash_and_text_only_batches_work():
     out = denoiser_training_step(den, Diffusion(cfg.diffusion), {"latent": torch.randn(4, 1, 32),
                                  "text": torch.randn(4, cfg.denoiser.text_dim)})
     assert torch.isfinite(out["loss"]) and float(out["dash"]) == 0.0
+
+
+def _collinear_views(N=64, V=4, D=24, seed=0):
+    """Clip features like the lite encoder's: one shared direction holds most of the energy."""
+    g = torch.Generator().manual_seed(seed)
+    shared = 5.0 * torch.randn(D, generator=g)
+    clip = torch.randn(N, 1, D, generator=g)
+    return shared + clip + 0.3 * torch.randn(N, V, D, generator=g)
+
+
+def test_video_statistics_centre_whiten_and_margins_from_the_spread():
+    from motionduet_lite.losses import video_statistics
+    views = _collinear_views()
+    paper = video_statistics(views, "paper")
+    assert paper["raw_pairwise_cos"] > 0.9 and paper["mean_energy"] > 0.9
+    assert torch.count_nonzero(paper["center"]) == 0
+    cen = video_statistics(views, "centred")
+    assert torch.allclose(cen["center"], views.reshape(-1, 24).mean(0), atol=1e-5)
+    # views of one clip agree to about 1 / (1 + 0.3^2) after centring: the margin is that gap, not 0.2
+    assert 0.03 < cen["m_cos"] < 0.2 and 0.0 < cen["m_pair"] < 0.3
+    wh = video_statistics(views, "whitened")
+    f = (views.reshape(-1, 24) - wh["center"]) @ wh["whiten"]
+    assert torch.allclose(torch.cov(f.T), torch.eye(24), atol=0.05)
+    unrelated = torch.randn(64, 4, 24, generator=torch.Generator().manual_seed(5))   # views that do not agree
+    assert video_statistics(unrelated, "centred")["m_cos"] == 0.9                    # capped: the term still binds
+    with pytest.raises(ValueError, match="dash_reading"):
+        video_statistics(views, "rotated")
+    with pytest.raises(ValueError, match="views"):
+        video_statistics(views[:, :1], "centred")
+
+
+def test_a_constant_head_meets_the_paper_margins_but_not_the_centred_ones():
+    from motionduet_lite.losses import video_statistics
+    views = _collinear_views()
+    v = views[:, 0]
+    const = v.mean(0, keepdim=True).expand_as(v)
+    assert float(token_loss(const, v, 0.2)) == 0.0                      # the paper's reading: met by a constant
+    st = video_statistics(views, "centred")
+    vc = v - st["center"]
+    const_c = vc.mean(0, keepdim=True).expand_as(vc) + 1e-6
+    assert float(token_loss(const_c, vc, st["m_cos"])) > 0.5
+    assert float(token_loss(views[:, 1] - st["center"], vc, st["m_cos"])) < 0.1   # another view nearly meets it
+
+
+def _dash_den(reading, **over):
+    torch.manual_seed(0)
+    cfg = config.load("smoke", {"denoiser": {"dash_weight": 1.0, "dash_layer": 1, "dash_reading": reading, **over}})
+    return Denoiser(cfg.denoiser, (1, 32)), cfg
+
+
+def test_new_readings_skip_fully_dropped_conditions_and_report_the_share():
+    outs = {}
+    for reading in ("paper", "centred"):
+        den, cfg = _dash_den(reading, cond_drop=1.0)                    # every condition dropped
+        c = cfg.denoiser
+        batch = {"latent": torch.randn(8, 1, 32), "text": torch.randn(8, c.text_dim),
+                 "video": torch.randn(8, c.video_tokens, c.video_dim)}
+        outs[reading] = denoiser_training_step(den, Diffusion(cfg.diffusion), batch, torch.Generator().manual_seed(0))
+    assert float(outs["paper"]["dash"]) > 0 and float(outs["centred"]["dash"]) == 0.0
+    p = outs["paper"]
+    assert torch.allclose(p["dash_share"], p["dash"] / p["loss"].detach())
+    assert float(outs["centred"]["dash_share"]) == 0.0
+
+
+def test_dash_target_uses_the_stored_statistics_and_old_weights_load():
+    den, cfg = _dash_den("whitened")
+    Dv = cfg.denoiser.video_dim
+    v = torch.randn(5, Dv)
+    center, whiten = torch.randn(Dv), 2 * torch.eye(Dv)
+    den.set_dash_stats(center, whiten)
+    assert torch.allclose(den.dash_target(v), 2 * (v - center))
+    paper, _ = _dash_den("paper")
+    assert torch.equal(paper.dash_target(v), v)
+    old = {k: t for k, t in den.state_dict().items() if not k.startswith("dash_center") and k != "dash_whiten"}
+    paper.load_state_dict(old)                                          # weights from before the statistics
+    assert torch.equal(paper.dash_whiten, torch.eye(Dv))
+    fresh, _ = _dash_den("whitened")
+    fresh.load_state_dict(den.state_dict())
+    assert torch.equal(fresh.dash_center, center)
+
+
+def test_dash_report_on_held_out_clips():
+    from motionduet_lite.losses import dash_report
+    den, cfg = _dash_den("centred")
+    c = cfg.denoiser
+    g = torch.Generator().manual_seed(1)
+    rep = dash_report(den, Diffusion(cfg.diffusion), torch.randn(6, 1, 32, generator=g),
+                      torch.randn(6, c.text_dim, generator=g), torch.randn(6, c.video_tokens, c.video_dim, generator=g),
+                      timesteps=(10, 500))
+    assert rep["token"] > 0 and rep["pair"] >= 0 and rep["constant_head_token"] > 0
+    assert rep["reading"] == "centred" and rep["n"] == 6 and den.training                 # mode restored
+
+
+def test_view_centring_removes_what_the_cameras_add():
+    from motionduet_lite.losses import video_statistics
+    g = torch.Generator().manual_seed(2)
+    camera = 4.0 * torch.randn(1, 4, 24, generator=g)                  # each camera adds its own offset
+    views = 5.0 * torch.randn(24, generator=g) + camera + torch.randn(64, 1, 24, generator=g) \
+        + 0.3 * torch.randn(64, 4, 24, generator=g)
+    glob, per = video_statistics(views, "centred"), video_statistics(views, "view_centred")
+    assert per["view_cos"] > 0.8 > glob["view_cos"]                     # the motion is what is left
+    assert abs(per["other_clip_cos"]) < 0.1 and per["view_center"].shape == (4, 24)
+    den, cfg = _dash_den("view_centred")
+    Dv = cfg.denoiser.video_dim
+    centres = torch.randn(4, Dv)
+    den.set_dash_stats(torch.zeros(Dv), torch.eye(Dv), centres)
+    v = torch.randn(3, Dv)
+    assert torch.allclose(den.dash_target(v, torch.tensor([0, 3, 3])), v - centres[[0, 3, 3]])
+    with pytest.raises(ValueError, match="camera index"):
+        den.dash_target(v)
+    fresh, _ = _dash_den("view_centred")
+    fresh.load_state_dict(den.state_dict())                             # the number of cameras comes with them
+    assert torch.equal(fresh.dash_view_center, centres)
+    c = cfg.denoiser
+    batch = {"latent": torch.randn(8, 1, 32), "text": torch.randn(8, c.text_dim),
+             "video": torch.randn(8, c.video_tokens, Dv), "video_view": torch.randint(0, 4, (8,))}
+    out = denoiser_training_step(den, Diffusion(cfg.diffusion), batch, torch.Generator().manual_seed(0))
+    assert float(out["dash"]) > 0

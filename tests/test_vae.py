@@ -20,7 +20,7 @@ def test_overfits_one_batch():
     batch = {"motion": x, "lengths": torch.tensor([16, 12, 10, 8])}
     opt = torch.optim.Adam(vae.parameters(), lr=3e-3)
     first = None
-    for step in range(120):
+    for step in range(120):                                           # no feature stats: no joint term
         out = vae_training_step(vae, batch, generator=torch.Generator().manual_seed(step))
         opt.zero_grad()
         out["loss"].backward()
@@ -63,3 +63,112 @@ def test_bad_inputs():
         vae.decode(torch.randn(2, 2, 32), torch.tensor([10, 10]))
     with pytest.raises(ValueError, match="odd"):
         MotionVAE(config.load("smoke", {"vae": {"n_layers": 4}}).vae)
+
+
+def test_kl_mean_is_the_sum_over_the_latent_elements_divided_by_their_count():
+    from motionduet_lite.models.vae import kl_divergence
+    g = torch.Generator().manual_seed(0)
+    mu, logvar = torch.randn(3, 2, 16, generator=g), torch.randn(3, 2, 16, generator=g) * 0.3
+    mean, total = kl_divergence(mu, logvar, "mean"), kl_divergence(mu, logvar, "sum")
+    assert torch.allclose(total, mean * 2 * 16)
+    assert float(kl_divergence(torch.zeros(2, 1, 4), torch.zeros(2, 1, 4))) == 0.0     # q = prior
+    with pytest.raises(ValueError, match="kl_reduction"):
+        kl_divergence(mu, logvar, "max")
+
+
+def test_kl_reduction_is_selectable_in_the_training_step():
+    x, lengths = torch.randn(2, 10, 263), torch.tensor([10, 6])
+    outs = {}
+    for red in ("mean", "sum"):
+        vae = _vae(kl_reduction=red, joint_weight=0.0)
+        outs[red] = vae_training_step(vae, {"motion": x, "lengths": lengths}, torch.Generator().manual_seed(0))
+    n, d = vae.latent_shape
+    assert torch.allclose(outs["sum"]["kl"], outs["mean"]["kl"] * n * d, rtol=1e-5)
+    assert torch.allclose(outs["mean"]["rec"], outs["sum"]["rec"])
+
+
+def _real_features(T=24):
+    """Features of a procedurally posed walk, normalised with their own stats (joints move, root travels)."""
+    import numpy as np
+    from motionduet_lite.features import joints_to_features
+    from motionduet_lite.skeleton import rest_pose
+    pose = rest_pose()
+    t = np.arange(T + 1)[:, None, None]
+    joints = pose[None] + np.array([0.0, 0.0, 0.04])[None, None] * t               # forward, 4 cm a frame
+    joints = joints + 0.05 * np.sin(0.3 * t + np.arange(22)[None, :, None])         # limbs swing
+    feats = joints_to_features(joints.astype(np.float32))
+    mean, std = feats.mean(0), feats.std(0) + 0.1
+    return torch.from_numpy((feats - mean) / std), torch.from_numpy(mean), torch.from_numpy(std)
+
+
+def test_joint_loss_is_zero_on_identical_inputs_and_differentiable():
+    from motionduet_lite.models.vae import joint_loss
+    x, mean, std = _real_features()
+    x = x[None].repeat(2, 1, 1)
+    lengths = torch.tensor([x.shape[1], 10])
+    assert float(joint_loss(x, x, lengths, mean, std)) == 0.0
+    recon = (x + 0.1 * torch.randn_like(x)).requires_grad_(True)
+    loss = joint_loss(recon, x, lengths, mean, std)
+    assert float(loss) > 0
+    loss.backward()
+    assert torch.isfinite(recon.grad).all() and recon.grad.abs().sum() > 0
+    assert recon.grad[1, 10:].abs().sum() == 0                                     # padded frames get none
+    assert recon.grad[:, :, 0].abs().sum() > 0                                     # the root yaw velocity counts
+
+
+def test_joint_term_uses_the_stored_feature_stats():
+    x, mean, std = _real_features(16)
+    batch = {"motion": x[None], "lengths": torch.tensor([x.shape[0]])}
+    vae = _vae(joint_weight=1.0)
+    vae.set_feature_stats(mean, std)
+    out = vae_training_step(vae, batch, torch.Generator().manual_seed(0))
+    assert float(out["joint"]) > 0
+    assert torch.allclose(out["loss"], out["rec"] + vae.cfg.kl_weight * out["kl"] + out["joint"], rtol=1e-5)
+    off = vae_training_step(_vae(joint_weight=0.0), batch, torch.Generator().manual_seed(0))
+    assert float(off["joint"]) == 0.0
+    with pytest.warns(UserWarning, match="no feature stats"):
+        assert float(vae_training_step(_vae(joint_weight=1.0), batch)["joint"]) == 0.0
+    given = vae_training_step(_vae(joint_weight=1.0), {**batch, "mean": mean, "std": std},
+                              torch.Generator().manual_seed(0))
+    assert torch.allclose(given["joint"], out["joint"])
+    with pytest.raises(ValueError, match="shape"):
+        vae.set_feature_stats(mean[:10], std)
+
+
+def test_bf16_autocast_step_gives_a_close_finite_loss():
+    x, lengths = torch.randn(2, 12, 263), torch.tensor([12, 8])
+    fp = vae_training_step(_vae(), {"motion": x, "lengths": lengths}, torch.Generator().manual_seed(0))
+    bf = vae_training_step(_vae(precision="bf16"), {"motion": x, "lengths": lengths}, torch.Generator().manual_seed(0))
+    assert torch.isfinite(bf["loss"]) and abs(float(bf["loss"]) - float(fp["loss"])) < 0.05 * float(fp["loss"])
+    with pytest.raises(ValueError, match="precision"):
+        vae_training_step(_vae(precision="fp8"), {"motion": x, "lengths": lengths})
+
+
+def test_latent_scale_round_trip_and_old_weights_load():
+    vae = _vae().eval()
+    g = torch.Generator().manual_seed(0)
+    latents = 0.3 * torch.randn(200, *vae.latent_shape, generator=g)
+    scale = vae.set_latent_scale(latents)
+    assert abs(float(vae.to_diffusion(latents).std()) - 1.0) < 1e-5 and abs(scale - 1 / 0.3) < 0.3
+    assert torch.allclose(vae.from_diffusion(vae.to_diffusion(latents)), latents, atol=1e-6)
+    fresh = _vae()
+    fresh.load_state_dict(vae.state_dict())                                        # saved with the weights
+    assert float(fresh.latent_scale) == float(vae.latent_scale)
+    old = {k: v for k, v in vae.state_dict().items() if k not in ("latent_scale", "feature_mean", "feature_std")}
+    fresh.load_state_dict(old)                                                     # weights from before the buffers
+    assert float(fresh.latent_scale) == 1.0 and float(fresh.feature_std.min()) == 1.0
+
+
+def test_pipeline_decodes_through_the_latent_scale_and_keeps_it(tmp_path):
+    from motionduet_lite.pipeline import MotionDuetPipeline
+    cfg = config.load("smoke")
+    torch.manual_seed(0)
+    pipe = MotionDuetPipeline.from_config(cfg)
+    pipe.vae.latent_scale.fill_(4.0)
+    c = cfg.denoiser
+    out = pipe(torch.randn(2, c.text_dim), 12, n_steps=2, progress=False, return_joints=False, mode="none")
+    with torch.no_grad():
+        ref = pipe.vae.decode(out["latent"] / 4.0, out["lengths"])
+    assert torch.allclose(out["features_norm"], ref, atol=1e-6)
+    loaded = MotionDuetPipeline.load(pipe.save(tmp_path / "p"))
+    assert float(loaded.vae.latent_scale) == 4.0

@@ -60,12 +60,11 @@ def build_bank(cfg: C.Config, vae, vae_folder: Path, progress: bool = True) -> B
     key = mio.config_hash({"vae": vae_folder.name, "text": cfg.text, "data": root_hash(root),
                            "frames": [cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length]})
     folder = paths.stage_dir(cfg.profile, "runs") / "bank" / key
-    if rank() > 0:                                                   # torchrun: rank 0 builds, the others load
+    if rank() > 0 or all((folder / f).is_file() for f in Bank.FILES):   # torchrun: rank 0 builds, others load
         barrier()
-        return Bank.load(folder)
-    if all((folder / f).is_file() for f in Bank.FILES):
-        barrier()
-        return Bank.load(folder)
+        bank = Bank.load(folder)
+        vae.latent_scale.fill_(bank.meta.get("latent_scale", 1.0))    # the scale the bank's latents carry
+        return bank
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length,
                    random_crop=False)
     test = HumanML3D(root, "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length,
@@ -82,6 +81,9 @@ def build_bank(cfg: C.Config, vae, vae_folder: Path, progress: bool = True) -> B
             m = ds.items[i][1][:lengths[i]]
             x[k, :len(m)] = torch.from_numpy((m - ds.mean) / ds.std)
         latent[torch.as_tensor(idx)] = vae.encode(x, torch.as_tensor([lengths[i] for i in idx]), sample=False)[0]
+    raw_std = float(latent.std())
+    scale = vae.set_latent_scale(latent) if getattr(vae.cfg, "scale_latents", False) else 1.0
+    latent = vae.to_diffusion(latent)                                 # what the denoiser trains on
     texts = sorted({c.text for d in (ds, test) for _, _, caps in d.items for c in caps})
     row = {t: i for i, t in enumerate(texts)}
     cap_off, cap_index = [0], []
@@ -93,7 +95,8 @@ def build_bank(cfg: C.Config, vae, vae_folder: Path, progress: bool = True) -> B
                "text": text.contiguous()}
     meta = {"item_ids": [cid for cid, _, _ in ds.items], "lengths": lengths, "texts": texts,
             "mean": ds.mean.tolist(), "std": ds.std.tolist(), "vae": str(vae_folder), "data": str(root),
-            "latent_std": float(latent.std()), "latent_mean": float(latent.mean())}
+            "latent_std": float(latent.std()), "latent_mean": float(latent.mean()),
+            "latent_scale": scale, "latent_std_unscaled": raw_std}
     mio.atomic_write_bytes(folder / "bank.safetensors", save(tensors))
     mio.save_json(folder / "bank.json", meta, indent=None)            # last: marks the bank complete
     barrier()

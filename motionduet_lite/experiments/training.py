@@ -28,24 +28,37 @@ from .runs import Run, safe_name, split_hash, train_ids
 
 # ---- length buckets ----
 class LengthBuckets:
-    """Batches of items with similar lengths: sort by length, take a random window of `batch_size` neighbours.
+    """Epochs of batches with similar lengths: every item is drawn once per epoch.
 
     The VAE's cost grows with the padded length (attention is quadratic in it); T2M's loader pads every batch to
-    196 frames. Items are still all visited with equal probability (up to the window edges).
+    196 frames. Each epoch: shuffle, sort by length (ties fall in the shuffled order), cut the sorted order at a
+    random offset into `n_batches` runs of neighbours (one run wraps from the longest to the shortest items),
+    and visit the runs in a shuffled order. Batch sizes differ by at most one item.
     """
 
     def __init__(self, lengths: list[int], batch_size: int, seed: int = 0):
-        if not lengths:
+        if not len(lengths):
             raise ValueError("LengthBuckets: no items")
-        self.order = np.argsort(np.asarray(lengths), kind="stable")
+        self.lengths = np.asarray(lengths)
         self.batch_size = min(batch_size, len(lengths))
+        self.n_batches = max(1, len(lengths) // self.batch_size)         # batches per epoch
         self.seed = seed
+        self._epoch: tuple[int, list[np.ndarray]] | None = None
+
+    def epoch(self, e: int) -> list[np.ndarray]:
+        """The batches of epoch e (a function of (seed, e))."""
+        if self._epoch is None or self._epoch[0] != e:
+            rng = np.random.default_rng([self.seed, e])
+            perm = rng.permutation(len(self.lengths))
+            order = perm[np.argsort(self.lengths[perm], kind="stable")]
+            order = np.roll(order, -int(rng.integers(0, self.batch_size)))
+            runs = np.array_split(order, self.n_batches)
+            self._epoch = (e, [runs[i] for i in rng.permutation(self.n_batches)])
+        return self._epoch[1]
 
     def sample(self, step: int) -> np.ndarray:
         """Indices of the batch of `step` (a function of (seed, step), so a resumed run draws the same batches)."""
-        rng = np.random.default_rng([self.seed, step])
-        start = int(rng.integers(0, len(self.order) - self.batch_size + 1))
-        return self.order[start:start + self.batch_size]
+        return self.epoch(step // self.n_batches)[step % self.n_batches]
 
 
 # ---- the VAE ----
@@ -61,7 +74,7 @@ def train_vae(cfg: C.Config, progress: bool = True):
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
     buckets = LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed)
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
-    vae = MotionVAE(cfg.vae)
+    vae = MotionVAE(cfg.vae).set_feature_stats(ds.mean, ds.std)       # de-normalisation for the joint loss
     proc, world = rank_and_world()
 
     def step_loss(step):
@@ -180,6 +193,7 @@ def make_step_loss(cfg: C.Config, run: Run, den, bank: Bank, video=({}, None)):
             rows = clip_row[k]
             batch["video"] = vid[np.maximum(rows, 0), views[share]]
             batch["video_mask"] = torch.from_numpy(rows >= 0)
+            batch["video_view"] = torch.from_numpy(views[share])
         return denoiser_training_step(den, diffusion, batch, torch.Generator().manual_seed(seed))
 
     step_loss.n_items = len(items)
@@ -191,12 +205,20 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
     with_video = run.denoiser.get("fusion", cfg.denoiser.fusion) != "none"
     vid_rows, vid, tag = video_features(cfg, run.encoder) if with_video else ({}, None, "")
     den_cfg = run_config(cfg, run, bank, vid)
+    stats = None
+    if vid is not None and den_cfg.dash_reading != "paper":          # centres / whitening / margins of the bank
+        from ..losses import video_statistics
+        rows = np.unique(video_rows(vid_rows, bank.item_ids))
+        stats = video_statistics(vid[rows[rows >= 0]].mean(dim=2), den_cfg.dash_reading)
+        den_cfg = dataclasses.replace(den_cfg, m_cos=round(stats["m_cos"], 4), m_pair=round(stats["m_pair"], 4))
     folder = run_dir(cfg, run, den_cfg, bank, tag)
     if (folder / "pipeline" / "config.json").is_file():
         return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
     seed = cfg.data.seed + 7919 * run.seed
     torch.manual_seed(seed)                                           # the same init in any process
     den = Denoiser(den_cfg, vae.latent_shape)
+    if stats is not None:
+        den.set_dash_stats(stats["center"], stats["whiten"], stats["view_center"])
     step_loss = make_step_loss(cfg, run, den, bank, (vid_rows, vid))
     train(den, step_loss, den_cfg.steps, den_cfg.lr, folder / "ckpt", den_cfg, save_every=250, seed=seed,
           desc=run.name, progress=progress)

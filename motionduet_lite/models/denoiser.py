@@ -6,8 +6,11 @@
 
 The fused condition H (paper Eq. 3 / Eq. 10) has N_h tokens (2 Tv for DUET). A condition head flattens H and maps
 it to `cond_tokens` tokens, so the transformer's sequence (and its cost) is the baseline's plus cond_tokens - 1;
-auto-guidance perturbs H itself, before that head (paper Sec. 3.3). Missing video = V = 0, with no change of
-structure. Walkthrough: notebooks/05_duet.ipynb, 06_dash.ipynb.
+those tokens are all the condition the transformer sees (every layer's self-attention reads them beside the latent
+and time tokens). Auto-guidance perturbs either H itself, before that head (the paper's place, Sec. 3.3), or the
+condition tokens after it (guidance.py, `perturb_at`). Missing video = V = 0, with no change of structure.
+DASH reads `dash_target(v)`: v itself in the paper's reading, else v centred (and whitened) with the training
+bank's statistics stored as buffers (`set_dash_stats`; losses.py). Walkthrough: notebooks/05_duet.ipynb, 06_dash.ipynb.
 """
 from __future__ import annotations
 
@@ -41,6 +44,46 @@ class Denoiser(nn.Module):
         self.transformer = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout)
         # DASH projection head: denoiser width -> video feature width (REFERENCE §6: widths differ)
         self.dash_head = nn.Sequential(nn.Linear(D, D), nn.GELU(), nn.Linear(D, cfg.video_dim))
+        self.register_buffer("dash_center", torch.zeros(cfg.video_dim))     # DASH reading statistics
+        self.register_buffer("dash_whiten", torch.eye(cfg.video_dim))
+        self.register_buffer("dash_view_center", torch.zeros(0, cfg.video_dim))   # (cameras, Dv)
+        self._register_load_state_dict_pre_hook(self._fill_missing_buffers)
+
+    def _fill_missing_buffers(self, state, prefix, *args, **kwargs):
+        """Weights written before the DASH statistics existed load with the neutral ones (0, identity, none);
+        the per-camera centres take the saved number of cameras."""
+        for name in ("dash_center", "dash_whiten", "dash_view_center"):
+            state.setdefault(prefix + name, getattr(self, name).detach().clone())
+        saved = state[prefix + "dash_view_center"]
+        if saved.shape != self.dash_view_center.shape:
+            self.dash_view_center = torch.zeros_like(saved)
+
+    def set_dash_stats(self, center: Tensor, whiten: Tensor, view_center: Tensor | None = None) -> "Denoiser":
+        """The centre (Dv,), whitening (Dv, Dv) and per-camera centres (V, Dv) of the DASH reading
+        (losses.video_statistics)."""
+        Dv = self.cfg.video_dim
+        check_tensor("dash center", center, (Dv,))
+        check_tensor("dash whitening", whiten, (Dv, Dv))
+        self.dash_center.copy_(center)
+        self.dash_whiten.copy_(whiten)
+        if view_center is not None:
+            self.dash_view_center = check_tensor("dash per-camera centres", view_center, (None, Dv)).clone().float()
+        return self
+
+    def dash_target(self, v: Tensor, view: Tensor | None = None) -> Tensor:
+        """Clip-level video features (N, Dv) -> what DASH aligns with, in the configured reading.
+
+        view: (N,) camera index of each feature, needed by the view_centred reading.
+        """
+        reading = getattr(self.cfg, "dash_reading", "paper")
+        if reading == "paper":
+            return v
+        if reading == "view_centred":
+            if view is None or self.dash_view_center.shape[0] == 0:
+                raise ValueError("dash_reading 'view_centred' needs the camera index of each video (batch "
+                                 "'video_view') and per-camera centres (set_dash_stats(..., view_center))")
+            return v - self.dash_view_center[torch.as_tensor(view, device=v.device)]
+        return (v - self.dash_center) @ self.dash_whiten
 
     @property
     def cond_shape(self) -> tuple[int, int]:

@@ -2,18 +2,35 @@
 
 Encoder: learned distribution tokens (n for mu, n for log-variance) are prepended to the embedded frames and
 read out after a skip transformer. Decoder: one positional query per frame cross-attends to the latent.
-Loss: SmoothL1 on valid frames + KL x 1e-4 (MLD, REFERENCE §3). Walkthrough: notebooks/05_duet.ipynb (tiny run).
+
+Loss (MLD's `losses/mld.py` with its `base.yaml` weights):
+    L = SmoothL1(recon, x) + kl_weight KL + joint_weight SmoothL1(joints(recon), joints(x))
+  - KL(q(z|x) || N(0, I)) is averaged over every latent element (`kl_reduction="mean"`, what MLD's KL term
+    does); `"sum"` sums it over the n x d latent elements of a sample, which multiplies the weight by n x d.
+  - joints(.) rebuilds joint positions from the de-normalised features (features.features_to_joints, torch and
+    differentiable); the VAE keeps the feature Mean/Std it was trained with as buffers (`set_feature_stats`).
+
+Latent scale: the denoiser works on `to_diffusion(mu) = mu x latent_scale`, where latent_scale = 1 / std of
+the training latents (`set_latent_scale`, latent diffusion's scale_factor), and `from_diffusion` undoes it
+before `decode`. Both are stored with the weights. Walkthrough: notebooks/05_duet.ipynb (tiny run).
 """
 from __future__ import annotations
+
+import warnings
 
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from ..features import features_to_joints
 from .checks import check_tensor, lengths_to_mask
 from .skip_transformer import SkipTransformer, sinusoidal_embedding
 
 N_FEATS = 263  # HumanML3D feature width
+KL_REDUCTIONS = ("mean", "sum")
+PRECISIONS = ("fp32", "bf16")
+# buffers (not trained) and the values they take in weights saved before they existed
+_BUFFER_DEFAULTS = {"feature_mean": 0.0, "feature_std": 1.0, "latent_scale": 1.0, "has_feature_stats": False}
 
 
 class MotionVAE(nn.Module):
@@ -33,6 +50,46 @@ class MotionVAE(nn.Module):
         self.from_latent = nn.Linear(cfg.latent_dim, D)
         self.decoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout, cross_attention=True)
         self.out = nn.Linear(D, n_feats)
+        self.register_buffer("feature_mean", torch.zeros(n_feats))        # de-normalisation for the joint loss
+        self.register_buffer("feature_std", torch.ones(n_feats))
+        self.register_buffer("latent_scale", torch.ones(()))              # z_diffusion = mu x latent_scale
+        self.register_buffer("has_feature_stats", torch.zeros((), dtype=torch.bool))
+        self._register_load_state_dict_pre_hook(self._fill_missing_buffers)
+
+    def _fill_missing_buffers(self, state, prefix, *args, **kwargs):
+        """Weights written before the buffers existed load with their neutral values (0, 1, 1)."""
+        for name, value in _BUFFER_DEFAULTS.items():
+            if prefix + name not in state:
+                state[prefix + name] = torch.full_like(getattr(self, name), value)
+
+    def set_feature_stats(self, mean, std) -> "MotionVAE":
+        """Store the feature Mean/Std (263,) the VAE is trained on (used to rebuild joints for the joint loss)."""
+        mean, std = torch.as_tensor(mean, dtype=torch.float32), torch.as_tensor(std, dtype=torch.float32)
+        if mean.shape != (self.n_feats,) or std.shape != (self.n_feats,) or not bool((std > 0).all()):
+            raise ValueError(f"set_feature_stats: expected mean and std of shape ({self.n_feats},) with std > 0, "
+                             f"got {tuple(mean.shape)} and {tuple(std.shape)}")
+        self.feature_mean.copy_(mean)
+        self.feature_std.copy_(std)
+        self.has_feature_stats.fill_(True)
+        return self
+
+    @torch.no_grad()
+    def set_latent_scale(self, latents: Tensor) -> float:
+        """latent_scale = 1 / std of `latents` (posterior means of the training set), so to_diffusion gives unit
+        variance; returns the scale. latents: (N, n, d)."""
+        std = float(latents.float().std())
+        if not std > 0:
+            raise ValueError(f"set_latent_scale: the latents have std {std}; expected a positive spread")
+        self.latent_scale.fill_(1.0 / std)
+        return 1.0 / std
+
+    def to_diffusion(self, z: Tensor) -> Tensor:
+        """VAE latent -> the denoiser's latent (unit variance over the training set)."""
+        return z * self.latent_scale
+
+    def from_diffusion(self, z: Tensor) -> Tensor:
+        """The denoiser's latent -> VAE latent, for decode."""
+        return z / self.latent_scale
 
     @property
     def latent_shape(self) -> tuple[int, int]:
@@ -71,21 +128,76 @@ class MotionVAE(nn.Module):
         return self.decode(z, lengths, max_len=x.shape[1]), mu, logvar
 
 
-def vae_loss(recon: Tensor, x: Tensor, lengths: Tensor, mu: Tensor, logvar: Tensor, kl_weight: float) -> dict:
-    """SmoothL1 reconstruction on valid frames + kl_weight x KL(q(z|x) || N(0, I)) (MLD)."""
+def joint_loss(recon: Tensor, x: Tensor, lengths: Tensor, mean: Tensor, std: Tensor) -> Tensor:
+    """MLD's joint term: SmoothL1 between joints rebuilt from the de-normalised recon and x, on valid frames.
+
+    recon, x: (B, T, 263) normalised; mean, std: (263,). Joint positions in metres (features_to_joints).
+    """
+    valid = lengths_to_mask(lengths.to(x.device), x.shape[1])                     # (B, T)
+    j_rec = features_to_joints((recon * std + mean).float(), check=False)          # (B, T, 22, 3)
+    j_ref = features_to_joints((x * std + mean).float(), check=False)
+    err = F.smooth_l1_loss(j_rec, j_ref, reduction="none").mean(dim=(-1, -2))     # (B, T)
+    return (err * valid).sum() / valid.sum()
+
+
+def kl_divergence(mu: Tensor, logvar: Tensor, reduction: str = "mean") -> Tensor:
+    """KL(N(mu, exp(logvar)) || N(0, I)): mean over every element (MLD) or sum over a sample's elements, mean
+    over samples ("sum"). mu, logvar: (B, n, d)."""
+    kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar)
+    if reduction == "mean":
+        return kl.mean()
+    if reduction == "sum":
+        return kl.sum(dim=tuple(range(1, kl.dim()))).mean()
+    raise ValueError(f"vae.kl_reduction must be one of {KL_REDUCTIONS}, got {reduction!r}")
+
+
+def vae_loss(recon: Tensor, x: Tensor, lengths: Tensor, mu: Tensor, logvar: Tensor, kl_weight: float,
+             kl_reduction: str = "mean", joint_weight: float = 0.0, mean: Tensor | None = None,
+             std: Tensor | None = None) -> dict:
+    """SmoothL1 reconstruction on valid frames + kl_weight x KL + joint_weight x joint SmoothL1 (MLD).
+
+    Returns loss (optimised) and its parts rec, kl, joint (detached; joint is 0 when joint_weight is 0).
+    """
     valid = lengths_to_mask(lengths.to(x.device), x.shape[1])[..., None].float()   # (B, T, 1)
+    recon = recon.float()
     rec = (F.smooth_l1_loss(recon, x, reduction="none") * valid).sum() / (valid.sum() * x.shape[-1])
-    kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(dim=(1, 2)).mean()
-    return {"loss": rec + kl_weight * kl, "rec": rec.detach(), "kl": kl.detach()}
+    kl = kl_divergence(mu.float(), logvar.float(), kl_reduction)
+    loss = rec + kl_weight * kl
+    joint = torch.zeros((), device=x.device)
+    if joint_weight > 0:
+        if mean is None or std is None:
+            raise ValueError("vae_loss: joint_weight > 0 needs the feature mean and std (263,) to rebuild joints")
+        joint = joint_loss(recon, x, lengths, mean.to(x.device), std.to(x.device))
+        loss = loss + joint_weight * joint
+    return {"loss": loss, "rec": rec.detach(), "kl": kl.detach(), "joint": joint.detach()}
 
 
 def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | None = None) -> dict:
     """One VAE loss from a batch {"motion": (B, T, 263), "lengths" (or dataset.collate's "length"): (B,)}.
 
+    The joint term de-normalises with the VAE's stored feature stats (set_feature_stats; batch "mean"/"std"
+    override them); without either it is off, with a warning. cfg.precision "bf16" runs the forward pass under CPU/GPU bf16 autocast (losses in fp32).
     Call .backward() on out["loss"].
     """
     if "lengths" not in batch and "length" not in batch:
         raise ValueError("vae_training_step: the batch needs 'motion' (B, T, 263) and 'lengths' (B,)")
     x, lengths = batch["motion"], torch.as_tensor(batch["lengths"] if "lengths" in batch else batch["length"])
-    recon, mu, logvar = vae(x, lengths, generator=generator)
-    return vae_loss(recon, x, lengths, mu, logvar, vae.cfg.kl_weight)
+    cfg = vae.cfg
+    precision = getattr(cfg, "precision", "fp32")
+    if precision not in PRECISIONS:
+        raise ValueError(f"vae.precision must be one of {PRECISIONS}, got {precision!r}")
+    with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+        recon, mu, logvar = vae(x, lengths, generator=generator)
+    joint_weight = getattr(cfg, "joint_weight", 0.0)
+    if "mean" in batch and "std" in batch:
+        mean, std = (torch.as_tensor(batch[k], dtype=torch.float32) for k in ("mean", "std"))
+    elif bool(vae.has_feature_stats):
+        mean, std = vae.feature_mean, vae.feature_std
+    else:
+        mean = std = None
+        if joint_weight > 0:
+            warnings.warn("vae_training_step: joint term off, the VAE has no feature stats (call "
+                          "vae.set_feature_stats(mean, std) or pass batch 'mean'/'std')", stacklevel=2)
+            joint_weight = 0.0
+    return vae_loss(recon, x, lengths, mu, logvar, cfg.kl_weight, getattr(cfg, "kl_reduction", "mean"),
+                    joint_weight, mean, std)

@@ -1,0 +1,110 @@
+"""Probe a trained lite pipeline: how much weaker each auto-guidance weak model is, and what DASH reads held out.
+
+    python scripts/probe_guidance_dash.py [--weights weights/lite/ours_filtered] [--out results/lite/probe.json]
+
+On the shipped test clips (weights/lite/test_clips.safetensors: 12 whole-clip test items, 4 camera views each,
+their captions and true joints), for the pipeline's denoiser:
+  guidance  prediction_gap = mean ||pred_strong - pred_weak|| / ||pred_strong|| for every perturbation
+            (dropout / noise at several p, and CFG's null condition), perturbed on H (the paper's place) and on
+            the condition tokens, averaged over t in `--timesteps`; also how much each changes H and the tokens.
+  dash      losses.dash_report on the same held-out clips (token and pair terms, and a constant head's), in the
+            paper's reading and in the camera-centred one (its centres and margins from these clips), and
+            losses.video_statistics of the 12 x 4 views in every reading (collinearity, spread margins).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+PERTURBATIONS = (("dropout", 0.05), ("dropout", 0.1), ("dropout", 0.2), ("dropout", 0.4),
+                 ("noise", 0.05), ("noise", 0.1), ("noise", 0.3), ("noise", 0.6))
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--weights", default="weights/lite/ours_filtered")
+    p.add_argument("--clips", default="weights/lite/test_clips.safetensors")
+    p.add_argument("--timesteps", default="100,300,500,700,900")
+    p.add_argument("--out", default="results/lite/probe_guidance_dash.json")
+    a = p.parse_args(argv)
+    torch.set_num_threads(1)
+    from safetensors import safe_open
+
+    from motionduet_lite.diffusion import Diffusion
+    from motionduet_lite.features import joints_to_features
+    from motionduet_lite.guidance import prediction_gap
+    from motionduet_lite.io import save_json
+    from motionduet_lite.losses import dash_report, video_statistics
+    from motionduet_lite.pipeline import MotionDuetPipeline
+
+    pipe = MotionDuetPipeline.load(REPO / a.weights)
+    den, vae = pipe.denoiser.eval(), pipe.vae.eval()
+    with safe_open(str(REPO / a.clips), "pt") as f:
+        meta = f.metadata()
+        video, lengths, joints = f.get_tensor("video"), f.get_tensor("lengths"), f.get_tensor("joints")
+    captions = json.loads(meta["captions"])
+    N, V = video.shape[:2]
+    # true latents of the clips: joints -> features -> normalised -> VAE posterior mean -> the denoiser's scale
+    feats = [joints_to_features(joints[k, :int(lengths[k])].numpy()) for k in range(N)]
+    T = max(len(x) for x in feats)
+    x = torch.zeros(N, T, 263)
+    for k, fk in enumerate(feats):
+        x[k, :len(fk)] = torch.from_numpy((fk - pipe.mean) / pipe.std)
+    with torch.no_grad():
+        z0 = vae.to_diffusion(vae.encode(x, torch.tensor([len(x_) for x_ in feats]), sample=False)[1])
+        text = pipe.encode_text(captions)
+    # every (clip, view) pair is one sample
+    z0r, textr = z0.repeat_interleave(V, 0), text.repeat_interleave(V, 0)
+    vid = video.reshape(N * V, *video.shape[2:])
+    diffusion = Diffusion(pipe.diffusion_cfg)
+    steps = [int(s) for s in a.timesteps.split(",")]
+    with torch.no_grad():
+        H, _ = den.encode_condition(textr, vid)
+        H_null = den.null_condition(H.shape[0])
+    g = torch.Generator().manual_seed(0)
+    gaps = {}
+    for kind, pp in (("null", 0.0),) + PERTURBATIONS:
+        for at in (("H",) if kind == "null" else ("H", "tokens")):
+            rows = []
+            for t_ in steps:
+                t = torch.full((H.shape[0],), t_, dtype=torch.long)
+                z_t = diffusion.add_noise(z0r, torch.randn(z0r.shape, generator=g), t)
+                rows.append(prediction_gap(den, z_t, t, H, kind, pp, at=at, H_null=H_null, seed=t_))
+            key = "cfg_null" if kind == "null" else f"{kind}:{pp}@{at}"
+            gaps[key] = {k: float(np.mean([r[k] for r in rows])) for k in ("gap", "H_change", "token_change")}
+            gaps[key]["gap_by_t"] = {str(t_): r["gap"] for t_, r in zip(steps, rows)}
+            print(key, {k: round(v, 4) for k, v in gaps[key].items() if k != "gap_by_t"}, flush=True)
+    dash = dash_report(den, diffusion, z0r, textr, vid, timesteps=tuple(steps))
+    clip_views = video.mean(dim=2)                                      # (N, V, Dv)
+    stats = {r: {k: v for k, v in video_statistics(clip_views, r).items() if k not in ("center", "whiten", "view_center")}
+             for r in ("paper", "centred", "view_centred", "whitened")}
+    # the same held-out terms in the camera-centred reading (centres and margins from these clips, a stand-in for
+    # the training bank's): what the shipped head, trained in the paper's reading, leaves to learn
+    import copy
+    import dataclasses
+    vc = video_statistics(clip_views, "view_centred")
+    den_vc = copy.deepcopy(den)
+    den_vc.cfg = dataclasses.replace(den.cfg, dash_reading="view_centred", m_cos=vc["m_cos"], m_pair=vc["m_pair"])
+    den_vc.set_dash_stats(vc["center"], vc["whiten"], vc["view_center"])
+    dash_vc = dash_report(den_vc, diffusion, z0r, textr, vid, timesteps=tuple(steps),
+                          view=torch.arange(V).repeat(N))
+    print("dash", json.dumps(dash), json.dumps(dash_vc), flush=True)
+    res = {"about": __doc__.split("\n\n")[0], "weights": a.weights, "clips": a.clips, "n_clips": N, "n_views": V,
+           "timesteps": steps, "prediction": pipe.diffusion_cfg.prediction, "guidance_gap": gaps,
+           "dash_heldout": dash, "dash_heldout_view_centred": dash_vc, "video_statistics_heldout": stats}
+    save_json(REPO / a.out, res)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,249 @@
+"""Lite VAE study: train VAE variants in the background (resumable), then score them on the lite test split.
+
+    python scripts/vae_study.py train NAME [--until 07:30] [--max-steps 20000] [--set vae.kl_reduction=sum ...]
+                                           [--init weights/lite/ours_filtered]   # start from a saved VAE
+    python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
+    python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
+    python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (safetensors + config + losses)
+
+Training uses the reproduce stage's pieces (experiments.LengthBuckets, the training split, the same step loss)
+in <cache>/lite/runs/vae_study/NAME/ckpt, one torch thread, in chunks of `--chunk` steps, each a resumed
+train.train call: stop the process any time and rerun the same command to continue (at most one chunk is lost;
+the learning rate is constant after warm-up, so a run extended in chunks equals one run of the same length).
+
+Scores (posterior mean, encode -> decode), on every whole-clip lite test item (no crop):
+    rec_mse            mean squared error on normalised features, valid frames
+    mpjpe_mm           mean per-joint position error of the rebuilt joints relative to the root (MLD's
+                       root-aligned MPJPE), millimetres; global_mpjpe_mm: the same on world positions
+    root_travel_ratio  median over travelling clips (source net XZ displacement > 0.5 m) of recon / source
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+from motionduet_lite import config as C  # noqa: E402
+from motionduet_lite import experiments as X  # noqa: E402
+from motionduet_lite import io as mio  # noqa: E402
+from motionduet_lite import paths  # noqa: E402
+
+RESULTS = REPO / "results" / "lite" / "vae_study.json"
+TRAVEL_MIN_M = 0.5
+
+
+def study_dir(name: str) -> Path:
+    return paths.stage_dir("lite", "runs") / "vae_study" / name
+
+
+def _cfg_for(name: str, overrides: list[str] | None) -> C.Config:
+    folder = study_dir(name)
+    saved = folder / "overrides.json"
+    if overrides is None or (not overrides and saved.is_file()):
+        if not saved.is_file():
+            raise FileNotFoundError(f"{saved}: no such study run; start it with `train {name} --set ...`")
+        overrides = mio.load_json(saved)
+    elif saved.is_file() and mio.load_json(saved) != list(overrides):
+        raise ValueError(f"{saved}: run {name} was started with {mio.load_json(saved)}, not {overrides}; "
+                         "pick another name")
+    return C.load("lite", list(overrides)), list(overrides)
+
+
+def train(name: str, overrides: list[str], until: str | None, max_steps: int, chunk: int,
+          init: str | None = None) -> None:
+    from motionduet_lite.dataset import HumanML3D, collate
+    from motionduet_lite.models import MotionVAE, vae_training_step
+    from motionduet_lite.train import train as run_train
+
+    torch.set_num_threads(1)
+    cfg, overrides = _cfg_for(name, overrides)
+    folder = study_dir(name)
+    folder.mkdir(parents=True, exist_ok=True)
+    mio.save_json(folder / "overrides.json", overrides)
+    root = X.data_root(cfg)
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
+    buckets = X.LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed)
+    torch.manual_seed(cfg.data.seed)
+    vae = MotionVAE(cfg.vae)
+    ckpt = folder / "ckpt"
+    if init and not (ckpt / "state.json").is_file():                 # warm start (the step count restarts at 0)
+        from safetensors.torch import load_file
+        vae.load_state_dict(load_file(str(REPO / init / "vae.safetensors")))
+        mio.save_json(folder / "init.json", {"init": init})
+    vae.set_feature_stats(ds.mean, ds.std)
+
+    def step_loss(step):
+        ds.rng.seed(step)
+        b = collate([ds[int(i)] for i in buckets.sample(step)])
+        return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
+
+    stop = None
+    if until:
+        h, m = map(int, until.split(":"))
+        now = dt.datetime.now(dt.timezone.utc)
+        stop = now.replace(hour=h, minute=m, second=0, microsecond=0)
+    done = mio.load_json(ckpt / "state.json")["step"] if (ckpt / "state.json").is_file() else 0
+    print(f"{name}: {len(ds)} items, {buckets.n_batches} batches an epoch, resuming at step {done}", flush=True)
+    while done < max_steps and (stop is None or dt.datetime.now(dt.timezone.utc) < stop):
+        target = min(max_steps, done + chunk)
+        t0 = time.perf_counter()
+        hist = run_train(vae, step_loss, target, cfg.vae.lr, ckpt, cfg.vae, save_every=chunk, seed=cfg.data.seed,
+                         warmup=100, desc=name, progress=False)
+        rec = np.mean(hist["rec"][-chunk:])
+        print(f"{name}: step {target}, rec {rec:.4f}, joint {np.mean(hist['joint'][-chunk:]):.4f}, "
+              f"{(time.perf_counter() - t0) / max(1, target - done):.2f} s/step", flush=True)
+        done = target
+
+
+def _test_clips(cfg: C.Config):
+    from motionduet_lite.dataset import HumanML3D
+    root = X.data_root(cfg)
+    test = HumanML3D(root, "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in test.items if "#" not in cid]
+    return clips, test.mean, test.std
+
+
+@torch.no_grad()
+def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dict:
+    """rec_mse (normalised), mpjpe_mm (root-aligned), global_mpjpe_mm, root_travel_ratio; posterior mean."""
+    from motionduet_lite.features import features_to_joints
+    vae.eval()
+    order = np.argsort([len(m) for _, m in clips])
+    sq, n_el, err, err_g, n_j, ratios, travel_src = 0.0, 0, 0.0, 0.0, 0, [], []
+    for s in range(0, len(order), batch):
+        idx = order[s:s + batch]
+        T = max(len(clips[i][1]) for i in idx)
+        x = torch.zeros(len(idx), T, 263)
+        for k, i in enumerate(idx):
+            x[k, :len(clips[i][1])] = torch.from_numpy((clips[i][1] - mean) / std)
+        lengths = torch.tensor([len(clips[i][1]) for i in idx])
+        mu = vae.encode(x, lengths, sample=False)[1]
+        rec = vae.decode(mu, lengths, max_len=T)
+        valid = (torch.arange(T)[None] < lengths[:, None])
+        sq += float(((rec - x) ** 2 * valid[..., None]).sum())
+        n_el += int(valid.sum()) * 263
+        m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
+        j_rec, j_src = features_to_joints(rec * s_t + m_t, check=False), features_to_joints(x * s_t + m_t, check=False)
+        err += float(((j_rec - j_rec[..., :1, :] - j_src + j_src[..., :1, :]).norm(dim=-1) * valid[..., None]).sum())
+        err_g += float(((j_rec - j_src).norm(dim=-1) * valid[..., None]).sum())
+        n_j += int(valid.sum()) * 22
+        for k, L in enumerate(lengths.tolist()):
+            d_src = float((j_src[k, L - 1, 0, [0, 2]] - j_src[k, 0, 0, [0, 2]]).norm())
+            d_rec = float((j_rec[k, L - 1, 0, [0, 2]] - j_rec[k, 0, 0, [0, 2]]).norm())
+            travel_src.append(d_src)
+            if d_src > TRAVEL_MIN_M:
+                ratios.append(d_rec / d_src)
+    return {"rec_mse": sq / n_el, "mpjpe_mm": 1000 * err / n_j, "global_mpjpe_mm": 1000 * err_g / n_j,
+            "root_travel_ratio": float(np.median(ratios)) if ratios else None,
+            "n_clips": len(clips), "n_travelling": len(ratios)}
+
+
+def _update_results(name: str, row: dict) -> None:
+    data = mio.load_json(RESULTS) if RESULTS.is_file() else {"rows": {}}
+    data["about"] = ("Lite VAE study (scripts/vae_study.py): posterior-mean reconstruction of every whole-clip "
+                     f"lite test item; root_travel_ratio over clips whose source travels > {TRAVEL_MIN_M} m")
+    data["rows"][name] = row
+    mio.save_json(RESULTS, data)
+
+
+def evaluate(names: list[str]) -> None:
+    from motionduet_lite.models import MotionVAE
+    from motionduet_lite.train import load_checkpoint
+    torch.set_num_threads(1)
+    for name in names:
+        cfg, overrides = _cfg_for(name, None)
+        clips, mean, std = _test_clips(cfg)
+        vae = MotionVAE(cfg.vae)
+        step, hist = load_checkpoint(study_dir(name) / "ckpt", vae)
+        row = score(vae, clips, mean, std)
+        tail = max(1, len(hist["loss"]) // 10)
+        init = study_dir(name) / "init.json"
+        row.update(init=mio.load_json(init)["init"] if init.is_file() else None)
+        row.update(steps=step, train_seconds=round(hist["seconds"], 1),
+                   seconds_per_step=round(hist["seconds"] / max(1, step), 3),
+                   train_rec_last10pct=float(np.mean(hist["rec"][-tail:])),
+                   train_loss_last10pct=float(np.mean(hist["loss"][-tail:])),
+                   overrides=overrides, vae_config=cfg.vae, config_hash=mio.config_hash(cfg.vae))
+        _update_results(name, row)
+        print(name, json.dumps({k: row[k] for k in ("steps", "rec_mse", "mpjpe_mm", "root_travel_ratio")}))
+
+
+def evaluate_weights(name: str, folder: str) -> None:
+    from safetensors.torch import load_file
+    from motionduet_lite.models import MotionVAE
+    torch.set_num_threads(1)
+    cfg = C.load("lite")
+    d = json.loads((Path(folder) / "config.json").read_text())
+    vcfg = C._build_section(C.VAEConfig, "lite", d["vae"])
+    vae = MotionVAE(vcfg)
+    vae.load_state_dict(load_file(str(Path(folder) / "vae.safetensors")))
+    clips, mean, std = _test_clips(cfg)
+    row = score(vae, clips, mean, std)
+    row.update(source=str(Path(folder).resolve().relative_to(REPO)), vae_config=vcfg)
+    _update_results(name, row)
+    print(name, json.dumps({k: row[k] for k in ("rec_mse", "mpjpe_mm", "root_travel_ratio")}))
+
+
+def export(name: str) -> None:
+    """The study run's VAE as weights/lite/vae/: vae.safetensors, config.json (config + hash), losses.csv."""
+    import shutil
+    from motionduet_lite.models import MotionVAE
+    from motionduet_lite.train import load_checkpoint, save_weights
+    cfg, overrides = _cfg_for(name, None)
+    vae = MotionVAE(cfg.vae)
+    step, hist = load_checkpoint(study_dir(name) / "ckpt", vae)
+    dst = REPO / "weights" / "lite" / "vae"
+    dst.mkdir(parents=True, exist_ok=True)
+    save_weights(vae, dst / "vae.safetensors")
+    shutil.copyfile(study_dir(name) / "ckpt" / "losses.csv", dst / "losses.csv")
+    rows = mio.load_json(RESULTS)["rows"]
+    mio.save_json(dst / "config.json", {"vae": cfg.vae, "config_hash": mio.config_hash(cfg.vae),
+                                        "data": X.root_hash(X.data_root(cfg)), "steps": step,
+                                        "train_seconds": round(hist["seconds"], 1), "study_run": name,
+                                        "scores": {k: rows[name][k] for k in ("rec_mse", "mpjpe_mm",
+                                                                             "root_travel_ratio")}})
+    print(f"exported {name} (step {step}) to {dst}")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    t = sub.add_parser("train")
+    t.add_argument("name")
+    t.add_argument("--set", nargs="*", default=[], help="config overrides, e.g. vae.kl_reduction=sum")
+    t.add_argument("--until", default=None, help="UTC HH:MM after which no new chunk starts")
+    t.add_argument("--max-steps", type=int, default=20000)
+    t.add_argument("--chunk", type=int, default=100)
+    t.add_argument("--init", default=None, help="a saved pipeline folder whose vae.safetensors starts the run")
+    e = sub.add_parser("eval")
+    e.add_argument("names", nargs="+")
+    w = sub.add_parser("eval-weights")
+    w.add_argument("name")
+    w.add_argument("folder")
+    x = sub.add_parser("export")
+    x.add_argument("name")
+    a = p.parse_args(argv)
+    if a.cmd == "train":
+        train(a.name, a.set, a.until, a.max_steps, a.chunk, a.init)
+    elif a.cmd == "eval":
+        evaluate(a.names)
+    elif a.cmd == "eval-weights":
+        evaluate_weights(a.name, a.folder)
+    else:
+        export(a.name)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
