@@ -201,3 +201,14 @@ def test_view_centring_removes_what_the_cameras_add():
              "video": torch.randn(8, c.video_tokens, Dv), "video_view": torch.randint(0, 4, (8,))}
     out = denoiser_training_step(den, Diffusion(cfg.diffusion), batch, torch.Generator().manual_seed(0))
     assert float(out["dash"]) > 0
+
+
+def test_config_choices_match_the_code():
+    from motionduet_lite.guidance import PERTURB_AT
+    from motionduet_lite.losses import DASH_READINGS
+    from motionduet_lite.models.vae import KL_REDUCTIONS, PRECISIONS
+    assert config.CHOICES["denoiser.dash_reading"] == DASH_READINGS
+    assert config.CHOICES["guidance.perturb_at"] == PERTURB_AT
+    assert config.CHOICES["vae.kl_reduction"] == KL_REDUCTIONS and config.CHOICES["vae.precision"] == PRECISIONS
+    with pytest.raises(ValueError, match="dash_reading"):
+        config.load("lite", ["denoiser.dash_reading=centered"])
