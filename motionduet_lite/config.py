@@ -179,6 +179,9 @@ class VAEConfig:
         # lite (measured, 1 CPU thread): 5 layers at batch 64 x 196 frames cost 6.5 s a step, attention dropout
         # alone 15% of it; 3 layers, no dropout, batch 32 of similar lengths ~0.6 s. 1500 steps ~15 min.
         # lr 5e-4: ~1/100 of MLD's steps; the paper profile keeps AdamW 1e-4
+        # kl_reduction / joint_weight: MLD's loss. 300 steps on from the 1,500-step VAE (results/lite/vae_study.json):
+        # root-travel ratio 0.74 vs 0.68 with the old loss, reconstruction MSE 0.79 vs 0.76; bf16 autocast ran
+        # 0.37x as fast as fp32 on this CPU (results/lite/vae_flops.json), so lite stays fp32
         "lite": dict(n_layers=3, dropout=0.0, steps=1500, batch_size=32, lr=5e-4),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256,
                       scale_latents=False),
