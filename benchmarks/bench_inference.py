@@ -3,10 +3,10 @@
     python benchmarks/bench_inference.py                 # lite sizes, batch 32, DDIM 50, CPU
     python benchmarks/bench_inference.py --profile smoke --repeats 1
 
-All four are timed in this one process, interleaved, and reported as ratios (goals from issue 5:
+All four are timed in this one process, interleaved, and reported as ratios (goals:
 DUET <= 1.2x the baseline, auto-guidance <= 1.05x CFG). Times cover the latent DDIM loop and the VAE decode,
 from ready text / video features (the frozen encoders run once per prompt and are left out, as in MLD's AITS).
-Then the parameter table (module, component, parameters) like the paper's App. Tab. D.7.
+Then the parameter table (module, component, parameters) like the paper's App. Tab. D.8.
 """
 from __future__ import annotations
 

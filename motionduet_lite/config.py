@@ -83,17 +83,17 @@ class RenderConfig:
 
 @dataclass
 class CleanConfig:
-    """The automated cleaning geometry (paper App. B)."""
+    """The automated cleaning geometry (paper App. C)."""
     n_sample_frames: int = 12     # paper: N = 12 uniformly sampled frames
     theta_backface_deg: float = 20.0   # paper: theta_0
     theta_head_deg: float = 30.0       # paper: theta_1
     foot_knee_range_deg: tuple[float, float] = (75.0, 180.0)  # paper
     rho: float = 0.7              # paper: keep a video when its valid-frame ratio P(v) >= 0.7
-    backface_rule: str = "corrected"   # literal | corrected (REFERENCE §6; see clean/geometry.py)
+    backface_rule: str = "corrected"   # literal | corrected (docs/paper_notes.md#backface; clean/geometry.py)
     head_rule: str = "ears"       # literal (nose - mid-shoulder) | ears (mid-ear - mid-shoulder); clean/geometry.py
     landmarks: str = "skinned"    # source whose decisions write the filtered split: projected | skinned | mediapipe
     sources: tuple[str, ...] = ("projected", "skinned", "mediapipe")   # sources scored (mediapipe needs .venv-pose)
-    mediapipe_resolution: int = 256    # REFERENCE §7: MediaPipe finds the rendered body at 256 px
+    mediapipe_resolution: int = 256    # MediaPipe finds the rendered body at 256 px (docs/paper_notes.md#headless)
     mediapipe_views: tuple[str, ...] = ("south",)   # budget: one view (~60 ms a frame on one core)
     mediapipe_clips: int = 240    # budget: stratified subset (equal clean / each anomaly type)
     PROFILES: ClassVar[dict] = {"smoke": dict(mediapipe_clips=8), "lite": dict(),
@@ -201,7 +201,7 @@ class DenoiserConfig:
     video_dim: int = 192          # video feature width (the video encoder's hidden_size)
     video_tokens: int = 8         # Tv video tokens per clip (num_frames / tubelet_size)
     cond_tokens: int = 1          # tokens the condition head makes from H for the transformer (keeps cost ~ MLD)
-    dmm_reading: str = "closer"   # closer (the text) | literal (the equation); REFERENCE §6
+    dmm_reading: str = "closer"   # closer (the text) | literal (the equation); docs/paper_notes.md#dmm
     cond_drop: float = 0.1        # MLD: condition dropped with p = 0.1 (needed by CFG)
     video_drop: float = 0.1       # video alone dropped, so text-only inference is in distribution
     dash_layer: int = 2           # which denoiser layer's hidden states DASH reads (paper: "layer d")
@@ -261,7 +261,7 @@ class GuidanceConfig:
 
 @dataclass
 class EvalConfig:
-    """T2M evaluator and metrics (eval/). Protocol: REFERENCE §2; sizes from T2M's evaluator_wrapper/options."""
+    """T2M evaluator and metrics (eval/). Protocol: docs/paper_notes.md#protocol; sizes from T2M's evaluator_wrapper/options."""
     word_dim: int = 384           # MiniLM input-token embeddings (eval/words.py); official T2M: 300-d GloVe
     pos_dim: int = 15             # T2M POS_enumerator (eval/words.py)
     dim_pose: int = 263           # HumanML3D features; the evaluator drops the last 4 (foot contacts)

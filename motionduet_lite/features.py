@@ -11,8 +11,8 @@ Per frame (the sequence loses one frame, T joints -> T-1 feature rows):
     [259:263]  foot contacts (left ankle, left toe, right ankle, right toe)
 
 `joints_to_features` follows HumanML3D's `process_file` step by step (uniform skeleton, floor, centre, face
-+Z, IK, velocities, contacts); `features_to_joints` is its `recover_from_ric`. Reference facts:
-`../shared/REFERENCE.md` §1. Walkthrough: notebooks/01_motion_data.ipynb
++Z, IK, velocities, contacts); `features_to_joints` is its `recover_from_ric`. Format facts:
+docs/paper_notes.md#representation. Walkthrough: notebooks/01_motion_data.ipynb
 """
 from __future__ import annotations
 

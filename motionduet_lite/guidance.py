@@ -1,6 +1,6 @@
 """Classifier-free guidance and auto-guidance over the fused condition H (paper Sec. 3.3, Eqs. 5 and 11-13).
 
-Both combine a strong and a weak noise prediction the same way (Eq. 13; Karras et al. 2024, REFERENCE §5):
+Both combine a strong and a weak noise prediction the same way (Eq. 13; Karras et al. 2024; docs/paper_notes.md#guidance):
     eps = (1 + omega) eps_strong - omega eps_weak        (omega = 0 -> eps_strong)
     CFG:  weak = the dropped condition H_null (T = 0, V = 0), learnt through condition dropout in training
     auto: weak = the same network on a perturbed H~: feature dropout (Eq. 11) or Gaussian noise (Eq. 12)

@@ -1,7 +1,7 @@
 """DASH and the comparison losses (paper Sec. 3.4, Eqs. 14-18), and the denoiser's full training loss.
 
 z: (N, D) projected hidden states of denoiser layer d; v: (N, D) the paired video features. With MLD's one-token
-latent the index i runs over the samples of a batch (REFERENCE §6).
+latent the index i runs over the samples of a batch (docs/paper_notes.md#dash-tokens).
     Eq. 15  L_token = 1/N   sum_i   ReLU(1 - m_cos - cos(z_i, v_i))
     Eq. 16  L_pair  = 1/N^2 sum_ij  ReLU(|cos(z_i, z_j) - cos(v_i, v_j)| - m_pair)
     Eq. 17  L_DASH  = L_token + L_pair

@@ -1,6 +1,6 @@
 """The HumanML3D 22-joint skeleton: topology, the uniform bone lengths, forward and inverse kinematics.
 
-Conventions follow HumanML3D (`../shared/REFERENCE.md` §1): Y up, the body faces +Z, the subject's left is +X.
+Conventions follow HumanML3D (docs/paper_notes.md#representation): Y up, the body faces +Z, the subject's left is +X.
 Quaternions are (w, x, y, z). Walkthrough: notebooks/01_motion_data.ipynb
 
 HumanML3D's kinematics has one quirk worth knowing: every kinematic chain restarts from the root rotation, so

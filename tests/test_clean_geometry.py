@@ -32,7 +32,7 @@ def test_angle_deg():
 
 
 def test_literal_backface_rejects_a_normal_upright_frame():
-    """REFERENCE §6: v_body is sideways, v_face up/forward: ~90 degrees on a perfectly normal pose."""
+    """docs/paper_notes.md#backface: v_body is sideways, v_face up/forward: ~90 degrees on a perfectly normal pose."""
     a = G.frame_angles(upright())
     assert a["backface_literal"][0] == pytest.approx(90, abs=1e-6)
     ok = G.frame_validity(a, dataclasses.replace(CFG, backface_rule="literal"))

@@ -14,7 +14,7 @@ the video is kept when P(v) = (1/N) sum_i 1[B_i and H_i and F_i] >= rho = 0.7.
 
 The back-face rule as written cannot work: v_body is the shoulder/hip line, a sideways vector, while v_face
 points up and forward, so on a normal upright frame the angle is close to 90 degrees and the rule rejects
-almost every frame (REFERENCE §6; measured in notebooks/03_cleaning_geometry.ipynb). The corrected reading
+almost every frame (docs/paper_notes.md#backface; measured in notebooks/03_cleaning_geometry.ipynb). The corrected reading
 compares what the rule evidently means to compare, the body's facing with the face's facing:
 
   n_body = cross(torso_up, v_body)   (torso_up = mid_shoulder - mid_hip; forward for an upright body)

@@ -3,7 +3,7 @@
     reg = MotionRegressor(encoder, motion_dim=263)
     finetune(reg, videos, targets (N, Tv, 263), cfg.video)      every view of clip n regresses targets[n]
 
-Choice of target (issue 4 asks to choose and justify): each token V_k regresses the clip's normalised
+Choice of target: each token V_k regresses the clip's normalised
 HumanML3D 263-feature vector at the token's time (root velocities and height, joint positions in the root frame,
 6D rotations, joint velocities, foot contacts; data.motion_targets). Why this and not the VAE latent:
   * it is what the denoiser's VAE encodes, and DASH later pulls motion tokens toward these video tokens, so

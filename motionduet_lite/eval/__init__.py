@@ -1,4 +1,4 @@
-"""Evaluation per the T2M protocol (REFERENCE §2): the text-motion evaluator and the metrics.
+"""Evaluation per the T2M protocol (docs/paper_notes.md#protocol): the text-motion evaluator and the metrics.
 
     evaluator.py  T2M architecture (official checkpoint layout), contrastive loss, save/load
     training.py   movement autoencoder pretraining + contrastive training, then freeze

@@ -21,7 +21,7 @@ def count_parameters(module: nn.Module, trainable_only: bool = False) -> int:
 
 
 def parameter_table(modules: dict[str, nn.Module], frozen: tuple[str, ...] = ()) -> list[dict]:
-    """Rows like the paper's App. Tab. D.7: module name, component class, parameter count, trainable.
+    """Rows like the paper's App. Tab. D.8: module name, component class, parameter count, trainable.
 
     modules: {"vae": vae, "denoiser": den, ...}. A denoiser also gets one row per part (fusion, transformer, ...).
     """

@@ -42,7 +42,7 @@ class Denoiser(nn.Module):
         self.cond_head = (nn.Linear(self.fusion.n_tokens * D, self.n_cond * D) if self.has_video else nn.Identity())
         self.pos = nn.Parameter(torch.randn(n + 1 + self.n_cond, D) * 0.02)    # learned positions
         self.transformer = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout)
-        # DASH projection head: denoiser width -> video feature width (REFERENCE §6: widths differ)
+        # DASH projection head: denoiser width -> video feature width (widths differ: docs/paper_notes.md#dash-tokens)
         self.dash_head = nn.Sequential(nn.Linear(D, D), nn.GELU(), nn.Linear(D, cfg.video_dim))
         self.register_buffer("dash_center", torch.zeros(cfg.video_dim))     # DASH reading statistics
         self.register_buffer("dash_whiten", torch.eye(cfg.video_dim))

@@ -11,7 +11,7 @@ Parallel branches on R make R_fusion:
 DMM, per token (Eqs. 7-9): d_o = ||R - R_o||, d_b = ||R - R_b||; keep R_o or R_b.
     H = [R_DMM; R_fusion]  (tokens, (B, 2 Tv, D))               # Eq. 10
 
-DMM reading (REFERENCE §6): the text says the mask keeps the branch *closer* to the fused feature; the equation
+DMM reading (docs/paper_notes.md#dmm): the text says the mask keeps the branch *closer* to the fused feature; the equation
 (Mask = 1 if d_o > d_b, then Mask * R_o) keeps the *farther* one. "closer" (default) gives the promised fallback:
 with V = 0, R = R_o exactly, so d_o = 0 and the text branch is kept; "literal" would keep the all-zero video.
 Walkthrough: notebooks/05_duet.ipynb.

@@ -2,7 +2,7 @@
 
 With an odd number of layers n = 2k + 1: k input blocks, one middle block, k output blocks; output block i
 first merges its input with the output of input block k - i (concatenate, then a linear map back to D), the
-long skip connections of a U-Net. MLD uses n = 9 (REFERENCE §3). Walkthrough: notebooks/05_duet.ipynb.
+long skip connections of a U-Net. MLD uses n = 9 (docs/paper_notes.md#mld). Walkthrough: notebooks/05_duet.ipynb.
 """
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 Encoder: learned distribution tokens (n for mu, n for log-variance) are prepended to the embedded frames and
 read out after a skip transformer. Decoder: one positional query per frame cross-attends to the latent.
 
-Loss (MLD's `losses/mld.py` with its `base.yaml` weights):
+Loss (MLD's `losses/mld.py` with its `base.yaml` weights; docs/paper_notes.md#mld):
     L = SmoothL1(recon, x) + kl_weight KL + joint_weight SmoothL1(joints(recon), joints(x))
   - KL(q(z|x) || N(0, I)) is averaged over every latent element (`kl_reduction="mean"`, what MLD's KL term
     does); `"sum"` sums it over the n x d latent elements of a sample, which multiplies the weight by n x d.

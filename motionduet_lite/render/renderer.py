@@ -1,7 +1,7 @@
 """Headless pyvista rendering of the skinned body: one plotter per worker, reused for every frame and clip.
 
 Per frame the mesh's points are overwritten in place (no new actors), the camera moves, and `render()` runs
-before `screenshot()`; without that render call VTK returns the previous frame (REFERENCE §7). A checkered
+before `screenshot()`; without that render call VTK returns the previous frame (docs/paper_notes.md#headless). A checkered
 floor gives depth and ground contact. Off-screen OpenGL comes from EGL (Mesa llvmpipe on a CPU machine):
 `VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow` must be set before vtk is imported, which `headless()` does.
 
@@ -119,7 +119,7 @@ class Renderer:
             cam.SetFocalPoint(*foc)
             cam.SetViewUp(0.0, 1.0, 0.0)
             cam.SetClippingRange(0.1, 50.0)
-            self.plotter.render()                 # REFERENCE §7: render before screenshot, or get the old frame
+            self.plotter.render()                 # render before screenshot, or get the old frame
             out[c] = self.plotter.screenshot(return_img=True)[..., :3]
         return out
 
