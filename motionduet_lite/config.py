@@ -246,7 +246,7 @@ class DiffusionConfig:
 
 @dataclass
 class GuidanceConfig:
-    """CFG and auto-guidance (guidance.py). Paper Tab. 6: best is dropout 5%, omega 1.25; CFG row omega 6.5."""
+    """CFG and auto-guidance (guidance.py). Paper Tab. 5: best is dropout 5%, omega 1.25; CFG row omega 6.5."""
     mode: str = "auto"            # auto | cfg | none
     omega: float = 1.25
     perturb: str = "dropout"      # dropout | noise

@@ -1,4 +1,5 @@
-"""Classifier-free guidance and auto-guidance over the fused condition H (paper Sec. 3.3, Eqs. 5 and 11-13).
+"""Classifier-free guidance and auto-guidance over the fused condition H (paper Sec. 3.1.2 and 3.3, Eqs. 4, 5, 11-13),
+and CFG with separate video and text weights (Eq. 2: dual_cfg, make_dual_fn at the end of this module).
 
 Both combine a strong and a weak noise prediction the same way (Eq. 13; Karras et al. 2024; docs/paper_notes.md#guidance):
     eps = (1 + omega) eps_strong - omega eps_weak        (omega = 0 -> eps_strong)
@@ -71,7 +72,7 @@ def _draw_device(generator: torch.Generator | None):
 
 
 def combine(strong: Tensor, weak: Tensor, omega: float) -> Tensor:
-    """Eq. 13: (1 + omega) strong - omega weak."""
+    """Eq. 13 (and Eq. 4 with weak = the null condition): (1 + omega) strong - omega weak."""
     if omega == 0:
         return strong
     return (1.0 + omega) * strong - omega * weak
@@ -191,3 +192,63 @@ def make_eps_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator:
         return combine(eps[:B], eps[B:], omega) if guided else eps
 
     return eps_fn
+
+
+# ---- Eq. 2: classifier-free guidance with separate weights for the video and the text --------------------------
+DUAL_READINGS = ("nested", "independent")
+
+
+def dual_conditions(denoiser, text: Tensor, video: Tensor | None, video_mask: Tensor | None = None) -> Tensor:
+    """The four conditions Eq. 2 needs, as one batch (4B, N_h, D): [H(V, T); H(V, 0); H(0, T); H(0, 0)].
+
+    text: (B, Dt); video: (B, Tv, Dv) or None. A dropped modality is zero, as the paper drops a missing video.
+    """
+    B = text.shape[0]
+    zero = torch.zeros_like(text)
+    H_joint = denoiser.encode_condition(text, video, video_mask)[0]
+    H_video = denoiser.encode_condition(zero, video, video_mask)[0]
+    H_text = denoiser.encode_condition(text, None)[0]
+    H_null = denoiser.null_condition(B, device=text.device)
+    return torch.cat([H_joint, H_video, H_text, H_null])
+
+
+def dual_cfg(joint: Tensor, video: Tensor, text: Tensor, null: Tensor, omega_v: float, omega_t: float,
+             reading: str = "nested") -> Tensor:
+    """Eq. 2 as a guided prediction from the four single-pass predictions (each (B, ...)), weights in omega form.
+
+    nested:      null + (1 + omega_v) (video - null) + (1 + omega_t) (joint - video)
+                 the video step, then the text step on top of it; omega_v = omega_t = omega gives Eq. 4 exactly,
+                 (1 + omega) joint - omega null.
+    independent: null + (1 + omega_v) (video - null) + (1 + omega_t) (text - null)
+                 the literal sum of Eq. 2 (each condition's step from the unconditional prediction); it equals
+                 Eq. 4 only when the two steps add up to the joint one. `text` is unused by nested, `joint` by
+                 independent. Why two readings: docs/paper_notes.md#eq2-reading
+    """
+    if reading == "nested":
+        return null + (1.0 + omega_v) * (video - null) + (1.0 + omega_t) * (joint - video)
+    if reading == "independent":
+        return null + (1.0 + omega_v) * (video - null) + (1.0 + omega_t) * (text - null)
+    raise ValueError(f"dual guidance reading must be one of {DUAL_READINGS}, got {reading!r}")
+
+
+def make_dual_fn(model, conditions: Tensor, omega_v: float = 1.25, omega_t: float = 1.25, reading: str = "nested"):
+    """A closure f(z_t, t) for Diffusion.sample that applies Eq. 2 with separate video and text weights.
+
+    conditions: (4B, N_h, D) from dual_conditions. Each step is one forward pass of batch 4B; for a Denoiser the
+    condition tokens are computed once per run. Walkthrough: notebooks/07_auto_guidance.ipynb.
+    """
+    if reading not in DUAL_READINGS:
+        raise ValueError(f"dual guidance reading must be one of {DUAL_READINGS}, got {reading!r}")
+    if conditions.shape[0] % 4:
+        raise ValueError(f"dual guidance: conditions must stack 4 groups of B (dual_conditions), "
+                         f"got a batch of {conditions.shape[0]}")
+    fast = hasattr(model, "condition_tokens")
+    cond = model.condition_tokens(conditions) if fast else None
+
+    def predict(z_t: Tensor, t: Tensor) -> Tensor:
+        zz, tt = torch.cat([z_t] * 4), torch.cat([t] * 4)
+        out = model(zz, tt, cond=cond) if fast else model(zz, tt, conditions)
+        joint, video, text, null = out.chunk(4)
+        return dual_cfg(joint, video, text, null, omega_v, omega_t, reading)
+
+    return predict

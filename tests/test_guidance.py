@@ -131,3 +131,42 @@ def test_make_eps_fn_perturbs_where_told():
         make_eps_fn(den, H, dataclasses.replace(at_tokens, perturb_at="middle"))
     with pytest.raises(ValueError, match="condition_tokens"):
         make_eps_fn(lambda z_t, t_, H_: z_t, H, at_tokens)
+
+
+@torch.no_grad()
+def test_dual_cfg_separate_weights_and_equal_weights_give_eq4():
+    from motionduet_lite.guidance import dual_cfg
+    g = torch.Generator().manual_seed(7)
+    joint, video, text, null = (torch.randn(3, 1, 8, generator=g) for _ in range(4))
+    out = dual_cfg(joint, video, text, null, omega_v=0.5, omega_t=2.0)
+    assert torch.allclose(out, null + 1.5 * (video - null) + 3.0 * (joint - video))
+    # the two weights act separately: the video weight moves along (video - null), the text weight along (joint - video)
+    assert torch.allclose(dual_cfg(joint, video, text, null, 1.5, 2.0) - out, video - null)
+    assert torch.allclose(dual_cfg(joint, video, text, null, 0.5, 3.0) - out, joint - video)
+    for omega in (0.0, 1.25, 6.5):                       # equal weights: Eq. 4, (1 + omega) joint - omega null
+        assert torch.allclose(dual_cfg(joint, video, text, null, omega, omega), combine(joint, null, omega), atol=1e-6)
+    ind = dual_cfg(joint, video, text, null, 0.5, 2.0, reading="independent")
+    assert torch.allclose(ind, null + 1.5 * (video - null) + 3.0 * (text - null))
+    with pytest.raises(ValueError, match="reading"):
+        dual_cfg(joint, video, text, null, 1.0, 1.0, reading="both")
+
+
+@torch.no_grad()
+def test_make_dual_fn_on_the_denoiser_matches_separate_passes():
+    from motionduet_lite.guidance import dual_conditions, make_dual_fn
+    torch.manual_seed(0)
+    c = config.load("smoke", {"denoiser": {"dropout": 0.0}}).denoiser
+    den = Denoiser(c, (1, 32)).eval()
+    text, video = torch.randn(4, c.text_dim), torch.randn(4, c.video_tokens, c.video_dim)
+    conds = dual_conditions(den, text, video)
+    assert conds.shape == (16, *den.cond_shape)
+    z, t = torch.randn(4, 1, 32), torch.tensor([981, 500, 21, 1])
+    joint, vid, txt, null = (den(z, t, h) for h in conds.chunk(4))
+    assert torch.allclose(joint, den(z, t, den.encode_condition(text, video)[0]), atol=1e-5)
+    assert torch.allclose(null, den(z, t, den.null_condition(4)), atol=1e-5)
+    out = make_dual_fn(den, conds, omega_v=0.5, omega_t=2.0)(z, t)
+    assert torch.allclose(out, null + 1.5 * (vid - null) + 3.0 * (joint - vid), atol=1e-4)
+    eq4 = make_eps_fn(den, conds[:4], config.GuidanceConfig(mode="cfg"), conds[12:], mode="cfg", omega=1.25)(z, t)
+    assert torch.allclose(make_dual_fn(den, conds, 1.25, 1.25)(z, t), eq4, atol=1e-4)
+    with pytest.raises(ValueError, match="4 groups"):
+        make_dual_fn(den, conds[:6])

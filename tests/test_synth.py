@@ -209,7 +209,7 @@ def test_anomalies_edit_only_their_window():
 
 
 def test_cleaning_rules_catch_some_mild_deviations_but_not_all():
-    """Paper App. B: head tilt > 30 deg from vertical, foot-knee angle outside [75, 180] deg."""
+    """Paper App. C: head tilt > 30 deg from vertical, foot-knee angle outside [75, 180] deg."""
     caught = []
     for i in range(40):
         c = clips.make_clip(i, 9, anomaly="mild_deviation")

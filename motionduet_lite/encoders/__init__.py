@@ -1,4 +1,6 @@
-"""The two frozen condition encoders of MotionDuet (paper Sec. 3.1, Eq. 2): video V = E_Vim(I), text T = E_CLIP(t).
+"""The two frozen condition encoders of MotionDuet (paper Sec. 3.1.1, Eq. 1; encoder ablation Tab. 4).
+
+Video V = E_Vim(I), text T = E_CLIP(t).
 
     video.py     VideoMAE-style ViT: tubelet Conv3d, fixed sine-cosine positions, pre-norm blocks (q/v bias, no k bias)
     masking.py   tube masking with an exact ratio

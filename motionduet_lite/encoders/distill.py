@@ -6,7 +6,7 @@
 Feature distillation as in VideoMAEv2 (where ViT-B is distilled from ViT-g): every one of the N patch tokens of
 the student, linearly projected to the teacher's width, regresses the frozen teacher's token, standardised per
 token (parameter-free LayerNorm) so the loss scale does not depend on the teacher's width. The lite analogue of
-the paper's "ViT-B distilled, fine-tuned" row then runs finetune.finetune on the student (paper Sec. 5.4).
+the paper's "ViT-B distilled, fine-tuned" row then runs finetune.finetune on the student (paper Sec. 4.2.1).
 """
 from __future__ import annotations
 

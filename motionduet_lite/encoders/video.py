@@ -8,7 +8,7 @@ is kept exactly (query and value carry a bias, the key does not), so public Vide
     encode(pixels).tokens   (B, Tv, D)   Tv = F / tubelet: tokens averaged over space, one per time step
     encode(pixels).pooled   (B, D)       mean of all tokens (VideoMAE mean pooling) = tokens.mean(1)
 
-Paper Eq. 2: V = E_Vim(I), the visual feature sequence. Walkthrough: notebooks/04_video_encoder.ipynb
+Paper Eq. 1: V = E_Vim(I), the visual feature sequence. Walkthrough: notebooks/04_video_encoder.ipynb
 """
 from __future__ import annotations
 
@@ -121,7 +121,7 @@ class VideoViT(nn.Module):
     """VideoMAE-style ViT encoder. Build from a config with `VideoViT.from_config(cfg.video)`.
 
     forward(pixels (B, F, 3, H, W), mask (B, N) bool or None) -> tokens (B, N_visible, D) (masked ones dropped,
-    order kept). encode(pixels) -> VideoFeatures. Paper Eq. 2; notebooks/04_video_encoder.ipynb.
+    order kept). encode(pixels) -> VideoFeatures. Paper Eq. 1; notebooks/04_video_encoder.ipynb.
     """
 
     def __init__(self, image_size: int = 64, patch_size: int = 16, num_frames: int = 16, tubelet_size: int = 2,

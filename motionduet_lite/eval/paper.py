@@ -22,12 +22,12 @@ SHORT = ("R_precision_top3", "FID", "MM_Dist")     # the main text's three-colum
 # ---- keys of our results (the "name" or an "alias" in a result JSON, see eval/tables.py) -------------------
 # the strings are ResultKey(...).key (eval/keys.py), the one typed name of a result everywhere
 def fusion_key(name: str) -> str:
-    """A fusion variant of models/fusion.py FUSIONS, trained on the filtered data without DASH (Tab. 3)."""
+    """A fusion variant of models/fusion.py FUSIONS, trained on the filtered data without DASH (Tab. 2)."""
     return ResultKey.fusion(name).key
 
 
 def guidance_key(kind: str, p: float, omega: float) -> str:
-    """Auto-guidance with a weak model made by `kind` (dropout | noise) at rate/std p, weight omega (Tab. 6)."""
+    """Auto-guidance with a weak model made by `kind` (dropout | noise) at rate/std p, weight omega (Tab. 5)."""
     if kind not in PERTURBATIONS:
         raise ValueError(f"guidance kind must be dropout | noise, got {kind!r}")
     return ResultKey.guidance(kind, p, omega).key

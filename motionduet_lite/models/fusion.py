@@ -1,4 +1,4 @@
-"""Every fusion strategy of the paper's fusion ablation (Tab. 3 / App. Tab. D.4), selectable by name.
+"""Every fusion strategy of the paper's fusion ablation (Tab. 2 / App. Tab. D.4), selectable by name.
 
     build_fusion("duet", text_dim=384, video_dim=192, video_tokens=8, dim=128)(text, video) -> H, info
 

@@ -65,7 +65,7 @@ def joint_angles(joints: np.ndarray) -> dict[str, np.ndarray]:
     """Per-frame joint angles in degrees, each (T, 2) for [left, right] unless noted.
 
     knee_flex / elbow_flex: 0 straight, larger = more bent. knee_forward: > 0 when the knee is in front of the
-    hip-ankle line (a knee bending backwards is < 0). foot_knee: the paper's App. B angle between hip - knee and
+    hip-ankle line (a knee bending backwards is < 0). foot_knee: the paper's App. C angle between hip - knee and
     foot - ankle (valid in [75, 180]). head_tilt (T,): angle of neck -> head from the chest's up direction.
     trunk_flex (T,): angle of pelvis -> spine3 from vertical.
     """
