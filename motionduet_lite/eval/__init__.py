@@ -1,5 +1,7 @@
 """Evaluation per the T2M protocol (docs/paper_notes.md#protocol): the text-motion evaluator and the metrics.
 
+The paper's metrics (App. A) and every table of its Sec. 4 and App. D, regenerated from result files.
+
     evaluator.py  T2M architecture (official checkpoint layout), contrastive loss, save/load
     training.py   movement autoencoder pretraining + contrastive training, then freeze
     words.py      word vectors (MiniLM input embeddings) and T2M's POS one-hots for captions
