@@ -24,7 +24,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from motionduet_lite import config  # noqa: E402
-from motionduet_lite.render import demo, job  # noqa: E402
+from motionduet_lite import teach  # noqa: E402
+from motionduet_lite.render import job  # noqa: E402
 
 
 def bare_loop(resolution: int, n_images: int) -> tuple[float, float]:
@@ -37,7 +38,7 @@ def bare_loop(resolution: int, n_images: int) -> tuple[float, float]:
     os.environ.setdefault("LP_NUM_THREADS", "1")
     import pyvista as pv
     body = build_body()
-    verts, normals = skin_motion(body, skinning_weights(body), demo.swing_motion(16), normals=True)
+    verts, normals = skin_motion(body, skinning_weights(body), teach.swing_motion(16), normals=True)
     p = pv.Plotter(off_screen=True, window_size=(resolution, resolution))
     p.set_background(BACKGROUND)
     mesh = pv.PolyData(body.vertices.copy(), np.hstack([np.full((len(body.faces), 1), 3), body.faces]).ravel())
@@ -106,7 +107,7 @@ def main() -> None:
     cfg = config.load("lite")
     per_clip = len(cfg.render.views) * cfg.render.n_frames
     with tempfile.TemporaryDirectory() as tmp:
-        root = demo.write_demo_dataset(Path(tmp) / "data", n=2 * a.clips, T=80)
+        root = teach.write_demo_dataset(Path(tmp) / "data", n=2 * a.clips, T=80)
         bare = bare_loop(a.resolution, 4 * per_clip)
         one = job_rate(root, a.clips, 1, a.resolution)
         bare2 = bare_loop(a.resolution, 4 * per_clip)          # again, to bracket the load on a shared machine

@@ -7,7 +7,7 @@ from motionduet_lite.clean import geometry as G
 from motionduet_lite.clean import landmarks as LM
 from motionduet_lite.clean import score as SC
 from motionduet_lite.render import cameras as C
-from motionduet_lite.render import demo
+from motionduet_lite import teach
 from motionduet_lite.render.body import build_body
 from motionduet_lite.render.skinning import skinning_weights
 
@@ -18,7 +18,7 @@ def body():
 
 
 def test_projected_landmarks_are_the_joints_in_camera_space(body):
-    j = demo.swing_motion(12, turn=1.0)
+    j = teach.swing_motion(12, turn=1.0)
     cams = C.make_cameras(j[:, 0])
     for view in cams.views:
         L, px = LM.projected(j, cams, view, body.rest, 64)
@@ -39,7 +39,7 @@ def test_projected_landmarks_are_the_joints_in_camera_space(body):
 
 
 def test_nose_is_in_front_of_the_face(body):
-    j = demo.swing_motion(8, turn=3.0)
+    j = teach.swing_motion(8, turn=3.0)
     nose = LM.nose_positions(j, body.rest)
     fwd = np.cross(np.array([0, 1.0, 0]), (j[:, 2] - j[:, 1]) + (j[:, 17] - j[:, 16]))   # HumanML3D forward
     assert ((nose - j[:, 15]) * fwd).sum(-1).min() > 0
@@ -47,7 +47,7 @@ def test_nose_is_in_front_of_the_face(body):
 
 def test_skinned_landmarks_see_skinning_errors_projected_do_not(body):
     W = skinning_weights(body)
-    j = demo.swing_motion(12, amplitude=0.9)
+    j = teach.swing_motion(12, amplitude=0.9)
     clean = LM.skinned(j, body, W, None)
     world = LM.world_landmarks(j, body.rest)
     assert np.abs(clean - world).max() < 0.12                          # mesh landmarks sit on the joints
@@ -78,7 +78,7 @@ def test_stratified_subset():
 
 
 def test_run_clean_scores_and_writes_the_split(tmp_path):
-    root = demo.write_demo_dataset(tmp_path / "data", n=8, T=40)
+    root = teach.write_demo_dataset(tmp_path / "data", n=8, T=40)
     m = SC.run_clean("smoke", root=root, sources=["projected", "skinned"], out=tmp_path / "clean", progress=False)
     assert set(m["sources"]) == {"projected", "skinned"}
     row = m["sources"]["projected"]["corrected"]["combined"]
@@ -102,7 +102,7 @@ def test_run_clean_scores_and_writes_the_split(tmp_path):
 @pytest.mark.render
 @pytest.mark.skipif(not LM.mediapipe_available(), reason="no MediaPipe environment (.venv-pose)")
 def test_mediapipe_finds_the_rendered_body(tmp_path):
-    root = demo.write_demo_dataset(tmp_path / "data", n=2, T=24, tags=(None,))
+    root = teach.write_demo_dataset(tmp_path / "data", n=2, T=24, tags=(None,))
     cfg = config.load("smoke", ["clean.n_sample_frames=3"])
     ctx = SC.Context(cfg)
     lms, timing = SC.mediapipe_landmarks(["000000", "000001"], root, {}, ctx, tmp_path / "mp", progress=False)

@@ -7,7 +7,7 @@ from motionduet_lite import config
 from motionduet_lite.encoders import cache, jobs, store
 from motionduet_lite.encoders.data import VideoSet
 from motionduet_lite.encoders.probe import probe_scores
-from motionduet_lite.encoders.toy import toy_clips
+from motionduet_lite.teach.blobs import toy_clips
 from motionduet_lite.encoders.video import VideoViT
 
 

@@ -4,13 +4,13 @@ import pytest
 import torch
 
 from motionduet_lite import config
-from motionduet_lite.encoders import demo as demo_mod
+from motionduet_lite.teach import clips as teach_clips
 from motionduet_lite.encoders.data import VideoSet, resample_to_tokens, token_times
 from motionduet_lite.encoders.distill import Distiller, distill
 from motionduet_lite.encoders.finetune import MotionRegressor, check_targets, finetune
 from motionduet_lite.encoders.masking import tube_mask
 from motionduet_lite.encoders.pretrain import build_mae, pretrain
-from motionduet_lite.encoders.toy import toy_clips
+from motionduet_lite.teach.blobs import toy_clips
 from motionduet_lite.encoders.video import VideoViT, preprocess
 
 
@@ -117,7 +117,7 @@ def test_resample_to_tokens():
 
 def test_notebook_data_toy_fallback(c):
     cfg = config.load("smoke")
-    d = demo_mod.notebook_data(cfg, n=8, sources=("toy",))
+    d = teach_clips.notebook_data(cfg, n=8, sources=("toy",))
     tv = c.num_frames // c.tubelet_size
     assert d["source"] == "toy" and len(d["videos"]) == 8 and d["targets"].shape[:2] == (8, tv)
     assert set(d["train"]).isdisjoint(d["test"]) and len(d["labels"]) == 8
@@ -126,7 +126,7 @@ def test_notebook_data_toy_fallback(c):
 @pytest.mark.render
 def test_notebook_data_renders_demo_motions(c):
     cfg = config.load("smoke")
-    d = demo_mod.notebook_data(cfg, n=4, sources=("render",))
+    d = teach_clips.notebook_data(cfg, n=4, sources=("render",))
     assert d["source"] == "render"
     assert d["videos"].shape == (4, c.num_frames, c.image_size, c.image_size, 3)
     assert d["targets"].shape == (4, c.num_frames // c.tubelet_size, 263) and np.isfinite(d["targets"]).all()

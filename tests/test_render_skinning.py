@@ -4,7 +4,7 @@ import pytest
 
 from motionduet_lite import skeleton as sk
 from motionduet_lite.render import body as B
-from motionduet_lite.render import demo
+from motionduet_lite import teach
 from motionduet_lite.render import skinning as S
 from motionduet_lite.render.body import bone_segments
 
@@ -72,7 +72,7 @@ def test_rest_pose_reproduces_rest_mesh(body, weights):
 
 def test_posed_mesh_follows_skeleton(body, weights):
     """Every limb vertex stays within its capsule radius (+ blend slack) of its posed bone segment."""
-    joints = demo.swing_motion(30, amplitude=0.9, speed=0.02, turn=1.5)
+    joints = teach.swing_motion(30, amplitude=0.9, speed=0.02, turn=1.5)
     verts = S.skin_motion(body, weights, joints)
     for name, (a, b), radius in [("left_upper_arm", (16, 18), 0.048), ("right_shin", (5, 8), 0.055),
                                  ("left_thigh", (1, 4), 0.075), ("right_forearm", (19, 21), 0.04)]:
@@ -85,7 +85,7 @@ def test_posed_mesh_follows_skeleton(body, weights):
 
 
 def test_rotations_are_proper(body):
-    R = S.bone_rotations(demo.swing_motion(20, turn=2.0), body.rest)
+    R = S.bone_rotations(teach.swing_motion(20, turn=2.0), body.rest)
     np.testing.assert_allclose(R @ np.swapaxes(R, -1, -2), np.broadcast_to(np.eye(3), R.shape), atol=1e-9)
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-9)
 
@@ -99,7 +99,7 @@ def test_swing_handles_opposite_vectors():
 @pytest.mark.parametrize("kind", S.SKINNING_KINDS)
 @pytest.mark.parametrize("limb", ["arm", "leg"])
 def test_skinning_errors_move_only_their_limb(body, weights, kind, limb):
-    joints = demo.swing_motion(20, amplitude=0.9)
+    joints = teach.swing_motion(20, amplitude=0.9)
     tag = {"type": "skinning_error", "params": {"kind": kind, "limb": limb, "side": "left"}}
     clean = S.skin_motion(body, weights, joints)
     bad = S.skin_motion(body, weights, joints, tag)
@@ -113,12 +113,12 @@ def test_skinning_errors_move_only_their_limb(body, weights, kind, limb):
 
 
 def test_bad_inputs(body, weights):
-    j = demo.swing_motion(5)
+    j = teach.swing_motion(5)
     j[2, 3, 1] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         S.skin_motion(body, weights, j)
     with pytest.raises(ValueError, match=r"\(\.\.\., 22, 3\)"):
         S.skin_motion(body, weights, np.zeros((5, 21, 3)))
     with pytest.raises(ValueError, match="kind"):
-        S.skin_motion(body, weights, demo.swing_motion(5), {"type": "skinning_error", "params": {"kind": "melt",
+        S.skin_motion(body, weights, teach.swing_motion(5), {"type": "skinning_error", "params": {"kind": "melt",
                                                                                                 "limb": "arm", "side": "left"}})

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from motionduet_lite.render import cameras as C
-from motionduet_lite.render import demo, job, load_video
+from motionduet_lite import teach
+from motionduet_lite.render import job, load_video
 
 
 def test_cameras_compass_and_projection():
@@ -45,7 +46,7 @@ def test_frames_show_the_body_from_four_sides(renderer):
     from motionduet_lite.render.renderer import BACKGROUND
     from motionduet_lite.render.skinning import skin_motion, skinning_weights
     body = renderer.body
-    joints = demo.swing_motion(24, amplitude=0.8, speed=0.03)
+    joints = teach.swing_motion(24, amplitude=0.8, speed=0.03)
     sub = joints[job.sample_frames(24, 4)]
     verts, normals = skin_motion(body, skinning_weights(body), sub, normals=True)
     cams = C.make_cameras(sub[:, 0], distance=3.0, height=0.9)
@@ -72,7 +73,7 @@ def test_frames_show_the_body_from_four_sides(renderer):
 
 @pytest.mark.render
 def test_render_is_deterministic_and_resumes_to_the_same_bytes(tmp_path):
-    root = demo.write_demo_dataset(tmp_path / "data", n=4, T=30)
+    root = teach.write_demo_dataset(tmp_path / "data", n=4, T=30)
     over = ["render.resolution=32", "render.n_frames=4"]
     full = job.run_job("smoke", over, root=root, out=tmp_path / "a", workers=1, progress=False)
     # interrupted run: two clips done, then a crash leaves a stray temporary file behind
@@ -91,7 +92,7 @@ def test_render_is_deterministic_and_resumes_to_the_same_bytes(tmp_path):
     assert (tmp_path / "a" / "manifest.json").read_bytes() == (tmp_path / "b" / "manifest.json").read_bytes()
     # a regenerated clip (new joints) is re-rendered on the next run, and only that clip
     j = np.load(root / "new_joints" / "000002.npy")
-    np.save(root / "new_joints" / "000002.npy", demo.swing_motion(30, amplitude=0.2).astype(np.float32))
+    np.save(root / "new_joints" / "000002.npy", teach.swing_motion(30, amplitude=0.2).astype(np.float32))
     t_other = (tmp_path / "b" / "videos" / "000001.npy").stat().st_mtime_ns
     redo = job.run_job("smoke", over, root=root, out=tmp_path / "b", workers=1, progress=False)
     assert redo["clips"]["000002"]["sha256"] != full["clips"]["000002"]["sha256"]
@@ -113,7 +114,7 @@ def test_render_is_deterministic_and_resumes_to_the_same_bytes(tmp_path):
 
 @pytest.mark.render
 def test_shards_merge_to_the_unsharded_manifest(tmp_path):
-    root = demo.write_demo_dataset(tmp_path / "data", n=3, T=20)
+    root = teach.write_demo_dataset(tmp_path / "data", n=3, T=20)
     over = ["render.resolution=16", "render.n_frames=2"]
     one = job.run_job("smoke", over, root=root, out=tmp_path / "one", workers=1, progress=False)
     for k in range(2):
@@ -127,7 +128,7 @@ def test_shards_merge_to_the_unsharded_manifest(tmp_path):
 @pytest.mark.render
 def test_two_worker_processes_match_one_worker(tmp_path):
     """Worker processes (spawned, each with its own plotter) give the same bytes as one process."""
-    root = demo.write_demo_dataset(tmp_path / "data", n=4, T=30)
+    root = teach.write_demo_dataset(tmp_path / "data", n=4, T=30)
     over = ["render.resolution=24", "render.n_frames=3"]
     one = job.run_job("smoke", over, root=root, out=tmp_path / "one", workers=1, progress=False)
     two = job.run_job("smoke", over, root=root, out=tmp_path / "two", workers=2, progress=False)
@@ -153,7 +154,7 @@ def test_missing_headless_library_is_a_clear_error(monkeypatch):
 
 @pytest.mark.render
 def test_nan_joints_are_rejected_by_the_job(tmp_path):
-    root = demo.write_demo_dataset(tmp_path / "data", n=1, T=10)
+    root = teach.write_demo_dataset(tmp_path / "data", n=1, T=10)
     from motionduet_lite.io import save_npy
     j = np.load(root / "new_joints" / "000000.npy")
     j[3, 4] = np.nan

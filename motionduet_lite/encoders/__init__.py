@@ -13,7 +13,7 @@ Video V = E_Vim(I), text T = E_CLIP(t).
     cache.py     the feature job: <stage_dir(profile, "encoders")>/<tag>/features/<ID>.npy (4, Tv, D) float32
     probe.py     linear-probe and retrieval scores of motion from video features
     jobs.py      the stages end to end (resumable); cli.py: `motionduet-lite encoders ...`
-    trainer.py, store.py, toy.py, demo.py   training loop, checkpoints, synthetic clips, notebook clip sources
+    trainer.py, store.py   training loop, checkpoints (the synthetic clips of the tests and notebook 04: teach/)
 
 Walkthrough: notebooks/04_video_encoder.ipynb
 """

@@ -5,7 +5,6 @@
     cameras.py    the east / south / west / north cameras and projection through them
     renderer.py   headless pyvista (EGL) renderer, one plotter reused for every frame
     job.py        `motionduet-lite render`: all clips x 4 views, sharded, resumable, with a manifest
-    demo.py       hand-made motions (rest pose + limb swings) for tests and notebooks
 
 Output: <stage_dir(profile, "renders")>/videos/<ID>.npy, uint8 (4, F, H, W, 3), views east, south, west, north;
 manifest.json {"config", "clips": {ID: {"sha256", "frames", "shape"}}}.

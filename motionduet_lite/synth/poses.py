@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import skeleton as sk
+from ..rotations import rodrigues, rot_x, rot_y, rot_z  # noqa: F401  (P.rot_y, P.rodrigues: synth modules use them)
+from ..rotations import unit as _unit
 
 L = sk.BONE_LENGTHS
 SIDES = ("left", "right")
@@ -32,11 +34,6 @@ COLLAR = (13, 14)
 SHOULDER = (16, 17)
 ELBOW = (18, 19)
 WRIST = (20, 21)
-
-
-def _unit(v) -> np.ndarray:
-    v = np.asarray(v, dtype=np.float64)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 # Natural directions of the torso bones of an upright adult facing +Z (rounded from SMPL's template, the body
@@ -58,37 +55,9 @@ STAND_HEIGHT = float(HIP_DROP + ANKLE_HEIGHT.mean() + 0.985 * LEG_LENGTH.min()) 
 
 
 # ---------------------------------------------------------------------------------------------- rotations
-def rot_x(a) -> np.ndarray:
-    a = np.asarray(a, dtype=np.float64)
-    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
-
-
-def rot_y(a) -> np.ndarray:
-    a = np.asarray(a, dtype=np.float64)
-    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
-
-
-def rot_z(a) -> np.ndarray:
-    a = np.asarray(a, dtype=np.float64)
-    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
-
-
 def body_rot(flex, lateral, twist) -> np.ndarray:
     """Rotation of a trunk segment: twist left about Y, bend forward (flex) and bend to the left (lateral). (n, 3, 3)."""
     return rot_y(twist) @ rot_x(flex) @ rot_z(-np.asarray(lateral))
-
-
-def rodrigues(axis: np.ndarray, angle) -> np.ndarray:
-    """Rotation matrices about unit axes (n, 3) by angles (n,) -> (n, 3, 3)."""
-    axis = _unit(axis)
-    angle = np.asarray(angle, dtype=np.float64)[..., None, None]
-    K = np.zeros(axis.shape[:-1] + (3, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -axis[..., 2], axis[..., 1], -axis[..., 0]
-    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = axis[..., 2], -axis[..., 1], axis[..., 0]
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
 def heading(yaw) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Tiny synthetic clips for tests and the smoke notebook: coloured blobs moving along known paths.
+"""Tiny synthetic clips for tests and notebook 04: coloured blobs moving along known paths.
 
     videos, motion, actions = toy_clips(n, num_frames=8, size=32)
       videos  (N, 4, F, H, W, 3) uint8   four "cameras": the scene seen rotated by 0/90/180/270 degrees
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-ACTIONS = ("circle", "line", "zigzag", "pulse")
+BLOB_PATHS = ("circle", "line", "zigzag", "pulse")
 
 
 def _path(action: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -34,6 +34,7 @@ def _path(action: str, t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndar
 
 
 def toy_clips(n: int, num_frames: int = 8, size: int = 32, seed: int = 0):
+    """n clips of blobs, four views each: (videos (N, 4, F, H, W, 3) uint8, motion (N, F, 6), path names)."""
     rng = np.random.default_rng(seed)
     t = np.linspace(0, 1, num_frames)
     yy, xx = np.mgrid[0:size, 0:size]
@@ -42,7 +43,7 @@ def toy_clips(n: int, num_frames: int = 8, size: int = 32, seed: int = 0):
     motion = np.zeros((n, num_frames, 6), np.float32)
     actions = []
     for i in range(n):
-        action = ACTIONS[i % len(ACTIONS)]
+        action = BLOB_PATHS[i % len(BLOB_PATHS)]
         xy, r = _path(action, t, rng)
         colour = rng.uniform(80, 255, size=3)
         background = rng.uniform(0, 40, size=3)

@@ -1,8 +1,8 @@
-"""Clips for the encoder notebook, from the best source available:
+"""Video clips for the encoder notebook (04), from the best source available:
 
     1. "cache"   the profile's rendered dataset (stage_dir(profile, "renders") + its HumanML3D-layout data)
-    2. "render"  hand-made swing/walk motions (render.demo) rendered now with the real skinned body and cameras
-    3. "toy"     coloured blobs (toy.py) when rendering is unavailable (no EGL)
+    2. "render"  hand-made swing/walk motions (teach.motions) rendered now with the real skinned body and cameras
+    3. "toy"     coloured blobs (teach.blobs) when rendering is unavailable (no EGL)
 
     d = notebook_data(cfg)      {"videos": VideoSet, "targets": (N, Tv, D), "labels": [...], "train": idx,
                                  "test": idx, "source": "cache" | "render" | "toy"}
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .data import VideoSet, clip_actions, motion_targets, read_split, render_frames, resample_to_tokens
+from ..encoders.data import VideoSet, clip_actions, motion_targets, read_split, render_frames, resample_to_tokens
 
 DEMO_KINDS = ("in place", "walk", "turn", "walk + turn")
 
@@ -39,11 +39,12 @@ def _from_cache(cfg) -> dict | None:
 def _from_render(cfg, n: int, seed: int) -> dict | None:
     try:
         from .. import features
-        from ..render import demo, job
+        from ..render import job
+        from .motions import swing_motion
         job.init_worker(dict(vars(cfg.render), n_frames=cfg.video.num_frames, resolution=cfg.video.image_size),
                         ".", ".")
     except Exception as e:   # no EGL / render module not ready: fall back to the toy clips
-        print(f"[encoders.demo] rendering unavailable ({type(e).__name__}: {e}); using toy clips")
+        print(f"[teach.clips] rendering unavailable ({type(e).__name__}: {e}); using toy clips")
         return None
     rng = np.random.default_rng(seed)
     vids, feats, frames, labels = [], [], [], []
@@ -51,8 +52,8 @@ def _from_render(cfg, n: int, seed: int) -> dict | None:
         kind = DEMO_KINDS[i % len(DEMO_KINDS)]
         speed = rng.uniform(0.02, 0.05) if "walk" in kind else 0.0
         turn = rng.choice([-1, 1]) * rng.uniform(1.0, 2.5) if "turn" in kind else 0.0
-        joints = demo.swing_motion(T=int(rng.integers(40, 80)), amplitude=rng.uniform(0.2, 0.8), speed=speed,
-                                   turn=turn, seed=seed * 1000 + i)
+        joints = swing_motion(T=int(rng.integers(40, 80)), amplitude=rng.uniform(0.2, 0.8), speed=speed,
+                             turn=turn, seed=seed * 1000 + i)
         video, idx = job.render_motion(joints)
         vids.append(video)
         feats.append(features.joints_to_features(joints))
@@ -67,7 +68,7 @@ def _from_render(cfg, n: int, seed: int) -> dict | None:
 
 
 def _from_toy(cfg, n: int, seed: int) -> dict:
-    from .toy import toy_clips
+    from .blobs import toy_clips
     videos, motion, actions = toy_clips(n, cfg.video.num_frames, cfg.video.image_size, seed)
     y = np.stack([resample_to_tokens(m, cfg.video.num_frames, cfg.video.tubelet_size) for m in motion])
     n_test = max(2, n // 4)
