@@ -1,10 +1,10 @@
 """The action library: 32 actions, each a parameter sampler and a generator of a PoseTrack.
 
-An action is `Action(name, family, sample, seconds, make)`: `sample(rng)` draws its per-sample variation
+An action is `Action(name, family, sample, seconds, make, position, phrases)`: `sample(rng)` draws its per-sample variation
 (side, speed, amplitude, count, direction), `seconds(params)` its natural duration, and `make(ctx, params, n)`
 writes n frames starting and ending in ctx's neutral stance (except sit_down, which ends seated, and
 stand_up, which starts seated). Counts stated in params are exact in the motion (the cycle rate adapts to n),
-so captions (captions.py) can say "three times". Parameter values that name a side or a turning sense
+so captions can say "three times": `phrases` (phrases.py) holds the words captions.py builds sentences from. Parameter values that name a side or a turning sense
 ("left", "right", "clockwise", ...) are swapped by `mirror_params` for the mirrored copies.
 Walkthrough: notebooks/01_motion_data.ipynb
 """
@@ -18,6 +18,7 @@ import numpy as np
 from . import gestures as G
 from . import locomotion as LO
 from . import whole_body as W
+from .phrases import PHRASES, Phrases
 
 PI = np.pi
 FLIP = {"left": "right", "right": "left", "clockwise": "counterclockwise", "counterclockwise": "clockwise"}
@@ -31,6 +32,7 @@ class Action:
     seconds: Callable                 # params -> natural duration
     make: Callable                    # (ctx, params, n) -> PoseTrack
     position: str = "any"             # any | first (starts seated) | last (ends seated)
+    phrases: Phrases | None = None    # how captions name it (phrases.py): word lists + param-driven details
 
 
 def mirror_params(params: dict) -> dict:
@@ -75,7 +77,7 @@ ACTIONS: dict[str, Action] = {}
 
 
 def _register(name, family, sample, seconds, make, position="any"):
-    ACTIONS[name] = Action(name, family, sample, seconds, make, position)
+    ACTIONS[name] = Action(name, family, sample, seconds, make, position, PHRASES[name])
 
 
 _register("walk", "locomotion", _loco_sample((0.7, 1.7)), lambda p: p["steps_seconds"], LO.gait_action(LO.walk_gait))
