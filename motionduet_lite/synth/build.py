@@ -50,7 +50,8 @@ def code_fingerprint() -> str:
     dataset made by other code is rebuilt rather than silently reused."""
     import hashlib
     here = Path(__file__).resolve().parent
-    files = sorted(here.glob("*.py")) + [here.parent / n for n in ("skeleton.py", "features.py", "quaternion.py")]
+    files = sorted(here.glob("*.py")) + [here.parent / n for n in ("skeleton.py", "features.py", "quaternion.py",
+                                                                   "rotations.py")]
     h = hashlib.sha256()
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes())
