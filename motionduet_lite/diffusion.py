@@ -90,9 +90,9 @@ class Diffusion:
             z_prev = z_prev + std * noise
         return z_prev
 
-    def sample(self, eps_fn, shape: tuple, generator: torch.Generator | None = None, n_steps: int | None = None,
+    def sample(self, prediction_fn, shape: tuple, generator: torch.Generator | None = None, n_steps: int | None = None,
                eta: float | None = None, z_T: Tensor | None = None, progress: bool = False) -> Tensor:
-        """Run DDIM from pure noise. eps_fn(z_t (B, ...), t (B,) long) -> the denoiser's (guided) output, read
+        """Run DDIM from pure noise. prediction_fn(z_t (B, ...), t (B,) long) -> the denoiser's (guided) output, read
         through `to_eps` (so an x0-predicting denoiser samples with the same DDIM); returns z_0 (shape)."""
         n_steps = self.cfg.sample_steps if n_steps is None else n_steps
         z = torch.randn(shape, generator=generator) if z_T is None else z_T
@@ -102,5 +102,5 @@ class Diffusion:
             steps = tqdm(steps, desc="DDIM", leave=False)
         for t in steps:
             tt = torch.full((shape[0],), int(t), dtype=torch.long, device=z.device)
-            z = self.ddim_step(self.to_eps(eps_fn(z, tt), z, tt), int(t), z, n_steps, eta, generator)
+            z = self.ddim_step(self.to_eps(prediction_fn(z, tt), z, tt), int(t), z, n_steps, eta, generator)
         return z

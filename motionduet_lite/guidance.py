@@ -78,7 +78,7 @@ def combine(strong: Tensor, weak: Tensor, omega: float) -> Tensor:
     return (1.0 + omega) * strong - omega * weak
 
 
-def guided_eps(model, z_t: Tensor, t: Tensor, H: Tensor, mode: str = "auto", omega: float = 1.25,
+def guided_prediction(model, z_t: Tensor, t: Tensor, H: Tensor, mode: str = "auto", omega: float = 1.25,
                kind: str = "dropout", p: float = 0.05, H_null: Tensor | None = None,
                generator: torch.Generator | None = None, H_weak: Tensor | None = None) -> Tensor:
     """One guided noise prediction; strong and weak share one forward pass of batch 2B.
@@ -160,9 +160,9 @@ def prediction_gap(model, z_t: Tensor, t: Tensor, H: Tensor, kind: str = "dropou
     return {"gap": gap, "H_change": dH, "token_change": dc, "kind": kind, "p": p, "at": at}
 
 
-def make_eps_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator: torch.Generator | None = None,
+def make_prediction_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator: torch.Generator | None = None,
                 mode: str | None = None, omega: float | None = None):
-    """A closure eps_fn(z_t, t) for Diffusion.sample, from a GuidanceConfig (mode, omega, perturb, p, cfg_scale).
+    """A closure prediction_fn(z_t, t) for Diffusion.sample, from a GuidanceConfig (mode, omega, perturb, p, cfg_scale).
 
     The weak condition is drawn once per run: one degraded model M_2 for the whole trajectory (Eq. 13).
     For a Denoiser, the condition tokens of [H; H_weak] are also computed once (they do not depend on z_t, t),
@@ -186,12 +186,12 @@ def make_eps_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, generator:
         cond = model.condition_tokens(HH) if fast else None
     B = H.shape[0]
 
-    def eps_fn(z_t: Tensor, t: Tensor) -> Tensor:
+    def prediction_fn(z_t: Tensor, t: Tensor) -> Tensor:
         zz, tt = (torch.cat([z_t, z_t]), torch.cat([t, t])) if guided else (z_t, t)
         eps = model(zz, tt, cond=cond) if fast else model(zz, tt, HH)
         return combine(eps[:B], eps[B:], omega) if guided else eps
 
-    return eps_fn
+    return prediction_fn
 
 
 # ---- Eq. 2: classifier-free guidance with separate weights for the video and the text --------------------------

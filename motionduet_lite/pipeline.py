@@ -31,7 +31,7 @@ from torch import Tensor
 from . import config as config_mod
 from . import weights as W
 from .diffusion import Diffusion
-from .guidance import MODES, make_eps_fn
+from .guidance import MODES, make_prediction_fn
 from .io import atomic_write_bytes, atomic_write_text, save_json
 from .models import Denoiser, MotionVAE
 
@@ -200,8 +200,8 @@ class MotionDuetPipeline:
         H_null = None
         if mode == "cfg":                                                          # T = 0, V = 0
             H_null = self.denoiser.encode_condition(text_feats.new_zeros(B, self.denoiser.cfg.text_dim))[0]
-        eps_fn = make_eps_fn(self.denoiser, H, gcfg, H_null, generator, mode, omega)
-        z = self.diffusion.sample(eps_fn, z_T.shape, generator, n_steps, z_T=z_T, progress=progress)
+        prediction_fn = make_prediction_fn(self.denoiser, H, gcfg, H_null, generator, mode, omega)
+        z = self.diffusion.sample(prediction_fn, z_T.shape, generator, n_steps, z_T=z_T, progress=progress)
         lengths = lengths.to(device)
         if not decode:
             return MotionDuetOutput(None, None, lengths, texts, latent=z)

@@ -35,23 +35,23 @@ def test_ddim_matches_step_by_step(eta):
     ours, ref = Diffusion(CFG), _ref_ddim()
     ref.set_timesteps(50)
     g = torch.Generator().manual_seed(0)
-    eps_fn = lambda z, t: torch.tanh(z) * 0.5 + 0.01 * t.float().reshape(-1, 1, 1) / 1000   # any deterministic net
+    prediction_fn = lambda z, t: torch.tanh(z) * 0.5 + 0.01 * t.float().reshape(-1, 1, 1) / 1000   # any deterministic net
     z_ours = z_ref = torch.randn(3, 1, 8, generator=g)
     for t in ref.timesteps:
         noise = torch.randn(3, 1, 8, generator=g)
         tt = torch.full((3,), int(t))
-        z_ours = ours.ddim_step(eps_fn(z_ours, tt), int(t), z_ours, 50, eta, noise=noise)
-        z_ref = ref.step(eps_fn(z_ref, tt), t, z_ref, eta=eta, variance_noise=noise).prev_sample
+        z_ours = ours.ddim_step(prediction_fn(z_ours, tt), int(t), z_ours, 50, eta, noise=noise)
+        z_ref = ref.step(prediction_fn(z_ref, tt), t, z_ref, eta=eta, variance_noise=noise).prev_sample
         assert torch.allclose(z_ours, z_ref, atol=1e-4), int(t)
 
 
 def test_sample_runs_the_whole_loop():
     ours = Diffusion(CFG)
     seen = []
-    def eps_fn(z, t):
+    def prediction_fn(z, t):
         seen.append(int(t[0]))
         return torch.zeros_like(z)
-    z = ours.sample(eps_fn, (2, 1, 4), torch.Generator().manual_seed(0), n_steps=50)
+    z = ours.sample(prediction_fn, (2, 1, 4), torch.Generator().manual_seed(0), n_steps=50)
     assert seen == ours.timesteps(50).tolist() and z.shape == (2, 1, 4)
     with pytest.raises(ValueError, match="DDIM steps"):
         ours.timesteps(0)

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from motionduet_lite import config
-from motionduet_lite.guidance import combine, drop_conditions, guided_eps, make_eps_fn, perturb
+from motionduet_lite.guidance import combine, drop_conditions, guided_prediction, make_prediction_fn, perturb
 from motionduet_lite.models import Denoiser
 
 
@@ -22,7 +22,7 @@ def _setup():
 def test_omega_zero_gives_strong(mode):
     den, H, z, t = _setup()
     strong = den(z, t, H)
-    out = guided_eps(den, z, t, H, mode, omega=0.0, H_null=den.null_condition(4))
+    out = guided_prediction(den, z, t, H, mode, omega=0.0, H_null=den.null_condition(4))
     assert torch.equal(out, strong)
     assert torch.equal(combine(strong, torch.randn_like(strong), 0.0), strong)
 
@@ -33,7 +33,7 @@ def test_p_zero_makes_weak_equal_strong(kind):
     den, H, z, t = _setup()
     assert torch.equal(perturb(H, kind, 0.0), H)
     strong = den(z, t, H)
-    assert torch.allclose(guided_eps(den, z, t, H, "auto", omega=1.25, kind=kind, p=0.0), strong, atol=1e-5)
+    assert torch.allclose(guided_prediction(den, z, t, H, "auto", omega=1.25, kind=kind, p=0.0), strong, atol=1e-5)
 
 
 @torch.no_grad()
@@ -41,7 +41,7 @@ def test_p_zero_makes_weak_equal_strong(kind):
 def test_batched_equals_two_passes(mode, kind):
     den, H, z, t = _setup()
     H_null = den.null_condition(4)
-    out = guided_eps(den, z, t, H, mode, 1.25, kind, 0.1, H_null, torch.Generator().manual_seed(3))
+    out = guided_prediction(den, z, t, H, mode, 1.25, kind, 0.1, H_null, torch.Generator().manual_seed(3))
     weak_H = H_null if mode == "cfg" else perturb(H, kind, 0.1, torch.Generator().manual_seed(3))
     strong, weak = den(z, t, H), den(z, t, weak_H)
     assert torch.allclose(out, 2.25 * strong - 1.25 * weak, atol=1e-4)
@@ -55,12 +55,12 @@ def test_one_forward_pass_per_step():
         calls.append(zz.shape[0])
         return den(zz, tt, hh)
     for mode in ("auto", "cfg"):
-        guided_eps(model, z, t, H, mode, 1.0, H_null=den.null_condition(4))
+        guided_prediction(model, z, t, H, mode, 1.0, H_null=den.null_condition(4))
     assert calls == [8, 8]
     with pytest.raises(ValueError, match="H_null"):
-        guided_eps(den, z, t, H, "cfg", 1.0)
+        guided_prediction(den, z, t, H, "cfg", 1.0)
     with pytest.raises(ValueError, match="mode"):
-        guided_eps(den, z, t, H, "classifier", 1.0)
+        guided_prediction(den, z, t, H, "classifier", 1.0)
 
 
 def test_perturbations_have_the_stated_size():
@@ -85,16 +85,16 @@ def test_condition_dropout_rates():
 
 @torch.no_grad()
 @pytest.mark.parametrize("mode", ["none", "cfg", "auto"])
-def test_make_eps_fn_matches_guided_eps(mode):
+def test_make_prediction_fn_matches_guided_prediction(mode):
     den, H, z, t = _setup()
     g = config.load("smoke").guidance
     H_null = den.null_condition(4)
     omega = {"none": 0.0, "cfg": g.cfg_scale, "auto": g.omega}[mode]
-    a = make_eps_fn(den, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)   # cached tokens
-    b = guided_eps(den, z, t, H, mode, omega, g.perturb, g.p, H_null, torch.Generator().manual_seed(5))
+    a = make_prediction_fn(den, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)   # cached tokens
+    b = guided_prediction(den, z, t, H, mode, omega, g.perturb, g.p, H_null, torch.Generator().manual_seed(5))
     assert torch.allclose(a, b, atol=1e-5)
     plain = lambda zz, tt, hh: den(zz, tt, hh)                          # any model(z, t, H) works too
-    c = make_eps_fn(plain, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)
+    c = make_prediction_fn(plain, H, g, H_null, torch.Generator().manual_seed(5), mode=mode)(z, t)
     assert torch.allclose(a, c, atol=1e-5)
 
 
@@ -166,7 +166,7 @@ def test_make_dual_fn_on_the_denoiser_matches_separate_passes():
     assert torch.allclose(null, den(z, t, den.null_condition(4)), atol=1e-5)
     out = make_dual_fn(den, conds, omega_v=0.5, omega_t=2.0)(z, t)
     assert torch.allclose(out, null + 1.5 * (vid - null) + 3.0 * (joint - vid), atol=1e-4)
-    eq4 = make_eps_fn(den, conds[:4], config.GuidanceConfig(mode="cfg"), conds[12:], mode="cfg", omega=1.25)(z, t)
+    eq4 = make_prediction_fn(den, conds[:4], config.GuidanceConfig(mode="cfg"), conds[12:], mode="cfg", omega=1.25)(z, t)
     assert torch.allclose(make_dual_fn(den, conds, 1.25, 1.25)(z, t), eq4, atol=1e-4)
     with pytest.raises(ValueError, match="4 groups"):
         make_dual_fn(den, conds[:6])
