@@ -103,3 +103,15 @@ def test_refs_parser():
     assert refs("paper Sec. 3.1.2 and 3.3, Eqs. 2, 4, 5, 11–13; Tab. 5") == {
         "Sec. 3.1.2", "Sec. 3.3", "Eq. 2", "Eq. 4", "Eq. 5", "Eq. 11", "Eq. 12", "Eq. 13", "Tab. 5"}
     assert refs('App. Tab. D.4 and App. "Automated Video Data Cleaning"') == {"App. D.4", "App. C"}
+
+
+def test_every_paper_notes_link_has_its_anchor():
+    notes = (REPO / "docs" / "paper_notes.md").read_text()
+    anchors = set(re.findall(r'<a id="([\w-]+)"></a>', notes))
+    assert {"representation", "protocol", "paper-map", "inconsistencies"} <= anchors
+    files = [REPO / "README.md", *REPO.glob("docs/*.md"), *REPO.glob("motionduet_lite/**/*.py"),
+             *REPO.glob("notebooks/**/*.ipynb"), *REPO.glob("tests/*.py")]
+    links = {(f.name, a) for f in files for a in re.findall(r"paper_notes\.md#([a-z0-9-]+)", f.read_text())}
+    assert links, "no links into docs/paper_notes.md found"
+    broken = sorted((f, a) for f, a in links if a not in anchors and a != "anchor")
+    assert not broken, f"links to missing anchors of docs/paper_notes.md: {broken}"
