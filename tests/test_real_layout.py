@@ -15,15 +15,14 @@ from motionduet_lite import cli, config
 from motionduet_lite import io as mio
 
 HERE = Path(__file__).resolve().parent
-SOURCES = (HERE / "data" / "humanml3d", HERE.parent.parent / "shared" / "reference-data" / "humanml3d")
+SOURCE = HERE / "data" / "humanml3d"            # HumanML3D's example clip, shipped with its licence
 REAL_ID = "012314"
 
 
 def _real_source() -> Path:
-    for src in SOURCES:
-        if (src / "new_joint_vecs" / f"{REAL_ID}.npy").is_file() and (src / "new_joints" / f"{REAL_ID}.npy").is_file():
-            return src
-    pytest.skip("HumanML3D example clip not found (tests/data/humanml3d or ../shared/reference-data/humanml3d)")
+    for sub in ("new_joint_vecs", "new_joints"):
+        assert (SOURCE / sub / f"{REAL_ID}.npy").is_file(), f"missing {SOURCE / sub / REAL_ID}.npy (tests/data/humanml3d)"
+    return SOURCE
 
 
 def build_real_layout(tmp: Path) -> tuple[Path, dict[str, list[str]]]:
