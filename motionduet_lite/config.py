@@ -137,7 +137,7 @@ class VideoEncoderConfig:
         "smoke": dict(image_size=32, patch_size=8, num_frames=8, hidden_size=32, num_layers=2, num_heads=2,
                       decoder_hidden_size=32, decoder_num_layers=1, decoder_num_heads=2,
                       student_hidden_size=16, student_num_layers=1, student_num_heads=2,
-                      pretrain_steps=100, finetune_steps=100, distill_steps=50, student_finetune_steps=50,
+                      pretrain_steps=40, finetune_steps=40, distill_steps=20, student_finetune_steps=20,
                       batch_size=8),
         "lite": dict(),
         "paper": dict(image_size=224, hidden_size=1408, num_layers=40, num_heads=16,  # ViT-g/14-ish sizes
