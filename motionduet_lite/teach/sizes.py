@@ -24,7 +24,7 @@ class NotebookSizes:
 def sizes(profile: str, cfg=None) -> NotebookSizes:
     """The sizes for `profile` (smoke | lite). cfg: a loaded Config for lite (default: config.load("lite"))."""
     if profile == "smoke":
-        return NotebookSizes(n=64, n_held=8, vae_steps=150, den_steps=200, lr=1e-3, toy_steps=1500)
+        return NotebookSizes(n=64, n_held=8, vae_steps=150, den_steps=200, lr=1e-3, toy_steps=2500)
     if profile == "lite":
         if cfg is None:
             from .. import config
