@@ -199,8 +199,9 @@ def _real_render(cid):
 
 @pytest.mark.render
 def test_render_full_disk_then_resume(tmp_path, monkeypatch, capsys):
-    from motionduet_lite.render import demo, job
-    root = demo.write_demo_dataset(tmp_path / "data", n=3, T=20)
+    from motionduet_lite import teach
+    from motionduet_lite.render import job
+    root = teach.write_demo_dataset(tmp_path / "data", n=3, T=20)
     over = ["--set", "render.resolution=16", "--set", "render.n_frames=2"]
     clean = tmp_path / "clean"
     assert cli.main(["render", "--profile", "smoke", "--root", str(root), "--out", str(clean), *over]) == 0

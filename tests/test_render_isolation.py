@@ -10,7 +10,8 @@ import pytest
 
 from motionduet_lite import config
 from motionduet_lite.io import load_json
-from motionduet_lite.render import demo, job
+from motionduet_lite import teach
+from motionduet_lite.render import job
 from motionduet_lite.synth import build_dataset
 
 REPO = Path(__file__).resolve().parent.parent
@@ -35,7 +36,7 @@ def abort_once(cid):
 
 @pytest.mark.render
 def test_a_worker_abort_is_restarted_and_finished_clips_kept(tmp_path, monkeypatch, caplog):
-    root = demo.write_demo_dataset(tmp_path / "data", n=4, T=20)
+    root = teach.write_demo_dataset(tmp_path / "data", n=4, T=20)
     clean = job.run_job("smoke", OVER, root=root, out=tmp_path / "clean", workers=1, progress=False)
     out = tmp_path / "out"
     out.mkdir()
@@ -52,7 +53,7 @@ def test_a_worker_abort_is_restarted_and_finished_clips_kept(tmp_path, monkeypat
 
 @pytest.mark.render
 def test_a_clip_that_always_aborts_stops_the_job_with_one_line(tmp_path, monkeypatch):
-    root = demo.write_demo_dataset(tmp_path / "data", n=3, T=20)
+    root = teach.write_demo_dataset(tmp_path / "data", n=3, T=20)
     out = tmp_path / "out"
     out.mkdir()
     (out / "abort-always-000001").touch()
