@@ -114,23 +114,23 @@ def test_perturbing_the_condition_tokens_reaches_the_transformer():
     assert cond.shape == (2 * H.shape[0], den.n_cond, den.cfg.d_model)
 
 
-def test_make_eps_fn_perturbs_where_told():
+def test_make_prediction_fn_perturbs_where_told():
     from motionduet_lite.guidance import weak_tokens
     den, H, z, t = _setup()
     g = config.load("smoke").guidance
     at_tokens = dataclasses.replace(g, mode="auto", perturb="dropout", p=0.2, perturb_at="tokens")
-    eps = make_eps_fn(den, H, at_tokens, generator=torch.Generator().manual_seed(3))(z, t)
+    eps = make_prediction_fn(den, H, at_tokens, generator=torch.Generator().manual_seed(3))(z, t)
     cond = weak_tokens(den, H, "dropout", 0.2, torch.Generator().manual_seed(3))
     both = den(torch.cat([z, z]), torch.cat([t, t]), cond=cond)
     B = z.shape[0]
     assert torch.allclose(eps, combine(both[:B], both[B:], g.omega), atol=1e-6)
-    at_H = make_eps_fn(den, H, dataclasses.replace(at_tokens, perturb_at="H"),
+    at_H = make_prediction_fn(den, H, dataclasses.replace(at_tokens, perturb_at="H"),
                        generator=torch.Generator().manual_seed(3))(z, t)
     assert not torch.allclose(eps, at_H)
     with pytest.raises(ValueError, match="perturb_at"):
-        make_eps_fn(den, H, dataclasses.replace(at_tokens, perturb_at="middle"))
+        make_prediction_fn(den, H, dataclasses.replace(at_tokens, perturb_at="middle"))
     with pytest.raises(ValueError, match="condition_tokens"):
-        make_eps_fn(lambda z_t, t_, H_: z_t, H, at_tokens)
+        make_prediction_fn(lambda z_t, t_, H_: z_t, H, at_tokens)
 
 
 @torch.no_grad()
