@@ -21,6 +21,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
     ("clean-study", "motionduet_lite.clean.study", "score the cleaning rules on targeted anomalies: counts, lift over chance, ceilings"),
     ("show", "motionduet_lite.viz", "export a dataset clip or a generated file as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
+    ("quality", "motionduet_lite.eval.quality", "the quality ladder: real, VAE reconstruction and models, one table"),
     ("tables", "motionduet_lite.eval.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
     ("train", "motionduet_lite.experiments", "train the VAE and one denoiser run of the grid (works under torchrun)"),
     ("generate", "motionduet_lite.generate", "generate motions from a saved pipeline folder as .npy, .bvh, .gif, .mp4 or .npz"),
