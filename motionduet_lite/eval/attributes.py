@@ -12,7 +12,7 @@ which direction, how far to turn, how many times. Every stated detail can be mea
     lifted_foot    left | right               which ankle is held higher on average (hop on one foot, balance)
     travel         forward | backward |       direction of the first stretch of the root's path against the
                    left | right               initial facing (and at least 0.3 m of travel)
-    speed          walk:slow, run:fast, ...   80th percentile of the root's smoothed speed against the middle of
+    speed          walk:slow, run:fast, ...   95th percentile of the root's smoothed speed against the middle of
                                               that gait's speed range
     turn           left | right               sign of the net change of facing (left = counterclockwise)
     turn_angle     45 | 90 | 135 | 180 | ...  |net change of facing| inside the class's band (TURN_BANDS)
@@ -125,10 +125,11 @@ def travel_direction(j: np.ndarray, stretch: float = 0.5, minimum: float = 0.3) 
 
 
 def root_speed(j: np.ndarray, fps: int = FPS) -> float:
-    """80th percentile of the smoothed horizontal root speed (m/s): the cruising speed of a gait."""
+    """95th percentile of the smoothed horizontal root speed (m/s): the cruising speed of a gait (short clips
+    spend much of their time speeding up and slowing down)."""
     xz = _root_xz(j)
     v = np.linalg.norm(np.diff(xz, axis=0), axis=-1) * fps
-    return float(np.percentile(v, 80))
+    return float(np.percentile(v, 95))
 
 
 def net_displacement(j: np.ndarray) -> float:
