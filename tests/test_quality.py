@@ -1,0 +1,49 @@
+"""The quality ladder (eval/quality.py) end to end in the smoke profile: real, VAE reconstruction, the shipped
+model and a run folder found in the cache; its JSON shape and its markdown table."""
+import numpy as np
+import pytest
+
+from motionduet_lite import config as C
+from motionduet_lite import io as mio
+from motionduet_lite.eval import quality as Q
+from motionduet_lite.pipeline import MotionDuetPipeline
+
+
+def test_per_item_metrics_on_known_motions():
+    t = np.linspace(0, 1, 40)
+    src = np.zeros((40, 22, 3))
+    src[:, :, 2] = 2.0 * t[:, None]                                    # every joint travels 2 m along +Z
+    half = src * 0.5
+    assert Q.travel_ratios([half], [src]).tolist() == [0.5]
+    assert Q.travel_ratios([half], [src * 0.1]).size == 0              # sources under 0.5 m are not counted
+    moved = src.copy()
+    moved[:, 5] += np.array([0.0, 0.03, 0.04])                         # one joint 50 mm off: 50 / 22 mm
+    assert Q.mpjpe_mm(moved, src) == pytest.approx(50 / 22)
+    assert Q.bootstrap_median_ci(np.ones(10)) == 0.0
+    m, half_ci = Q.mean_ci([1.0, 2.0, 3.0])
+    assert m == 2.0 and half_ci == pytest.approx(1.96 / np.sqrt(3))
+
+
+def test_quality_ladder_smoke(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    cfg = C.load("smoke")
+    run = tmp_path / "smoke" / "runs" / "denoisers" / "baseline-0123456789ab" / "pipeline"
+    MotionDuetPipeline.from_config(cfg).save(run)                      # an (untrained) run folder to be found
+    out = tmp_path / "quality.json"
+    res = Q.build("smoke", [], out=out, progress=False)
+    assert mio.load_json(out)["rows"].keys() == res["rows"].keys() and set(res) >= {"config", "attribute_checks"}
+    rows = res["rows"]
+    assert list(rows)[:3] == ["real", "vae_reconstruction", "ours_filtered_text_only"]
+    assert "baseline_text_only" in rows
+    for name, row in rows.items():
+        for k in ("r1", "r2", "r3", "fid", "mm_dist", "diversity", "skate_ratio", "attribute_accuracy"):
+            assert k in row and f"{k}_ci" in row, (name, k)
+        assert 0.0 <= row["r1"] <= row["r2"] <= row["r3"] <= 1.0
+    assert "mpjpe_mm" in rows["vae_reconstruction"] and "mpjpe_mm" not in rows["real"]
+    assert "multimodality" in rows["ours_filtered_text_only"] and "multimodality" not in rows["real"]
+    assert rows["real"]["root_travel_ratio"] == 1.0
+    v = res["attribute_checks"]
+    assert all(v["checks"][k]["accuracy"] >= 0.95 for k in v["kept"])
+    assert rows["real"]["attribute_accuracy"] >= 0.95                  # ground truth passes its own kept checks
+    table = (tmp_path / "smoke" / "figures" / "table_quality.md").read_text()
+    assert "| vae_reconstruction |" in table and "| baseline_text_only |" in table
