@@ -10,6 +10,8 @@ The paper's metrics (App. A) and every table of its Sec. 4 and App. D, regenerat
     stats.py      Student-t intervals over replications and training seeds, paired differences, effect sizes
     claims.py     the paper's claims, judged on the interval of the difference (seeds where they exist)
     report.py     the README's generated blocks: claims headline, protocol differences
+    attributes.py caption attributes (side, direction, turn, counts, ...) checked on joints; caption parser
+    quality.py    the quality ladder: real, VAE reconstruction and models on one table (quality.json)
 
 Modules are imported on use (`from motionduet_lite.eval import metrics`), so importing the package is cheap.
 """
