@@ -574,9 +574,6 @@ def _jsonable(x):
 
 
 # ---------------------------------------------------------------------------------------------- from parameters
-_GAIT = {"walk": "walk", "jog": "jog", "run": "run"}
-
-
 def attributes_of(action: str, params: Mapping) -> dict:
     """Everything an action's parameters imply, in the parser's terms (metadata.json 'segments' hold them):
     a caption may state any subset of it. Used to test the parser and to read intended attributes."""
@@ -599,7 +596,7 @@ def attributes_of(action: str, params: Mapping) -> dict:
         out["travel"] = "backward" if action == "walk_backward" else "forward"
     if action == "side_step":
         out["travel"] = p["direction"]
-    if action in _GAIT:
+    if action in SPEED_SPLIT:
         v, mid = p["speed_mps"], SPEED_SPLIT[action]
         out["speed"] = f"{action}:{'fast' if v > mid else 'slow'}"
     path = p.get("path")
@@ -646,3 +643,37 @@ def consistent(parsed: Mapping, truth: Mapping) -> dict[str, bool]:
         else:
             out[k] = truth[k] == v
     return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python -m motionduet_lite.eval.attributes --profile lite --split all --out results/lite/attribute_checks.json
+
+    Validates every check on a split's ground-truth single-action captions of the profile's dataset."""
+    import argparse
+    from pathlib import Path
+
+    from .. import config as C
+    from ..io import save_json
+
+    p = argparse.ArgumentParser(description=main.__doc__.split("\n")[0])
+    p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    p.add_argument("--split", default="test")
+    p.add_argument("--set", nargs="*", default=[], metavar="SECTION.FIELD=VALUE")
+    p.add_argument("--out", default="")
+    args = p.parse_args(argv)
+    cfg = C.load(args.profile, args.set)
+    from ..experiments import data_root, root_hash
+    root = data_root(cfg)
+    v = validate(single_action_items(root, args.split, min_frames=cfg.data.min_frames, max_frames=cfg.data.max_frames))
+    v["dataset"] = {"profile": args.profile, "split": args.split, "data": root_hash(Path(root))}
+    for k, c in v["checks"].items():
+        print(f"{k:12s} {c['n']:6d} captions  accuracy {c['accuracy']:.4f}  {'kept' if k in v['kept'] else 'EXCLUDED'}")
+    print(f"kept checks overall: {v['kept_overall']['accuracy']:.4f} over {v['kept_overall']['n']}")
+    if args.out:
+        save_json(args.out, v)
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
