@@ -239,11 +239,13 @@ def run_folders(profile: str) -> dict[str, Path]:
 
 
 def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None, vae: str | Path | None = None,
-          include_runs: bool = True, split: str = "all", out: str | Path | None = None, progress: bool = True) -> dict:
+          include_runs: bool = True, split: str = "all", out: str | Path | None = None, progress: bool = True,
+          protocol: bool = True) -> dict:
     """Compute the ladder and write it (quality.json) plus its markdown table. Returns the JSON dict.
 
     shipped: a MotionDuetPipeline folder (default weights/<profile>/ours_filtered, else weights/lite/...);
     vae: the pipeline folder whose VAE makes the reconstruction row (default: the shipped one).
+    protocol=False skips the T2M protocol (no evaluator needed): only the per-item metrics.
     """
     from .. import config as C
     from .. import experiments as X
@@ -263,7 +265,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     vae_folder = Path(vae) if vae else shipped
     if vae_folder is None:
         raise FileNotFoundError(f"no shipped pipeline in {wdir}/<profile>/ours_filtered; pass --vae a pipeline folder")
-    evaluator, ev_folder = X.train_or_load_evaluator(cfg, progress=progress)
+    evaluator, ev_folder = X.train_or_load_evaluator(cfg, progress=progress) if protocol else (None, None)
     loader = X.test_loader(cfg, split, X.word_vectorizer(cfg))
     ds = loader.loader.dataset if hasattr(loader, "loader") else loader.dataset
     meta = mio.load_json(Path(root) / "metadata.json")["clips"]
@@ -280,10 +282,13 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     vae_pipe = MotionDuetPipeline.load(vae_folder)
     recon = VAEReconstruction(vae_pipe, mean, std)
     t0 = time.perf_counter()
-    say("[quality] protocol: real, vae_reconstruction")
-    res = evaluate({"vae_reconstruction": recon}, loader, evaluator, cfg.eval, include_real=True, multimodality=False)
-    rows["real"] = _protocol_row(res["rows"]["Real"])
-    rows["vae_reconstruction"] = _protocol_row(res["rows"]["vae_reconstruction"])
+    rows["real"], rows["vae_reconstruction"] = {}, {}
+    if protocol:
+        say("[quality] protocol: real, vae_reconstruction")
+        res = evaluate({"vae_reconstruction": recon}, loader, evaluator, cfg.eval, include_real=True,
+                       multimodality=False)
+        rows["real"] = _protocol_row(res["rows"]["Real"])
+        rows["vae_reconstruction"] = _protocol_row(res["rows"]["vae_reconstruction"])
     rows["real"].update(item_metrics(items.joints, items.joints, items.captions, items.single, checks))
     rec_joints = per_item_motions(items, lambda idx, x, lens: recon.features(x, lens), mean, std)
     rows["vae_reconstruction"].update(item_metrics(rec_joints, items.joints, items.captions, items.single, checks,
@@ -299,11 +304,11 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
         models.update(run_folders(profile))
     for name, folder in models.items():
         t0 = time.perf_counter()
-        say(f"[quality] protocol: {name} ({_rel(folder)})")
+        say(f"[quality] model: {name} ({_rel(folder)})")
         pipe = MotionDuetPipeline.load(folder)
         gen = TextGenerator(pipe, mean, std, _seed(name), cfg.exp.sample_steps)
-        res = evaluate({name: gen}, loader, evaluator, cfg.eval, include_real=False)
-        row = _protocol_row(res["rows"][name])
+        row = _protocol_row(evaluate({name: gen}, loader, evaluator, cfg.eval, include_real=False)["rows"][name]) \
+            if protocol else {}
         item_gen = TextGenerator(pipe, mean, std, _seed(name + "/items"), cfg.exp.sample_steps)
         joints = per_item_motions(items, lambda idx, x, lens: item_gen.generate([items.captions[i] for i in idx], lens),
                                   mean, std)
@@ -319,10 +324,11 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     result = {"rows": rows,
               "attribute_checks": {k: validation[k] for k in ("min_accuracy", "captions", "items", "checks", "kept",
                                                                "excluded", "kept_overall", "by_mirror")},
-              "config": {"profile": profile, "overrides": list(overrides), "split": split,
+              "config": {"profile": profile, "overrides": list(overrides), "split": split, "protocol": protocol,
                          "eval": dataclasses.asdict(cfg.eval), "test_items": cfg.exp.test_items,
                          "sample_steps": cfg.exp.sample_steps, "data": X.root_hash(Path(root)),
-                         "evaluator": ev_folder.name, "shipped": _rel(shipped) if shipped else None,
+                         "evaluator": ev_folder.name if ev_folder else None,
+                         "shipped": _rel(shipped) if shipped else None,
                          "vae": _rel(vae_folder), "travel_min_m": TRAVEL_MIN_M,
                          "per_item": "each test item once: full length cut to the unit length, its first caption"},
               "seconds": {**timing, "total": round(time.perf_counter() - t_start, 1)}}
@@ -419,15 +425,17 @@ def add_arguments(p) -> None:
     p.add_argument("--set", nargs="*", default=[], metavar="SECTION.FIELD=VALUE", help="config overrides")
     p.add_argument("--shipped", default="", help="pipeline folder of the shipped model (default weights/<profile>/"
                                                  "ours_filtered, else weights/lite/ours_filtered)")
-    p.add_argument("--vae", default="", help="pipeline folder whose VAE makes the reconstruction row (default: shipped)")
+    p.add_argument("--vae", default="", help="pipeline folder whose VAE makes the reconstruction row "
+                                             "(default: the shipped one)")
     p.add_argument("--no-runs", action="store_true", help="skip the trained run folders of the cache")
     p.add_argument("--split", default="all", choices=["all", "filtered"], help="the test set (filtered: cleaning-kept)")
     p.add_argument("--out", default="", help="output JSON (default results/lite/quality.json for lite, else cache)")
+    p.add_argument("--no-protocol", action="store_true", help="per-item metrics only (no evaluator needed)")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
 
 
 def run(args) -> int:
     torch.set_num_threads(max(1, args.threads))
     build(args.profile, args.set, args.shipped or None, args.vae or None, not args.no_runs, args.split,
-          args.out or None)
+          args.out or None, protocol=not args.no_protocol)
     return 0
