@@ -39,9 +39,26 @@ def read_safetensors(path: str | Path) -> dict[str, Tensor]:
                            "copy it again or retrain") from None
 
 
-def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, Tensor], what: str = "") -> None:
-    """`state` must hold exactly the tensors of `expected`, with the same shapes, finite where floating."""
-    missing = [k for k in expected if k not in state]
+def optional_keys(module: nn.Module) -> set[str]:
+    """State names a file may lack: buffers a module declares in `OPTIONAL_BUFFERS` because weights written
+    before they existed load with neutral values (the module's own load hook fills them)."""
+    keys = set()
+    for prefix, sub in module.named_modules():
+        for name in getattr(sub, "OPTIONAL_BUFFERS", ()):
+            keys.add(f"{prefix}.{name}" if prefix else name)
+    return keys
+
+
+def _shape_fits(shape: tuple, ref: tuple) -> bool:
+    """Same shape; a 0 in the model's shape is a size that training sets (e.g. one row per camera)."""
+    return len(shape) == len(ref) and all(r == 0 or a == r for a, r in zip(shape, ref))
+
+
+def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, Tensor], what: str = "",
+                optional: set[str] = frozenset()) -> None:
+    """`state` must hold exactly the tensors of `expected` (those in `optional` may be absent), with the same
+    shapes, finite where floating."""
+    missing = [k for k in expected if k not in state and k not in optional]
     extra = [k for k in state if k not in expected]
     hint = f" ({what})" if what else ""
     if missing:
@@ -51,8 +68,10 @@ def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, 
         raise WeightsError(f"{path}: unexpected tensor(s) {_names(extra)}; the file does not belong to the model "
                            f"built from the saved config{hint}")
     for k, ref in expected.items():
+        if k not in state:
+            continue
         v = state[k]
-        if tuple(v.shape) != tuple(ref.shape):
+        if not _shape_fits(tuple(v.shape), tuple(ref.shape)):
             raise WeightsError(f"{path}: tensor '{k}' has shape {tuple(v.shape)}, the model built from the saved "
                                f"config{hint} expects {tuple(ref.shape)}")
         if v.is_floating_point() and not torch.isfinite(v).all():
@@ -62,7 +81,7 @@ def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, 
 def load_module(module: nn.Module, path: str | Path, what: str = "") -> nn.Module:
     """Load a module's weights from a safetensors file after `check_state` (strict: same names and shapes)."""
     state = read_safetensors(path)
-    check_state(path, state, module.state_dict(), what)
+    check_state(path, state, module.state_dict(), what, optional_keys(module))
     module.load_state_dict(state, strict=True)
     return module
 

@@ -252,3 +252,25 @@ def test_tampered_evaluator(tmp_path, tamper, message):
     with pytest.raises(WeightsError, match=message) as e:
         ev.load(folder)
     assert str(folder) in _one_line(e)
+
+
+def test_vae_weights_without_the_newer_buffers_load_with_neutral_values(saved, tmp_path):
+    """Files written before the VAE stored its feature stats and latent scale (the shipped lite weights) load;
+    any other missing tensor is still an error."""
+    folder = _copy(saved, tmp_path)
+    state = load_file(str(folder / "vae.safetensors"))
+    for name in ("feature_mean", "feature_std", "latent_scale", "has_feature_stats"):
+        state.pop(name, None)
+    save_file(state, str(folder / "vae.safetensors"))
+    pipe = MotionDuetPipeline.from_pretrained(folder)
+    assert float(pipe.vae.latent_scale) == 1.0 and not bool(pipe.vae.has_feature_stats)
+    _drop(folder / "vae.safetensors", "embed.weight")
+    with pytest.raises(WeightsError, match=r"vae\.safetensors: missing tensor\(s\) 'embed\.weight'"):
+        MotionDuetPipeline.from_pretrained(folder)
+
+
+def test_shipped_lite_weights_load():
+    from pathlib import Path
+    folder = Path(__file__).resolve().parents[1] / "weights" / "lite" / "ours_filtered"
+    pipe = MotionDuetPipeline.from_pretrained(folder)
+    assert pipe.vae is not None and pipe.denoiser is not None

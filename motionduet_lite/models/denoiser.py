@@ -25,6 +25,8 @@ from .skip_transformer import SkipTransformer, sinusoidal_embedding
 class Denoiser(nn.Module):
     """The latent denoiser. cfg: DenoiserConfig; latent_shape: (n, d) from the VAE."""
 
+    OPTIONAL_BUFFERS = ("dash_center", "dash_whiten", "dash_view_center")   # absent in older weights
+
     def __init__(self, cfg, latent_shape: tuple[int, int]):
         super().__init__()
         self.cfg, self.latent_shape = cfg, tuple(latent_shape)

@@ -39,6 +39,8 @@ class MotionVAE(nn.Module):
     encode(x (B, T, 263), lengths (B,)) -> z (B, n, d), mu, logvar;  decode(z (B, n, d), lengths) -> (B, T, 263).
     """
 
+    OPTIONAL_BUFFERS = tuple(_BUFFER_DEFAULTS)   # weights.load_module accepts files without them
+
     def __init__(self, cfg, n_feats: int = N_FEATS):
         super().__init__()
         self.cfg, self.n_feats = cfg, n_feats
