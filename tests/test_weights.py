@@ -22,8 +22,8 @@ def saved(tmp_path_factory):
     return folder
 
 
-def _copy(saved, tmp_path):
-    dst = tmp_path / "p"
+def _copy(saved, tmp_path, name="p"):
+    dst = tmp_path / name
     dst.mkdir()
     for f in saved.iterdir():
         (dst / f.name).write_bytes(f.read_bytes())
@@ -167,11 +167,7 @@ def ckpt(tmp_path_factory):
 
 
 def _copy_ckpt(ckpt, tmp_path):
-    dst = tmp_path / "ckpt"
-    dst.mkdir()
-    for f in ckpt.iterdir():
-        (dst / f.name).write_bytes(f.read_bytes())
-    return dst
+    return _copy(ckpt, tmp_path, "ckpt")
 
 
 def _opt_shape(path):
