@@ -22,6 +22,7 @@ dependencies:
   - ipykernel>=6.0
   - papermill>=2.4
   - pytest>=7.4
+  - pytest-xdist>=3.5          # the test command runs on every core
   - pip:
       - torch>=2.2,<2.15          # CPU: pip install torch --index-url https://download.pytorch.org/whl/cpu
       - kornia>=0.7

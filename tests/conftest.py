@@ -18,3 +18,20 @@ def real_clip():
     vec, jnt = REAL / "new_joint_vecs" / "012314.npy", REAL / "new_joints" / "012314.npy"
     return {"vecs": np.load(vec), "joints": np.load(jnt),
             "mean": np.load(REAL / "Mean.npy"), "std": np.load(REAL / "Std.npy")}
+
+
+@pytest.fixture(scope="session")
+def smoke_reproduction(tmp_path_factory):
+    """One full `reproduce --profile smoke` in a fresh cache, made once for the tests that read it (the stage log
+    and resume in test_reproduce, the first of the two runs in test_same_bytes): (cache folder, stage log)."""
+    import json
+    from motionduet_lite import cli
+    cache = tmp_path_factory.mktemp("smoke-reproduction")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("MOTIONDUET_CACHE", str(cache))
+    try:
+        assert cli.main(["reproduce", "--profile", "smoke"]) == 0
+        log = json.loads((cache / "smoke" / "reproduce" / "stages.json").read_text())
+    finally:
+        mp.undo()
+    return cache, log

@@ -1,4 +1,5 @@
-"""The README's main command, `motionduet-lite reproduce`, end to end in the smoke profile (about two minutes)."""
+"""The README's main command, `motionduet-lite reproduce`, end to end in the smoke profile (about two minutes; the
+run is the session's `smoke_reproduction`, shared with test_same_bytes)."""
 import json
 
 import pytest
@@ -7,10 +8,10 @@ from motionduet_lite import cli, paths
 
 
 @pytest.mark.render
-def test_reproduce_smoke_runs_every_stage_and_resumes(tmp_path, monkeypatch):
-    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
-    assert cli.main(["reproduce", "--profile", "smoke"]) == 0
-    log = json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_reproduce_smoke_runs_every_stage_and_resumes(smoke_reproduction, monkeypatch):
+    cache, log = smoke_reproduction
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(cache))
     assert list(log) == ["data", "render", "clean", "encoders", "vae", "evaluator", "denoisers", "extras", "tables"]
     assert log["data"]["summary"]["clips"] == log["render"]["summary"]["clips"] > 0
     assert 0 < log["clean"]["summary"]["kept_fraction"] <= 1

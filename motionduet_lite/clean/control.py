@@ -1,0 +1,110 @@
+"""The control for "filtering helps": the baseline trained on the filtered split against the same baseline trained
+on a seeded random drop of as many training clips, both evaluated on the filtered test set, paired by training
+seed (seed k of the random-drop arm also draws its own drop). If filtering helps only because the model sees
+fewer clips, or by chance, the random drop does as well.
+
+    python scripts/filter_control.py                 # train the arms in the lite cache, then write the report
+    python scripts/filter_control.py --report-only   # rebuild the report from results/lite/filter_control/results
+
+The arms are ordinary runs of the grid (`baseline`, `baseline_filtered`, `baseline_random_drop` and their
+`@seed<k>` replicas), trained by `reproduce --only data vae evaluator denoisers` with `exp.runs` limited to them.
+Their result files are copied beside the report, so the report is rebuilt from committed files.
+Walkthrough: notebooks/03_cleaning_geometry.ipynb
+"""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from .. import config as config_mod
+from .. import io as mio
+from .. import paths
+
+ARMS = ("baseline", "baseline_filtered", "baseline_random_drop")
+METRICS = ("FID", "MM_Dist", "R_precision_top3")
+TRAINED_BY = ("data", "text", "vae", "denoiser", "diffusion", "guidance", "eval")   # the sections the arms depend on
+FOLDER = paths.REPO_ROOT / "results" / "lite" / "filter_control"
+
+
+def run_names(seeds: tuple[int, ...]) -> list[str]:
+    """The grid's run names of the three arms for training seeds 0 and `seeds`."""
+    names = list(ARMS)
+    for s in seeds:
+        names += [f"{a}@seed{s}" for a in ARMS]
+    return names
+
+
+def overrides(seeds: tuple[int, ...]) -> list[str]:
+    """The `--set` overrides that train exactly the arms (seed replicas of the baselines, one drop per seed)."""
+    s = ",".join(str(k) for k in seeds)
+    return [f"exp.runs={','.join(run_names(seeds))}", f"exp.seeds={s}", "exp.seed_runs=baseline,baseline_filtered"]
+
+
+def train(profile: str = "lite", seeds: tuple[int, ...] = (1, 2), extra: list[str] | None = None) -> dict:
+    """Train and evaluate the arms in the profile's cache (resumes; cached runs are skipped). The filtered split is
+    the cleaning stage's; for lite, when the cache has none, the committed one (results/lite/clean) is used."""
+    from ..reproduce import run_stages
+    clean = paths.stage_dir(profile, "clean")
+    committed = paths.REPO_ROOT / "results" / "lite" / "clean"
+    if profile == "lite" and not (clean / "train_filtered.txt").is_file():
+        for name in ("train_filtered.txt", "kept.txt", "clean_config.json", "metrics.json"):
+            shutil.copy2(committed / name, clean / name)
+    return run_stages(profile, overrides(seeds) + list(extra or []),
+                      only=["data", "vae", "evaluator", "denoisers"])
+
+
+def collect(profile: str = "lite", out: Path = FOLDER) -> list[str]:
+    """Copy the arms' result files from the profile's cache to `out`/results. Returns the keys copied."""
+    src = paths.cache_root() / profile / "runs" / "results"
+    dst = Path(out) / "results"
+    dst.mkdir(parents=True, exist_ok=True)
+    got = []
+    for p in sorted(src.glob("*.json")):
+        key = p.stem
+        if key.split("@")[0] in ARMS:
+            mio.atomic_write_bytes(dst / p.name, p.read_bytes())
+            got.append(key)
+    if not got:
+        raise FileNotFoundError(f"{src}: no result files of {', '.join(ARMS)} (train them first: "
+                                f"python scripts/filter_control.py)")
+    return got
+
+
+def report(results_dir: Path = FOLDER / "results", profile: str = "lite") -> dict:
+    """The verdict of "filtering helps" against the random drop (and, beside it, against the unfiltered baseline,
+    the paper's reading), with every seed's numbers and what each split removes."""
+    from ..eval import claims
+    from ..eval.results import load_results
+    from .study import filter_composition
+    res = load_results(results_dir)
+    rows = {}
+    for key in ARMS:
+        try:
+            by_seed = claims.seeds_of(res, key)
+        except claims.Missing:
+            continue
+        rows[key] = {str(s): {m: r.metrics[m][0] for m in METRICS if m in r.metrics} for s, r in sorted(by_seed.items())}
+
+    def outcome(a, b):
+        try:
+            o = claims.beats(res, a, b, ["FID", "MM_Dist"], context=["R_precision_top3"])
+        except claims.Missing as e:
+            return {"verdict": "not run", "why": f"missing {e}"}
+        return {"verdict": o.verdict, "numbers": o.ours, "why": o.why,
+                "comparisons": [c.to_dict() for c in o.comparisons]}
+
+    cfg = config_mod.load(profile)
+    return {"claim": "filtering helps the baseline (lower FID and MM Dist)",
+            "against_random_drop": outcome("baseline_filtered", "baseline_random_drop"),
+            "against_unfiltered": outcome("baseline_filtered", "baseline"),
+            "rows": rows, "composition": filter_composition(profile),
+            "config": {"profile": profile, "hash": config_mod.section_hash(cfg, *TRAINED_BY),
+                       "sections": list(TRAINED_BY)},
+            "note": "baseline_filtered and baseline_random_drop are evaluated on the filtered test set, baseline on "
+                    "the full one; the paired difference is over the training seeds both arms have"}
+
+
+def write_report(results_dir: Path = FOLDER / "results", profile: str = "lite", out: Path = FOLDER) -> Path:
+    path = Path(out) / "control.json"
+    mio.save_json(path, report(results_dir, profile))
+    return path
