@@ -47,3 +47,22 @@ def test_quality_ladder_smoke(tmp_path, monkeypatch):
     assert rows["real"]["attribute_accuracy"] >= 0.95                  # ground truth passes its own kept checks
     table = (tmp_path / "smoke" / "figures" / "table_quality.md").read_text()
     assert "| vae_reconstruction |" in table and "| baseline_text_only |" in table
+
+
+def test_test_clip_rows_of_a_text_only_model_have_no_video_row(tmp_path):
+    from motionduet_lite import paths
+    cfg = C.load("smoke", ["denoiser.fusion=none"])
+    folder = tmp_path / "text_only"
+    MotionDuetPipeline.from_config(cfg).save(folder)
+    import json
+    from safetensors import safe_open
+    from safetensors.torch import save_file
+    with safe_open(str(paths.weights_dir() / "lite" / "test_clips.safetensors"), "pt") as f:   # two of the clips
+        meta = f.metadata()
+        save_file({k: f.get_tensor(k)[:2].contiguous() for k in f.keys()}, str(tmp_path / "clips.safetensors"),
+                  {**meta, "ids": json.dumps(json.loads(meta["ids"])[:2]),
+                   "captions": json.dumps(json.loads(meta["captions"])[:2])})
+    clips = tmp_path / "clips.safetensors"
+    mean, std = np.zeros(263, np.float32), np.ones(263, np.float32)
+    rows = Q._test_clip_rows(folder, clips, {}, mean, std, [], 2)
+    assert list(rows) == ["ours_filtered_text_only@test_clips"] and rows[list(rows)[0]]["video"] is False

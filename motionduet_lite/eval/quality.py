@@ -361,7 +361,10 @@ def _test_clip_rows(shipped: Path, clips: Path, meta: dict, mean, std, checks, n
     v = video[torch.arange(len(ids)), views]
     pipe = MotionDuetPipeline.load(shipped)
     rows = {}
-    for name, vid in (("ours_filtered_text_only@test_clips", None), ("ours_filtered@test_clips", v)):
+    c = pipe.denoiser.cfg
+    takes_video = c.fusion != "none" and tuple(v.shape[1:]) == (c.video_tokens, c.video_dim)
+    arms = (("ours_filtered_text_only@test_clips", None),) + ((("ours_filtered@test_clips", v),) if takes_video else ())
+    for name, vid in arms:                  # a text-only model (fusion "none") gets the text-only row alone
         gen = TextGenerator(pipe, mean, std, _seed("test_clips"), n_steps)
         feats = gen.generate(captions, lengths, video=vid)
         motions = _joints_of(feats, lengths, mean, std)
