@@ -34,3 +34,11 @@ def test_report_from_a_smoke_run(smoke_reproduction, tmp_path, monkeypatch):
     comp = r["composition"]
     assert comp["removed"] == comp["train"] - comp["filtered"] > 0
     assert sum(comp["random_drop_by_type"].values()) == comp["removed"]          # the drop removes as many clips
+
+
+def test_committed_report_regenerates_from_the_committed_result_files():
+    committed = json.loads((control.FOLDER / "control.json").read_text())
+    again = json.loads(json.dumps(control.report(control.FOLDER / "results", "lite")))
+    assert again == committed
+    assert committed["config"]["hash"] == config.section_hash(config.load("lite"), *control.TRAINED_BY)
+    assert all(len(seeds) >= 3 for seeds in committed["rows"].values())          # three training seeds per arm
