@@ -25,11 +25,21 @@ if [ ! -x .venv/bin/python ]; then
   echo "[setup] creating .venv"
   $PY -m venv .venv
 fi
-.venv/bin/python -m pip install -q --upgrade pip
-# torch first, pinned: on this project's machines 2.13.0 is a local CPU build; elsewhere pip takes the
-# official wheel (use --index-url https://download.pytorch.org/whl/cpu there to avoid the CUDA build)
-.venv/bin/python -m pip install -q "torch==2.13.0"
-.venv/bin/python -m pip install -q -e ".[notebooks,test]"
+# the installs are skipped when nothing they depend on changed since the last successful setup (a stamp of
+# pyproject.toml and this script in .venv); MOTIONDUET_SETUP_FORCE=1 reinstalls anyway
+STAMP=.venv/.motionduet-setup
+WANT=$(cat pyproject.toml scripts/setup.sh | sha256sum | cut -d' ' -f1)
+if [ "${MOTIONDUET_SETUP_FORCE:-0}" = "1" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ] \
+   || ! .venv/bin/python -c "import torch, motionduet_lite" >/dev/null 2>&1; then
+  .venv/bin/python -m pip install -q --upgrade pip
+  # torch first, pinned: on this project's machines 2.13.0 is a local CPU build; elsewhere pip takes the
+  # official wheel (use --index-url https://download.pytorch.org/whl/cpu there to avoid the CUDA build)
+  .venv/bin/python -m pip install -q "torch==2.13.0"
+  .venv/bin/python -m pip install -q -e ".[notebooks,test]"
+  echo "$WANT" > "$STAMP"
+else
+  echo "[setup] .venv is up to date with pyproject.toml (MOTIONDUET_SETUP_FORCE=1 reinstalls)"
+fi
 
 if [ "${MOTIONDUET_POSE:-0}" = "1" ] && [ ! -x .venv-pose/bin/python ]; then
   echo "[setup] creating .venv-pose (mediapipe==0.10.21)"

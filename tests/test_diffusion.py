@@ -1,7 +1,6 @@
 """Our DDPM schedule and DDIM sampler against diffusers' DDPMScheduler / DDIMScheduler, step by step."""
 import pytest
 import torch
-from diffusers import DDIMScheduler, DDPMScheduler
 
 from motionduet_lite import config
 from motionduet_lite.diffusion import Diffusion
@@ -11,6 +10,7 @@ KW = dict(num_train_timesteps=1000, beta_start=CFG.beta_start, beta_end=CFG.beta
 
 
 def test_schedule_matches_ddpm():
+    from diffusers import DDPMScheduler          # imported here: diffusers takes seconds to import
     ours, ref = Diffusion(CFG), DDPMScheduler(**KW)
     assert torch.allclose(ours.betas, ref.betas, rtol=1e-5)
     assert torch.allclose(ours.alphas_cumprod, ref.alphas_cumprod, rtol=1e-5)
@@ -20,6 +20,7 @@ def test_schedule_matches_ddpm():
 
 
 def _ref_ddim():
+    from diffusers import DDIMScheduler
     return DDIMScheduler(**KW, clip_sample=False, set_alpha_to_one=False, steps_offset=1)   # MLD's settings
 
 

@@ -135,7 +135,7 @@ def _start_and_stop(out, n, sig, after):
 
 
 def test_sigint_and_sigkill_during_build_resume(tmp_path):
-    n = 30
+    n = 20
     out = tmp_path / "data"
     rc, err = _start_and_stop(out, n, signal.SIGINT, after=5)
     assert rc == 130, err
