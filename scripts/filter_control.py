@@ -8,6 +8,8 @@ See motionduet_lite/clean/control.py.
 """
 import argparse
 
+from motionduet_lite import io as mio
+from motionduet_lite import paths
 from motionduet_lite.clean import control
 
 
@@ -17,13 +19,13 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", default="1,2", help="extra training seeds (seed 0 is always trained)")
     p.add_argument("--report-only", action="store_true")
     a = p.parse_args(argv)
-    out = control.FOLDER if a.profile == "lite" else control.paths.stage_dir(a.profile, "filter_control")
+    out = control.FOLDER if a.profile == "lite" else paths.stage_dir(a.profile, "filter_control")
     if not a.report_only:
         seeds = tuple(int(s) for s in a.seeds.split(",") if s.strip())
         control.train(a.profile, seeds)
         print(f"copied {len(control.collect(a.profile, out))} result files to {out / 'results'}")
     path = control.write_report(out / "results", a.profile, out)
-    r = control.report(out / "results", a.profile)
+    r = mio.load_json(path)                        # the report just written (not computed a second time)
     for name in ("against_random_drop", "against_unfiltered"):
         print(f"{name}: {r[name]['verdict']} ({r[name].get('why', '')})")
     print(f"wrote {path}")

@@ -105,7 +105,7 @@ def test_data_build_full_disk_then_resume(tmp_path, monkeypatch, capsys):
     line = one_line_naming(capsys.readouterr().err, out)
     assert "No space left on device" in line and "rerun" in line
     assert not out.exists()                                      # nothing partial at the user's path
-    made = len(list((B.staging_dir(out) / ".done").glob("[0-9]*.json")))
+    made = _committed(out)
     assert 0 < made < 12
     monkeypatch.undo()
     assert cli.main(argv) == 0
@@ -119,14 +119,19 @@ def _build_cmd(out, n):
             "--set", f"data.n_base={n}", "--out", str(out)]
 
 
+def _committed(out) -> int:
+    """Clip records a build has committed (a write cut short leaves `.<stem>.<random>.tmp.json`, not counted)."""
+    done = B.staging_dir(out) / ".done"
+    return len(list(done.glob("[0-9]*.json"))) if done.is_dir() else 0
+
+
 def _start_and_stop(out, n, sig, after):
     """Start a build in a subprocess, send `sig` once `after` clips are committed; return (rc, stderr)."""
     env = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1"}
     p = subprocess.Popen(_build_cmd(out, n), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    done = B.staging_dir(out) / ".done"
     t0 = time.time()
     while time.time() - t0 < 300 and p.poll() is None:
-        if done.is_dir() and len(list(done.glob("[0-9]*.json"))) >= after:
+        if _committed(out) >= after:
             p.send_signal(sig)
             break
         time.sleep(0.05)
@@ -141,10 +146,10 @@ def test_sigint_and_sigkill_during_build_resume(tmp_path):
     assert rc == 130, err
     assert "interrupted; rerun the same command to resume where it stopped" in err and "Traceback" not in err
     assert not out.exists() and B.staging_dir(out).is_dir()
-    first = len(list((B.staging_dir(out) / ".done").glob("[0-9]*.json")))
+    first = _committed(out)
     rc, _ = _start_and_stop(out, n, signal.SIGKILL, after=first + 5)
     assert rc == -signal.SIGKILL
-    second = len(list((B.staging_dir(out) / ".done").glob("[0-9]*.json")))
+    second = _committed(out)
     assert first < second < n
     env = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1"}
     r = subprocess.run(_build_cmd(out, n), env=env, capture_output=True, text=True, timeout=600)
