@@ -28,6 +28,19 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 
+def cpu_flags() -> dict:
+    """The CPU features that decide whether bf16 can be fast (Linux /proc/cpuinfo; empty elsewhere): AMX tiles
+    (amx_bf16) run bf16 matmuls many times faster than fp32, AVX-512 BF16 somewhat faster; without either,
+    PyTorch converts bf16 in software and bf16 is slower than fp32."""
+    try:
+        flags = set(Path("/proc/cpuinfo").read_text().split("flags")[1].split("\n")[0].split())
+    except (OSError, IndexError):
+        return {}
+    model = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                  if ln.startswith("model name")), "")
+    return {"model": model, **{f: f in flags for f in ("amx_bf16", "amx_tile", "avx512_bf16", "avx512f")}}
+
+
 def matmul_rate(n: int, dtype, reps: int) -> tuple[float, float]:
     """FLOP per wall second and per CPU second of an n x n matmul (2 n^3 FLOPs), medians of `reps` timings."""
     import torch
@@ -100,7 +113,7 @@ def main(argv=None) -> int:
     res = {"profile": a.profile, "overrides": a.set, "threads": a.threads, "batch": B, "length": a.length,
            "vae": dataclasses.asdict(cfg.vae), "flops_per_step": int(flops),
            "machine": {"processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
-                       "load_avg_1min": os.getloadavg()[0]},
+                       "load_avg_1min": os.getloadavg()[0], "cpu_flags": cpu_flags()},
            "matmul_size": a.matmul}
     for prec in ("fp32", "bf16"):
         s = statistics.median(t[0] for t in times[prec])

@@ -174,15 +174,19 @@ class VAEConfig:
     steps: int = 3000
     batch_size: int = 64
     lr: float = 1e-4              # paper: AdamW 1e-4
+    decay_steps: int = 0          # the last decay_steps fall linearly to lr 0 (train.lr_at); 0: constant throughout
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
         # lite (measured, 1 CPU thread): 5 layers at batch 64 x 196 frames cost 6.5 s a step, attention dropout
         # alone 15% of it; 3 layers, no dropout, batch 32 of similar lengths ~0.6 s. 1500 steps ~15 min.
         # lr 5e-4: ~1/100 of MLD's steps; the paper profile keeps AdamW 1e-4
-        # kl_reduction / joint_weight: MLD's loss. 300 steps on from the 1,500-step VAE (results/lite/vae_study.json):
-        # root-travel ratio 0.74 vs 0.68 with the old loss, reconstruction MSE 0.79 vs 0.76; bf16 autocast ran
-        # 0.37x as fast as fp32 on this CPU (results/lite/vae_flops.json), so lite stays fp32
-        "lite": dict(n_layers=3, dropout=0.0, steps=1500, batch_size=32, lr=5e-4),
+        # kl_reduction / joint_weight: MLD's loss. 4,000 steps, the last 1,600 annealed linearly to 0: on the
+        # lite test clips (results/lite/vae_study.json) MSE 0.676, MPJPE 60.0 mm, global 176 mm, root travel 1.01,
+        # against 0.786 / 65.1 / 293 / 1.18 at 2,400 constant-rate steps. 4 latent tokens: the same training
+        # loss as 1 over the first 900 steps, so 1 (MLD). bf16 autocast is slower than fp32 on CPUs without
+        # AMX or AVX-512 BF16 (results/lite/vae_flops.json), so lite stays fp32. Trained once and shipped in
+        # weights/lite/vae/ (reproduce reuses it; --retrain vae trains it again, about 55 min on one core)
+        "lite": dict(n_layers=3, dropout=0.0, steps=4000, decay_steps=1600, batch_size=32, lr=5e-4),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256,
                       scale_latents=False),
     }
@@ -220,7 +224,8 @@ class DenoiserConfig:
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, steps=20, batch_size=8, video_dim=48,
                       video_tokens=4, dash_layer=1),
         # lite: 70 ms a step at batch 64 on one thread; 27 runs x 2000 steps ~ 65 core-minutes. lr 5e-4 for the
-        # short runs (paper profile: AdamW 1e-4). DASH view_centred: on held-out clips the paper's reading is met
+        # short runs (paper profile: AdamW 1e-4). Not converged at 2,000: the text-only baseline gains R@3 and FID
+        # up to 12,000 steps (results/lite/convergence.json), which the grid cannot afford in the budget. DASH view_centred: on held-out clips the paper's reading is met
         # by a constant head (token term 0; results/lite/probe_guidance_dash.json), the camera-centred one is not
         "lite": dict(steps=2000, lr=5e-4, dash_reading="view_centred"),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, steps=0, batch_size=256, text_dim=768,
@@ -479,10 +484,17 @@ def section_hash(cfg: Config, *sections: str, **extra) -> str:
     return config_hash({**{s: getattr(cfg, s) for s in sections}, **extra})
 
 
+# Fields added after weights were first saved, with the value that gives the behaviour those weights were trained
+# with: a saved section without the field reads it as this value, not as the profile's current one.
+ADDED_FIELDS = {"vae": {"decay_steps": 0}}
+
+
 def section_from_dict(name: str, values: dict, where: str = "", profile: str = "lite"):
     """One section (e.g. "denoiser") rebuilt from a saved dict, type-checked and validated like `load`;
     `where` (a file) prefixes the error, e.g. "weights/x/config.json: denoiser.n_heads=...".
-    Fields missing from `values` keep their `profile` values."""
+    Fields missing from `values` keep their `profile` values, except ADDED_FIELDS (their former behaviour)."""
+    if isinstance(values, dict):
+        values = {**ADDED_FIELDS.get(name, {}), **values}
     sections = _section_types()
     if name not in sections:
         raise ValueError(f"{where + ': ' if where else ''}unknown config section {name!r}; known: {sorted(sections)}")
@@ -501,6 +513,7 @@ def from_dict(d: dict, where: str = "") -> Config:
     if not isinstance(d, dict):
         raise ValueError(f"{where + ': ' if where else ''}expected a JSON object with config sections")
     profile = d.get("profile", "lite")
+    d = {k: ({**ADDED_FIELDS.get(k, {}), **v} if isinstance(v, dict) else v) for k, v in d.items()}
     try:
         return load(profile, {k: v for k, v in d.items() if k != "profile"})
     except ValueError as e:
@@ -680,6 +693,7 @@ def _check_text(c):
 def _check_vae(c):
     c.ints("n_layers", "d_model", "n_heads", "ff_dim", "latent_tokens", "latent_dim", "batch_size")
     c.ints("steps", lo=0)
+    c.range("decay_steps", 0, c.val("steps"))
     c.odd("n_layers")
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)

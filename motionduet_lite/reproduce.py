@@ -4,6 +4,7 @@
     motionduet-lite reproduce --profile lite --only denoisers tables --set exp.runs=baseline,ours
     motionduet-lite reproduce --profile smoke --only data render
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
+    motionduet-lite reproduce --profile lite --retrain vae   # train the VAE too, not the shipped one
 
 The configuration is parsed and checked once (config.load) and the Config object goes to every stage; the module
 that owns the work decides itself what is already done (caches are keyed by config sections and by input hashes)
@@ -62,9 +63,9 @@ def stage_tables(cfg: C.Config) -> dict:
     return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
 
 
-def stage_vae(cfg: C.Config) -> dict:
+def stage_vae(cfg: C.Config, retrain: bool = False) -> dict:
     from . import experiments
-    return experiments.stage_vae(cfg)
+    return experiments.stage_vae(cfg, shipped=not retrain)
 
 
 def stage_evaluator(cfg: C.Config) -> dict:
@@ -107,15 +108,23 @@ def check_stage_rules(cfg: C.Config, stages: list[str]) -> None:
             raise ValueError(f"the encoders read the renders: {'; '.join(bad)}")
 
 
-def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None) -> dict:
+RETRAINABLE = ("vae",)       # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
+
+
+def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None,
+               retrain: list[str] | None = None) -> dict:
     """Run the stages (all, or `only`) in order with one Config: `cfg` itself, or load(profile, overrides),
-    parsed and checked here once; every stage gets that object."""
+    parsed and checked here once; every stage gets that object. `retrain` names stages of RETRAINABLE that
+    train from scratch instead of starting from the weights shipped for exactly their config and data."""
     overrides = list(overrides or [])
     cfg = C.resolve(cfg, overrides)                 # fails fast on a bad profile or override
     profile = cfg.profile
     unknown = set(only or []) - set(STAGES)
     if unknown:
         raise ValueError(f"unknown stage(s) {sorted(unknown)}; stages are: {', '.join(STAGES)}")
+    bad = set(retrain or []) - set(RETRAINABLE)
+    if bad:
+        raise ValueError(f"--retrain: {sorted(bad)} ship no weights; stages that do: {', '.join(RETRAINABLE)}")
     check_stage_rules(cfg, [s for s in STAGES if not only or s in only])
     log_path = paths.stage_dir(profile, "reproduce") / "stages.json"
     log = mio.load_json(log_path) if log_path.is_file() else {}
@@ -124,7 +133,7 @@ def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: li
             continue
         print(f"[reproduce] stage {name} ({profile})", flush=True)
         t0 = time.perf_counter()
-        summary = fn(cfg) or {}
+        summary = (fn(cfg, retrain=name in (retrain or [])) if name in RETRAINABLE else fn(cfg)) or {}
         seconds = time.perf_counter() - t0
         log[name] = {"seconds": round(seconds, 2), "overrides": overrides, "config": C.section_hash(cfg, *_SECTIONS),
                      "summary": summary}
@@ -140,8 +149,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     C.add_set_argument(p, example="exp.runs=baseline,ours")
     p.add_argument("--only", nargs="*", default=None, metavar="STAGE", help="run only these stages")
+    p.add_argument("--retrain", nargs="*", default=[], metavar="STAGE", choices=RETRAINABLE,
+                   help="train these stages from scratch instead of reusing the weights shipped for their exact "
+                        "config and data (weights/<profile>/vae/; see README, Stage times)")
 
 
 def run(args) -> int:
-    run_stages(args.profile, args.set, args.only)               # parsed and checked once, there
+    run_stages(args.profile, args.set, args.only, args.retrain)               # parsed and checked once, there
     return 0

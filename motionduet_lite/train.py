@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
 import torch
 from safetensors.torch import save as st_save
 from torch import nn
@@ -51,15 +52,41 @@ def init_distributed() -> bool:
     return True
 
 
-def lr_at(step: int, steps: int, lr: float, schedule: str = "constant", warmup: int = 0) -> float:
-    """Learning rate at `step`: linear warm-up, then constant (the paper's fixed 1e-4) or cosine decay."""
+def lr_at(step: int, steps: int, lr: float, schedule: str = "constant", warmup: int = 0, decay: int = 0) -> float:
+    """Learning rate at `step`: linear warm-up, then constant (the paper's fixed 1e-4) or cosine decay.
+
+    decay > 0 (constant schedule): the last `decay` steps fall linearly to 0 (step steps - 1 gets lr / decay),
+    so a run of `steps` steps is the constant-rate run of steps - decay steps, then annealed."""
     if warmup and step < warmup:
         return lr * (step + 1) / warmup
     if schedule == "constant":
+        if decay and step >= steps - decay:
+            return lr * (steps - step) / decay
         return lr
     if schedule == "cosine":
         return 0.5 * lr * (1 + math.cos(math.pi * (step - warmup) / max(1, steps - warmup)))
     raise ValueError(f"unknown learning-rate schedule {schedule!r}; expected constant or cosine")
+
+
+def loss_slope(history: dict, key: str = "loss", tail: float = 0.2) -> dict:
+    """How fast a loss still falls at the end of training: a least-squares line through the logged `key` over
+    the last `tail` of the steps, as a percentage of its mean per 1,000 steps (negative: still falling).
+
+    Returns {"slope_pct_per_1000": ..., "mean": ..., "from_step": ..., "to_step": ..., "n": ...}; the
+    convergence rule of the lite runs is slope_pct_per_1000 > -2 (under 2% per 1,000 steps)."""
+    steps = np.asarray(history["step"], dtype=float)
+    vals = np.asarray([np.nan if v is None else v for v in history[key]], dtype=float)
+    ok = np.isfinite(vals)
+    steps, vals = steps[ok], vals[ok]
+    if len(steps) < 3:
+        raise ValueError(f"loss_slope: {len(steps)} logged values of {key!r}, need at least 3")
+    lo = steps[-1] - tail * (steps[-1] - steps[0])
+    sel = steps >= lo
+    x, y = steps[sel], vals[sel]
+    b = np.polyfit(x, y, 1)[0]
+    mean = float(y.mean())
+    return {"slope_pct_per_1000": float(100.0 * 1000.0 * b / mean), "mean": mean, "from_step": int(x[0]),
+            "to_step": int(x[-1]), "n": int(sel.sum())}
 
 
 def _bare(model: nn.Module) -> nn.Module:
@@ -207,12 +234,15 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
           ckpt_dir: str | Path | None = None, config: Any = None, save_every: int = 200, seed: int = 0,
           weight_decay: float = 0.0, betas: tuple[float, float] = (0.9, 0.999), schedule: str = "constant",
           warmup: int = 0, clip_grad: float | None = 1.0, log_every: int = 1, desc: str = "train",
-          params=None, progress: bool = True, on_log: Callable[[int, float], None] | None = None) -> dict:
+          params=None, progress: bool = True, on_log: Callable[[int, float], None] | None = None,
+          decay: int = 0, schedule_steps: int | None = None) -> dict:
     """Run optimiser steps [resumed step, steps) of `step_loss`; returns the loss history.
 
     history = {"step": [...], "loss": [...], <other logged losses>: [...], "seconds": float}.
     on_log(step, loss) is called at every logged step (notebooks use it for live plots).
     Stops early and returns the saved history when the checkpoint already reached `steps`.
+    decay / schedule_steps: lr_at's linear tail over the last `decay` steps of a run `schedule_steps` long
+    (default `steps`; a longer one when the run is trained in chunks).
     """
     if steps < 0:
         raise ValueError(f"steps must be >= 0, got {steps}")
@@ -233,7 +263,7 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
     for step in bar:
         torch.manual_seed(seed * 1_000_003 + step)      # same randomness whether resumed or not
         for g in opt.param_groups:
-            g["lr"] = lr_at(step, steps, lr, schedule, warmup)
+            g["lr"] = lr_at(step, schedule_steps or steps, lr, schedule, warmup, decay)
         out = step_loss(step)
         losses = out if isinstance(out, dict) else {"loss": out}
         loss = losses["loss"]

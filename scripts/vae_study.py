@@ -4,7 +4,7 @@
                                            [--init weights/lite/ours_filtered]   # start from a saved VAE
     python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
-    python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (safetensors + config + losses)
+    python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
 
 Training uses the reproduce stage's pieces (experiments.LengthBuckets, the training split, the same step loss)
 in <cache>/lite/runs/vae_study/NAME/ckpt, one torch thread, in chunks of `--chunk` steps, each a resumed
@@ -98,7 +98,7 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
         target = min(max_steps, done + chunk)
         t0 = time.perf_counter()
         hist = run_train(vae, step_loss, target, cfg.vae.lr, ckpt, cfg.vae, save_every=chunk, seed=cfg.data.seed,
-                         warmup=100, desc=name, progress=False)
+                         warmup=100, desc=name, progress=False, decay=cfg.vae.decay_steps, schedule_steps=max_steps)
         rec = np.mean(hist["rec"][-chunk:])
         print(f"{name}: step {target}, rec {rec:.4f}, joint {np.mean(hist['joint'][-chunk:]):.4f}, "
               f"{(time.perf_counter() - t0) / max(1, target - done):.2f} s/step", flush=True)
@@ -196,24 +196,16 @@ def evaluate_weights(name: str, folder: str) -> None:
 
 
 def export(name: str) -> None:
-    """The study run's VAE as weights/lite/vae/: vae.safetensors, config.json (config + hash), losses.csv."""
-    import shutil
-    from motionduet_lite.models import MotionVAE
-    from motionduet_lite.train import load_checkpoint, save_weights
-    cfg, overrides = _cfg_for(name, None)
-    vae = MotionVAE(cfg.vae)
-    step, hist = load_checkpoint(study_dir(name) / "ckpt", vae)
-    dst = REPO / "weights" / "lite" / "vae"
-    dst.mkdir(parents=True, exist_ok=True)
-    save_weights(vae, dst / "vae.safetensors")
-    shutil.copyfile(study_dir(name) / "ckpt" / "losses.csv", dst / "losses.csv")
-    rows = mio.load_json(RESULTS)["rows"]
-    mio.save_json(dst / "config.json", {"vae": cfg.vae, "config_hash": mio.config_hash(cfg.vae),
-                                        "data": X.root_hash(X.data_root(cfg)), "steps": step,
-                                        "train_seconds": round(hist["seconds"], 1), "study_run": name,
-                                        "scores": {k: rows[name][k] for k in ("rec_mse", "mpjpe_mm",
-                                                                             "root_travel_ratio")}})
-    print(f"exported {name} (step {step}) to {dst}")
+    """The study run's VAE as weights/lite/vae/ (experiments.training.ship_vae: the checkpoint, losses.csv and
+    config.json with the hashes and this run's scores), which `reproduce --profile lite` then reuses. The lite
+    profile must be this run's config (its overrides folded in, vae.steps = the steps it reached)."""
+    from motionduet_lite.experiments import training
+    cfg = C.load("lite")
+    row = mio.load_json(RESULTS)["rows"][name]
+    dst = training.ship_vae(cfg, study_dir(name) / "ckpt",
+                            {"study_run": name, "scores": {k: row[k] for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm",
+                                                                               "root_travel_ratio")}})
+    print(f"exported {name} to {dst}")
 
 
 def main(argv=None) -> int:

@@ -1,8 +1,10 @@
 """The experiment grid behind the tables (experiments/): coverage of every table row, buckets, one run end to end."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from motionduet_lite import config as C
 from motionduet_lite import experiments as X
@@ -248,3 +250,59 @@ def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
                                               "ours_filtered", "ours_filtered_text_only", "baseline_random_drop"}
     assert all(X.result_path(C.load("lite"), k).name == k.filename + ".json" for r in runs for k, _ in r.rows)
     assert X.result_path(C.load("lite"), "guidance:dropout0.1:omega1").name == "guidance__dropout0.1__omega1.json"
+
+
+def test_shipped_vae_is_reused_only_for_its_config_and_data(tmp_path, monkeypatch):
+    """reproduce reuses weights/<profile>/vae when its config and data hashes match; --retrain vae trains anew."""
+    from motionduet_lite.experiments import training
+    from motionduet_lite import reproduce
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "first"))
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    cfg = C.load("smoke")
+    vae, folder, hist = X.train_vae(cfg, progress=False)
+    dst = training.ship_vae(cfg, folder / "ckpt", {"scores": {"rec_mse": 1.0}})
+    meta = json.loads((dst / "config.json").read_text())
+    assert meta["config_hash"] and meta["steps"] == cfg.vae.steps and meta["scores"] == {"rec_mse": 1.0}
+    with pytest.raises(ValueError, match="trained 20 steps"):
+        training.ship_vae(C.load("smoke", ["vae.steps=30"]), folder / "ckpt")
+
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "second"))        # a fresh cache, the same data
+    reproduce.run_stages("smoke", only=["data"])
+    summary = training.stage_vae(cfg)
+    assert summary["shipped"] and summary["train_seconds"] == meta["train_seconds"]
+    again, _, _ = X.train_vae(cfg, progress=False)
+    for k, v in vae.state_dict().items():
+        assert torch.equal(v, again.state_dict()[k]), k
+    other = C.load("smoke", ["vae.lr=0.002"])                               # another config: not reused
+    assert training.shipped_vae(other, X.data_root(other)) is None
+
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "third"))
+    log = reproduce.run_stages("smoke", only=["data", "vae"], retrain=["vae"])
+    assert log["vae"]["summary"]["shipped"] is None
+    with pytest.raises(ValueError, match="ship no weights"):
+        reproduce.run_stages("smoke", only=["data"], retrain=["render"])
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_convergence_study_grows_one_run_in_stages(smoke_reproduction, tmp_path, monkeypatch):
+    """scripts/denoiser_convergence.py: each stage resumes the previous one's checkpoint and is evaluated."""
+    import importlib.util
+    import shutil
+    cache, _ = smoke_reproduction
+    shutil.copytree(cache / "smoke" / "data", tmp_path / "smoke" / "data")
+    for sub in ("vae", "evaluator", "bank"):
+        shutil.copytree(cache / "smoke" / "runs" / sub, tmp_path / "smoke" / "runs" / sub)
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    spec = importlib.util.spec_from_file_location("conv", Path(__file__).resolve().parents[1] / "scripts" /
+                                                  "denoiser_convergence.py")
+    conv = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(conv)
+    data = conv.study("baseline", [20, 30], [], profile="smoke")
+    first, second = data["rows"]["baseline@20"], data["rows"]["baseline@30"]
+    assert first["training"]["steps"] == 20 and second["training"]["steps"] == 30
+    assert second["training"]["seconds"] >= first["training"]["seconds"]            # resumed, not restarted
+    hist = json.loads((tmp_path / "smoke" / "runs" / "denoisers" / second["folder"] / "ckpt" / "state.json")
+                      .read_text())["history"]
+    assert hist["step"][:20] == list(range(20))
+    assert set(second["rows"]) == {"baseline", "baseline_auto"}
+    assert all(np.isfinite(v["FID"]["mean"]) for v in second["rows"].values())

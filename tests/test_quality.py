@@ -1,3 +1,4 @@
+import json
 """The quality ladder (eval/quality.py) end to end in the smoke profile: real, VAE reconstruction, the shipped
 model and a run folder found in the cache; its JSON shape and its markdown table."""
 import numpy as np
@@ -66,3 +67,18 @@ def test_test_clip_rows_of_a_text_only_model_have_no_video_row(tmp_path):
     mean, std = np.zeros(263, np.float32), np.ones(263, np.float32)
     rows = Q._test_clip_rows(folder, clips, {}, mean, std, [], 2)
     assert list(rows) == ["ours_filtered_text_only@test_clips"] and rows[list(rows)[0]]["video"] is False
+
+
+def test_run_folders_name_every_length_and_prediction_of_one_run(tmp_path, monkeypatch):
+    from motionduet_lite.eval import quality
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    root = tmp_path / "lite" / "runs" / "denoisers"
+    for folder, steps, pred in (("baseline-aaa", 2000, "sample"), ("baseline-bbb", 12000, "epsilon"),
+                                ("fusion__duet-ccc", 2000, "sample")):
+        (root / folder / "pipeline").mkdir(parents=True)
+        (root / folder / "pipeline" / "config.json").write_text(json.dumps(
+            {"denoiser": {"steps": steps}, "diffusion": {"prediction": pred}}))
+    found = quality.run_folders("lite")
+    assert set(found) == {"baseline[x0, 2000 steps]_text_only", "baseline[eps, 12000 steps]_text_only",
+                          "fusion:duet_text_only"}
+    assert found["fusion:duet_text_only"].parent.name == "fusion__duet-ccc"

@@ -66,3 +66,42 @@ def test_epsilon_schedule_numbers_are_the_configs():
     assert f"alpha_bar at t = 999 is {a:.4f}" in text
     assert f"sqrt((1 - a) / a) = {math.sqrt((1 - a) / a):.1f} (its variance by {(1 - a) / a:.0f})" in text
     assert "3/32 = 0.094" in text and f"{3 / 32:.3f}" == "0.094"
+
+
+def _script(name):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_convergence_sentence_is_the_committed_studys():
+    conv = _script("denoiser_convergence")
+    data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
+    assert " ".join(conv.readme_sentence(data).split()) in " ".join(README.read_text().split())
+    card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
+    best = max(data["rows"].values(), key=lambda v: v["steps"] if not v["overrides"] else -1)
+    assert card["quality"] == best["rows"]["baseline_auto"]                # the shipped baseline is that run
+
+
+def test_shipped_vae_is_the_lite_profiles_and_its_scores_are_the_studys():
+    from motionduet_lite import config
+    meta = mio.load_json(REPO / "weights" / "lite" / "vae" / "config.json")
+    assert meta["config_hash"] == mio.config_hash(config.load("lite").vae)
+    row = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"][meta["study_run"]]
+    assert meta["scores"] == {k: row[k] for k in meta["scores"]}
+    assert f"{meta['train_seconds']:,.0f} s of training" in README.read_text()
+
+
+def test_quality_ladder_sentences_are_the_committed_ladders():
+    from motionduet_lite.eval import quality
+    text = " ".join(README.read_text().split())
+    after = mio.load_json(REPO / "results" / "lite" / "quality.json")
+    before = mio.load_json(REPO / "results" / "lite" / "quality_before.json")
+    assert quality.summary_sentence(after, "baseline[x0, 12000 steps]_text_only", "ours_filtered_text_only") in text
+    assert quality.summary_sentence(before, "ours_filtered_text_only") in text
+    rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
+    a, b = rows["mld_2400"], rows["final"]
+    assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "
+            f"global MPJPE {a['global_mpjpe_mm']:.0f} → {b['global_mpjpe_mm']:.0f} mm") in text

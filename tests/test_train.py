@@ -105,3 +105,27 @@ def test_ddp_two_gloo_processes_match_a_single_process(tmp_path):
     ddp = torch.load(out)
     for k, v in single.state_dict().items():
         torch.testing.assert_close(ddp[k], v, rtol=1e-5, atol=1e-6)
+
+
+def test_loss_slope_reads_the_last_fifth_of_training():
+    from motionduet_lite.train import loss_slope
+    steps = list(range(0, 10001, 10))
+    falling = {"step": steps, "loss": [1.0 - 1e-5 * s for s in steps]}        # 1% of 1.0 per 1,000 steps
+    out = loss_slope(falling)
+    assert out["from_step"] == 8000 and out["to_step"] == 10000
+    assert abs(out["slope_pct_per_1000"] - 100 * -0.01 / np.mean([1.0 - 1e-5 * s for s in steps if s >= 8000])) < 1e-6
+    flat = {"step": steps, "loss": [0.5 if s > 5000 else None for s in steps]}
+    assert abs(loss_slope(flat)["slope_pct_per_1000"]) < 1e-9
+    with pytest.raises(ValueError, match="need at least 3"):
+        loss_slope({"step": [0, 1], "loss": [1.0, 0.5]})
+
+
+def test_linear_decay_tail_anneals_the_last_steps_only():
+    from motionduet_lite.train import lr_at
+    lrs = [lr_at(s, 100, 1.0, warmup=10, decay=40) for s in range(100)]
+    assert lrs[9] == 1.0 and lrs[10:60] == [1.0] * 50                   # warm-up, then constant
+    assert lrs[60] == 1.0 and lrs[99] == pytest.approx(1 / 40) and all(a > b for a, b in zip(lrs[60:], lrs[61:]))
+    assert [lr_at(s, 100, 1.0, warmup=10) for s in range(100)][10:] == [1.0] * 90
+    from motionduet_lite import config as C
+    with pytest.raises(ValueError, match="vae.decay_steps"):
+        C.load("smoke", ["vae.decay_steps=30"])                          # more than vae.steps (20)

@@ -270,3 +270,15 @@ def test_shipped_lite_weights_load():
     folder = Path(__file__).resolve().parents[1] / "weights" / "lite" / "ours_filtered"
     pipe = MotionDuetPipeline.from_pretrained(folder)
     assert pipe.vae is not None and pipe.denoiser is not None
+
+
+def test_weights_saved_before_a_field_existed_read_it_as_their_former_behaviour():
+    """weights/lite/ours_filtered was saved before vae.decay_steps existed: it reads 0 (no annealing), not the
+    lite profile's current value (which its 1,500 steps would not even allow)."""
+    from motionduet_lite import config as C
+    from motionduet_lite import paths
+    saved = json.loads((paths.REPO_ROOT / "weights" / "lite" / "ours_filtered" / "config.json").read_text())
+    assert "decay_steps" not in saved["vae"]
+    vae = C.section_from_dict("vae", saved["vae"], profile="lite")
+    assert vae.decay_steps == 0 and vae.steps == saved["vae"]["steps"]
+    assert C.load("lite").vae.decay_steps > 0

@@ -227,25 +227,40 @@ def _protocol_row(res_row: dict) -> dict:
 
 
 def run_folders(profile: str) -> dict[str, Path]:
-    """{run name: pipeline folder} of every trained denoiser in <cache>/<profile>/runs/denoisers."""
+    """{row name: pipeline folder} of every trained denoiser in <cache>/<profile>/runs/denoisers.
+
+    The row is "<run>_text_only"; where several folders hold one run (other lengths or predictions), each row
+    names them: "<run>[<prediction>, <steps> steps]_text_only" (prediction: x0 or eps)."""
+    from .. import io as mio
     from .. import paths
     root = paths.cache_root() / profile / "runs" / "denoisers"
-    found = {}
+    by_run: dict[str, list[Path]] = {}
     for cfg_file in sorted(root.glob("*/pipeline/config.json")):
-        folder = cfg_file.parent
-        name = folder.parent.name.rsplit("-", 1)[0].replace("__", ":")
-        found[f"{name}_text_only" if name not in found else f"{folder.parent.name}_text_only"] = folder
+        name = cfg_file.parent.parent.name.rsplit("-", 1)[0].replace("__", ":")
+        by_run.setdefault(name, []).append(cfg_file.parent)
+    found = {}
+    for name, folders in by_run.items():
+        if len(folders) == 1:
+            found[f"{name}_text_only"] = folders[0]
+            continue
+        for folder in folders:
+            c = mio.load_json(folder / "config.json")
+            pred = "eps" if c["diffusion"]["prediction"] == "epsilon" else "x0"
+            label = f"{name}[{pred}, {c['denoiser']['steps']} steps]_text_only"
+            found[label if label not in found else f"{folder.parent.name}_text_only"] = folder
     return found
 
 
 def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None, vae: str | Path | None = None,
           include_runs: bool = True, split: str = "all", out: str | Path | None = None, progress: bool = True,
-          protocol: bool = True) -> dict:
+          protocol: bool = True, runs: list[str] | None = None) -> dict:
     """Compute the ladder and write it (quality.json) plus its markdown table. Returns the JSON dict.
 
     shipped: a MotionDuetPipeline folder (default weights/<profile>/ours_filtered, else weights/lite/...);
     vae: the pipeline folder whose VAE makes the reconstruction row (default: the shipped one).
     protocol=False skips the T2M protocol (no evaluator needed): only the per-item metrics.
+    runs: the run folders (names as <cache>/<profile>/runs/denoisers/<name>-<hash>, or the whole folder name) to
+    include; None: every trained one.
     """
     from .. import config as C
     from .. import experiments as X
@@ -301,7 +316,13 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     if shipped is not None:
         models["ours_filtered_text_only"] = shipped
     if include_runs:
-        models.update(run_folders(profile))
+        found = run_folders(profile)
+        if runs:
+            found = {k: f for k, f in found.items() if f.parent.name in runs or f.parent.name.rsplit("-", 1)[0] in runs}
+            if not found:
+                raise FileNotFoundError(f"--runs {' '.join(runs)}: no such trained run in "
+                                        f"{paths.cache_root() / profile / 'runs' / 'denoisers'}")
+        models.update(found)
     for name, folder in models.items():
         t0 = time.perf_counter()
         say(f"[quality] model: {name} ({_rel(folder)})")
@@ -421,6 +442,26 @@ def markdown_table(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def summary_sentence(result: dict, model: str, before: str | None = None) -> str:
+    """One sentence of the ladder for the README: the VAE row against real, then `model` (a row name), then
+    `before` (another row, e.g. the first shipped model). tests/test_readme_numbers.py checks the README has it."""
+    rows = result["rows"]
+
+    def part(name):
+        r = rows[name]
+        return (f"R@3 {r['r3']:.3f}, FID {r['fid']:.2f}, root travel {r['root_travel_ratio']:.2f}, "
+                f"attribute accuracy {r['attribute_accuracy']:.3f}")
+
+    real, vae = rows["real"], rows["vae_reconstruction"]
+    out = (f"the VAE's reconstruction of the test motions scores R@3 {vae['r3']:.3f} (real motions "
+           f"{real['r3']:.3f}), FID {vae['fid']:.2f}, MPJPE {vae['mpjpe_mm']:.1f} mm, root travel "
+           f"{vae['root_travel_ratio']:.2f} and attribute accuracy {vae['attribute_accuracy']:.3f} (real "
+           f"{real['attribute_accuracy']:.3f}); `{model}`: {part(model)}")
+    if before:
+        out += f"; `{before}`: {part(before)}"
+    return out
+
+
 # ---------------------------------------------------------------------------------------------- CLI
 def add_arguments(p) -> None:
     from ..config import PROFILE_NAMES
@@ -434,11 +475,13 @@ def add_arguments(p) -> None:
     p.add_argument("--split", default="all", choices=["all", "filtered"], help="the test set (filtered: cleaning-kept)")
     p.add_argument("--out", default="", help="output JSON (default results/lite/quality.json for lite, else cache)")
     p.add_argument("--no-protocol", action="store_true", help="per-item metrics only (no evaluator needed)")
+    p.add_argument("--runs", nargs="*", default=None, metavar="RUN",
+                   help="only these trained runs (a run name, or its whole <name>-<hash> folder name)")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
 
 
 def run(args) -> int:
     torch.set_num_threads(max(1, args.threads))
     build(args.profile, args.set, args.shipped or None, args.vae or None, not args.no_runs, args.split,
-          args.out or None, protocol=not args.no_protocol)
+          args.out or None, protocol=not args.no_protocol, runs=args.runs)
     return 0

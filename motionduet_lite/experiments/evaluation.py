@@ -21,6 +21,7 @@ from ..eval.keys import ResultKey
 from ..eval.protocol import evaluate
 from ..eval.results import save_result
 from ..eval.training import WithWords
+from ..train import loss_slope
 from .bank import Bank, build_bank, video_rows, view_of
 from .common import base_id, data_root, threads
 from .runs import RANDOM_DROP, find_run, grid, kept_ids, split_hash
@@ -101,6 +102,22 @@ def is_done(cfg: C.Config, key: ResultKey, h: str) -> bool:
         return False                                                      # a broken file is redone
 
 
+def training_summary(folder: Path) -> dict | None:
+    """A run's training length and how fast its loss still fell at the end (train.loss_slope over the last 20%
+    of steps; the lite rule for "converged" is a slope under 2% per 1,000 steps), from its checkpoint."""
+    state = folder / "ckpt" / "state.json"
+    if not state.is_file():
+        return None
+    st = mio.load_json(state)
+    hist = st["history"]
+    out = {"steps": int(st["step"]), "seconds": round(float(hist["seconds"]), 1)}
+    if len(hist.get("step", [])) >= 3:
+        slope = loss_slope(hist)
+        out.update(loss_last20pct=round(slope["mean"], 5), slope_pct_per_1000=round(slope["slope_pct_per_1000"], 3),
+                   converged=bool(slope["slope_pct_per_1000"] > -2.0))
+    return out
+
+
 def run_task(cfg: C.Config, name: str, progress: bool = False) -> dict:
     """Train one run of the grid (or reuse it) and evaluate its missing rows. Runs in a worker process."""
     threads(1)
@@ -117,6 +134,7 @@ def run_task(cfg: C.Config, name: str, progress: bool = False) -> dict:
     if not todo and not need_real:
         return {"run": name, "trained_s": round(train_s, 1), "evaluated": []}
     evaluator, _ = train_or_load_evaluator(cfg, progress=False)
+    training = training_summary(folder)
     loader = test_loader(cfg, run.split, word_vectorizer(cfg))
     gens = {k.key: make_generator(cfg, pipe, bank, video, s, seed=int(h[:8], 16)) for k, s, h in todo}
     t0 = time.perf_counter()
@@ -127,7 +145,7 @@ def run_task(cfg: C.Config, name: str, progress: bool = False) -> dict:
         row = res["rows"][row_name]
         setting = {"run": run.name, "weights": str(folder), "split": run.split, "hash": h, "sampling": s,
                    "denoiser": run.denoiser, "encoder": run.encoder, "protocol": res["protocol"],
-                   "seconds": res["seconds"].get(row_name)}
+                   "seconds": res["seconds"].get(row_name), "training": training}
         save_result(result_path(cfg, k).parent, k.key, row, res["protocol"]["replications"], setting,
                     [a.key for a in run.aliases.get(k, ())])
         done.append(k.key)

@@ -67,10 +67,68 @@ def vae_dir(cfg: C.Config, root: Path) -> Path:
     return paths.stage_dir(cfg.profile, "runs") / "vae" / key
 
 
-def train_vae(cfg: C.Config, progress: bool = True):
-    """Train (or resume, or load) the motion VAE. Returns (vae in eval mode, checkpoint folder, history)."""
+SHIPPED = paths.REPO_ROOT / "weights"     # weights/<profile>/vae/: a VAE checkpoint shipped with the repository
+
+
+def shipped_vae(cfg: C.Config, root: Path) -> Path | None:
+    """The VAE checkpoint shipped in weights/<profile>/vae/ckpt when it was trained with exactly this VAE config
+    on exactly this data (config hash and data hash in weights/<profile>/vae/config.json), else None."""
+    folder = SHIPPED / cfg.profile / "vae"
+    meta = folder / "config.json"
+    if not meta.is_file() or not (folder / "ckpt" / "state.json").is_file():
+        return None
+    m = mio.load_json(meta)
+    if m.get("config_hash") != mio.config_hash(cfg.vae) or m.get("data") != root_hash(root):
+        return None
+    return folder / "ckpt"
+
+
+def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None) -> Path:
+    """Copy a finished VAE checkpoint of this config to weights/<profile>/vae/: ckpt/ (weights, optimiser,
+    history, config, losses.csv) and config.json with the VAE config, its hash, the data hash, the steps, the
+    training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data."""
+    import shutil
+    state = mio.load_json(Path(ckpt) / "state.json")
+    if state["step"] != cfg.vae.steps:
+        raise ValueError(f"{ckpt}: trained {state['step']} steps, the config asks for {cfg.vae.steps}")
+    saved = mio.load_json(Path(ckpt) / "config.json") if (Path(ckpt) / "config.json").is_file() else None
+    want = dataclasses.asdict(cfg.vae)
+    if saved is not None and {k: v for k, v in saved.items() if k != "steps"} != \
+            {k: v for k, v in want.items() if k != "steps"}:
+        raise ValueError(f"{ckpt}/config.json: trained with another VAE config than the {cfg.profile} profile's "
+                         f"({ {k: v for k, v in saved.items() if want.get(k) != v} })")
+    dst = SHIPPED / cfg.profile / "vae"
+    if dst.exists():
+        shutil.rmtree(dst)
+    dst.mkdir(parents=True)
+    shutil.copytree(ckpt, dst / "ckpt")                      # with ckpt/losses.csv, the logged losses
+    mio.save_json(dst / "ckpt" / "config.json", cfg.vae)     # a run extended in chunks: the steps it reached
+    mio.save_json(dst / "config.json", {"vae": cfg.vae, "config_hash": mio.config_hash(cfg.vae),
+                                        "data": root_hash(data_root(cfg)), "steps": state["step"],
+                                        "train_seconds": round(state["history"]["seconds"], 1), **(extra or {})})
+    return dst
+
+
+def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
+    """Train (or resume, or load) the motion VAE. Returns (vae in eval mode, checkpoint folder, history).
+
+    shipped=True: when this run has no checkpoint yet and weights/<profile>/vae/ holds one trained with the same
+    VAE config on the same data (shipped_vae), that checkpoint is copied in and used (training then resumes from
+    it only if cfg.vae.steps is larger). shipped=False trains from scratch (`reproduce --retrain vae`)."""
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
+    source = shipped_vae(cfg, root) if shipped else None
+    if source is not None and not (folder / "ckpt" / "state.json").is_file() and rank() == 0:
+        import shutil
+        tmp = folder / f".ckpt.{mio.config_hash(str(time.time()))[:6]}.tmp"
+        shutil.copytree(source, tmp)
+        (folder / "ckpt").mkdir(parents=True, exist_ok=True)
+        for f in sorted(tmp.iterdir(), key=lambda f: f.name == "state.json"):   # state.json last: a checkpoint
+            f.replace(folder / "ckpt" / f.name)                                 # counts once its step is there
+        tmp.rmdir()
+        rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
+        mio.save_json(folder / "shipped.json", {"source": str(rel)})
+    barrier()
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
     buckets = LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed)
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
@@ -84,18 +142,20 @@ def train_vae(cfg: C.Config, progress: bool = True):
         return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
 
     history = train(vae, step_loss, cfg.vae.steps, cfg.vae.lr, folder / "ckpt", cfg.vae, save_every=100,
-                    seed=cfg.data.seed, warmup=min(100, cfg.vae.steps // 10), desc="VAE", progress=progress)
+                    seed=cfg.data.seed, warmup=min(100, cfg.vae.steps // 10), desc="VAE", progress=progress,
+                    decay=cfg.vae.decay_steps)
     return vae.eval(), folder, history
 
 
-def stage_vae(cfg: C.Config | str, overrides=None) -> dict:
-    """The `vae` reproduce stage (a Config, or a profile name and overrides)."""
+def stage_vae(cfg: C.Config | str, overrides=None, shipped: bool = True) -> dict:
+    """The `vae` reproduce stage (a Config, or a profile name and overrides); shipped: see train_vae."""
     cfg = C.resolve(cfg, overrides)
     threads(max(1, cfg.exp.workers))
     t0 = time.perf_counter()
-    vae, folder, history = train_vae(cfg)
+    vae, folder, history = train_vae(cfg, shipped=shipped)
     rec = [v for v in history.get("rec", []) if v is not None]
-    return {"folder": str(folder), "steps": len(history["step"]), "seconds": round(time.perf_counter() - t0, 1),
+    source = mio.load_json(folder / "shipped.json")["source"] if (folder / "shipped.json").is_file() else None
+    return {"folder": str(folder), "shipped": source, "train_seconds": round(history.get("seconds", 0.0), 1), "steps": len(history["step"]), "seconds": round(time.perf_counter() - t0, 1),
             "rec_first": rec[0] if rec else None, "rec_last": float(np.mean(rec[-20:])) if rec else None}
 
 

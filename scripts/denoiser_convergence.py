@@ -1,0 +1,145 @@
+"""How long a lite denoiser must train: one run of the grid trained in stages of growing length, each stage
+evaluated with the T2M protocol, the loss slope of its last 20% of steps recorded.
+
+    python scripts/denoiser_convergence.py baseline --steps 2000 4000 8000 16000
+    python scripts/denoiser_convergence.py baseline --steps 2000 4000 8000 16000 --set diffusion.prediction=epsilon
+    python scripts/denoiser_convergence.py --report     # rewrite the JSON's summary from the rows it holds
+
+Each stage is the grid's own run (experiments.run_task, the lite profile with denoiser.steps = the stage's
+length) in its own cache folder. A stage starts from the previous stage's checkpoint: the learning rate is
+constant (no warm-up) and every batch, noise draw and timestep is a function of (seed, step), so a run grown
+in stages takes the same batches as one run of the final length. Stop the script any time and rerun it: a
+finished stage is read back, a started one resumes.
+
+Writes results/lite/convergence.json: {"rows": {"<run>[<tag>]@<steps>": {steps, training (loss slope,
+seconds), metrics of each evaluated row (mean, ci)}}}. The lite rule for "converged": the loss falls by under
+2% per 1,000 steps over the last 20% of its steps (train.loss_slope).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+import torch  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+from motionduet_lite import config as C  # noqa: E402
+from motionduet_lite import experiments as X  # noqa: E402
+from motionduet_lite import io as mio  # noqa: E402
+from motionduet_lite.experiments.evaluation import training_summary  # noqa: E402
+from motionduet_lite.experiments.runs import find_run  # noqa: E402
+from motionduet_lite.experiments.training import run_config, run_dir  # noqa: E402
+
+RESULTS = REPO / "results" / "lite" / "convergence.json"
+METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")
+
+
+def _tag(overrides: list[str]) -> str:
+    return "".join(f"[{o}]" for o in overrides)
+
+
+def _folder(cfg: C.Config, name: str):
+    vae, vae_folder, _ = X.train_vae(cfg, progress=False)
+    bank = X.build_bank(cfg, vae, vae_folder, progress=False)
+    run, weights = find_run(cfg, name)
+    if weights.denoiser.get("fusion", cfg.denoiser.fusion) != "none":
+        raise ValueError(f"run {name}: the convergence study takes text-only runs (fusion none)")
+    den_cfg = run_config(cfg, weights, bank, None)
+    return run_dir(cfg, weights, den_cfg, bank, ""), den_cfg
+
+
+def _seed_from(prev: Path, folder: Path, den_cfg) -> None:
+    """Start `folder` from the checkpoint of the previous (shorter) stage, written aside, then renamed."""
+    if (folder / "ckpt" / "state.json").is_file() or (folder / "pipeline" / "config.json").is_file():
+        return
+    tmp = folder.parent / f".{folder.name}.tmp"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    shutil.copytree(prev / "ckpt", tmp / "ckpt")
+    mio.save_json(tmp / "ckpt" / "config.json", den_cfg)      # the same run, a longer length
+    if folder.exists():
+        shutil.rmtree(folder)
+    tmp.rename(folder)
+
+
+def results_file(profile: str) -> Path:
+    from motionduet_lite import paths
+    return RESULTS if profile == "lite" else paths.cache_root() / profile / "convergence.json"
+
+
+def study(name: str, steps: list[int], overrides: list[str], profile: str = "lite") -> dict:
+    torch.set_num_threads(1)
+    out_file = results_file(profile)
+    data, prev = {"rows": {}}, None
+    for n in sorted(steps):
+        cfg = C.load(profile, [*overrides, f"denoiser.steps={n}", f"exp.runs={name}"])
+        folder, den_cfg = _folder(cfg, name)
+        if prev is not None:
+            _seed_from(prev, folder, den_cfg)
+        print(f"[convergence] {name}{_tag(overrides)} to {n} steps in {folder.name}", flush=True)
+        out = X.run_task(cfg, name)
+        run, _ = find_run(cfg, name)
+        rows = {}
+        for key, _setting in run.rows:
+            res = mio.load_json(X.result_path(cfg, key))
+            rows[key.key] = {m: {"mean": res["metrics"][m]["mean"], "interval": res["metrics"][m]["interval"]}
+                             for m in METRICS if m in res["metrics"]}
+        data = mio.load_json(out_file) if out_file.is_file() else {"rows": {}}   # another study may have written
+        data["rows"][f"{name}{_tag(overrides)}@{n}"] = {
+            "run": name, "overrides": overrides, "steps": n, "folder": folder.name,
+            "training": training_summary(folder), "trained_s": out.get("trained_s"), "rows": rows}
+        mio.save_json(out_file, _summarise(data))
+        prev = folder
+    return data
+
+
+def _summarise(data: dict) -> dict:
+    data["about"] = ("Lite denoisers trained in stages of growing length (scripts/denoiser_convergence.py); "
+                     "training.slope_pct_per_1000: the loss's least-squares slope over the last 20% of steps, "
+                     "% of its mean per 1,000 steps; converged: above -2 (falls by under 2% per 1,000 steps)")
+    return data
+
+
+def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto") -> str:
+    """The README's sentence on convergence, generated from the JSON (tests/test_readme_numbers.py checks it)."""
+    def series(tag: str):
+        rows = sorted((v for v in data["rows"].values() if v["run"] == run and _tag(v["overrides"]) == tag),
+                      key=lambda v: v["steps"])
+        return rows, [v["rows"][row] for v in rows]
+
+    out = []
+    for tag, label in (("", "x0-prediction"), ("[diffusion.prediction=epsilon]", "ε-prediction")):
+        rows, res = series(tag)
+        if not rows:
+            continue
+        steps = "/".join(f"{v['steps']:,}" for v in rows)
+        r3 = " → ".join(f"{m['R_precision_top3']['mean']:.3f}" for m in res)
+        fid = " → ".join(f"{m['FID']['mean']:.2f}" for m in res)
+        last = rows[-1]["training"]
+        out.append(f"{label}, {steps} steps: R@3 {r3}, FID {fid}; over the last 20% of {rows[-1]['steps']:,} steps "
+                   f"the loss changes by {last['slope_pct_per_1000']:+.1f}% per 1,000 steps")
+    return "; ".join(out)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run", nargs="?", default="baseline")
+    p.add_argument("--steps", nargs="+", type=int, default=[2000, 4000, 8000, 16000])
+    p.add_argument("--set", nargs="*", default=[], help="config overrides, e.g. diffusion.prediction=epsilon")
+    p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    p.add_argument("--report", action="store_true", help="only rewrite the summary of the committed JSON")
+    a = p.parse_args(argv)
+    if a.report:
+        mio.save_json(RESULTS, _summarise(mio.load_json(RESULTS)))
+        return 0
+    study(a.run, a.steps, a.set, a.profile)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
