@@ -1,8 +1,9 @@
 """Train the control for "filtering helps" (the baseline on the filtered split against the baseline on a random
 drop of as many clips, several training seeds) and write results/lite/filter_control/control.json.
 
-    python scripts/filter_control.py                       # lite, seeds 0, 1, 2 (resumes; about 1.5 h on 2 cores)
-    python scripts/filter_control.py --seeds 1,2,3,4       # five seeds per arm
+    python scripts/filter_control.py                       # lite, seeds 0, 1, 2 (resumes)
+    python scripts/filter_control.py --seeds 1,2,3,4       # five seeds per arm (the committed run: 15 denoisers
+                                                           # in 2,061 s on 2 cores, the shipped VAE reused)
     python scripts/filter_control.py --report-only         # the report from the committed result files
 See motionduet_lite/clean/control.py.
 """

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from motionduet_lite import config, experiments
+from motionduet_lite import config, experiments, paths
 from motionduet_lite.clean import control
 
 
@@ -42,3 +42,10 @@ def test_committed_report_regenerates_from_the_committed_result_files():
     assert again == committed
     assert committed["config"]["hash"] == config.section_hash(config.load("lite"), *control.TRAINED_BY)
     assert all(len(seeds) >= 3 for seeds in committed["rows"].values())          # three training seeds per arm
+
+
+def test_readme_quotes_the_committed_control():
+    committed = json.loads((control.FOLDER / "control.json").read_text())
+    readme = " ".join((paths.REPO_ROOT / "README.md").read_text().split())
+    assert control.readme_sentence(committed) in readme
+    assert all(len(seeds) >= 5 for seeds in committed["rows"].values())          # five training seeds per arm

@@ -105,3 +105,10 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     a, b = rows["mld_2400"], rows["final"]
     assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "
             f"global MPJPE {a['global_mpjpe_mm']:.0f} → {b['global_mpjpe_mm']:.0f} mm") in text
+
+
+def test_first_model_in_both_ladders_is_quoted_from_them():
+    text = " ".join(README.read_text().split())
+    b, a = (mio.load_json(REPO / "results" / "lite" / f)["rows"]["ours_filtered_text_only"]
+            for f in ("quality_before.json", "quality.json"))
+    assert (f"R@3 {b['r3']:.3f} and FID {b['fid']:.2f} before, {a['r3']:.3f} and {a['fid']:.2f} now") in text

@@ -108,3 +108,20 @@ def write_report(results_dir: Path = FOLDER / "results", profile: str = "lite", 
     path = Path(out) / "control.json"
     mio.save_json(path, report(results_dir, profile))
     return path
+
+
+def readme_sentence(r: dict) -> str:
+    """The README's sentence on the control, from its report (tests/test_clean_control.py checks it)."""
+    def diffs(name):
+        out = []
+        for c in r[name]["comparisons"]:
+            d = c["diff"]
+            out.append(f"{c['metric'].replace('_', ' ')} {d['mean']:+.2f} [{d['low']:+.2f}, {d['high']:+.2f}]")
+        return " and ".join(out)
+
+    n = min(len(v) for v in r["rows"].values())
+    return (f"over {n} training seeds per arm the filtered baseline against the random drop is "
+            f"*{r['against_random_drop']['verdict']}*: {diffs('against_random_drop')} (paired differences, "
+            f"filtered minus random drop, lower is better); against the unfiltered baseline (the paper's "
+            f"comparison) it is *{r['against_unfiltered']['verdict']}*: {diffs('against_unfiltered')}")
+
