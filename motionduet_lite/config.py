@@ -225,8 +225,8 @@ class DenoiserConfig:
                       video_tokens=4, dash_layer=1),
         # lite: 70 ms a step at batch 64 on one thread; 27 runs x 2000 steps ~ 65 core-minutes. lr 5e-4 for the
         # short runs (paper profile: AdamW 1e-4). Not converged at 2,000: the text-only baseline gains R@3 and FID
-        # up to 12,000 steps (results/lite/convergence.json), which the grid cannot afford in the budget. DASH view_centred: on held-out clips the paper's reading is met
-        # by a constant head (token term 0; results/lite/probe_guidance_dash.json), the camera-centred one is not
+        # up to 12,000 steps (results/lite/convergence.json), which the grid cannot afford in the budget.
+        # DASH view_centred: on held-out clips the paper's reading is met by a constant head (token term 0; results/lite/probe_guidance_dash.json), the camera-centred one is not
         "lite": dict(steps=2000, lr=5e-4, dash_reading="view_centred"),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, steps=0, batch_size=256, text_dim=768,
                       video_dim=1408, dash_layer=4, dash_reading="paper"),

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -33,7 +32,7 @@ from motionduet_lite import experiments as X  # noqa: E402
 from motionduet_lite import io as mio  # noqa: E402
 from motionduet_lite.experiments.evaluation import training_summary  # noqa: E402
 from motionduet_lite.experiments.runs import find_run  # noqa: E402
-from motionduet_lite.experiments.training import run_config, run_dir  # noqa: E402
+from motionduet_lite.experiments.training import copy_checkpoint, run_config, run_dir  # noqa: E402
 
 RESULTS = REPO / "results" / "lite" / "convergence.json"
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")
@@ -54,17 +53,9 @@ def _folder(cfg: C.Config, name: str):
 
 
 def _seed_from(prev: Path, folder: Path, den_cfg) -> None:
-    """Start `folder` from the checkpoint of the previous (shorter) stage, written aside, then renamed."""
-    if (folder / "ckpt" / "state.json").is_file() or (folder / "pipeline" / "config.json").is_file():
-        return
-    tmp = folder.parent / f".{folder.name}.tmp"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    shutil.copytree(prev / "ckpt", tmp / "ckpt")
-    mio.save_json(tmp / "ckpt" / "config.json", den_cfg)      # the same run, a longer length
-    if folder.exists():
-        shutil.rmtree(folder)
-    tmp.rename(folder)
+    """Start `folder` from the checkpoint of the previous (shorter) stage, with this stage's config."""
+    if not (folder / "ckpt" / "state.json").is_file() and not (folder / "pipeline" / "config.json").is_file():
+        copy_checkpoint(prev / "ckpt", folder / "ckpt", den_cfg)     # the same run, a longer length
 
 
 def results_file(profile: str) -> Path:

@@ -226,8 +226,9 @@ def _protocol_row(res_row: dict) -> dict:
     return row
 
 
-def run_folders(profile: str) -> dict[str, Path]:
-    """{row name: pipeline folder} of every trained denoiser in <cache>/<profile>/runs/denoisers.
+def run_folders(profile: str, runs: list[str] | None = None) -> dict[str, Path]:
+    """{row name: pipeline folder} of every trained denoiser in <cache>/<profile>/runs/denoisers (or of those
+    whose run name or whole <name>-<hash> folder name is in `runs`).
 
     The row is "<run>_text_only"; where several folders hold one run (other lengths or predictions), each row
     names them: "<run>[<prediction>, <steps> steps]_text_only" (prediction: x0 or eps)."""
@@ -248,6 +249,8 @@ def run_folders(profile: str) -> dict[str, Path]:
             pred = "eps" if c["diffusion"]["prediction"] == "epsilon" else "x0"
             label = f"{name}[{pred}, {c['denoiser']['steps']} steps]_text_only"
             found[label if label not in found else f"{folder.parent.name}_text_only"] = folder
+    if runs:                                      # named among all of them, so a row keeps its name when selected
+        found = {k: f for k, f in found.items() if f.parent.name in runs or f.parent.name.rsplit("-", 1)[0] in runs}
     return found
 
 
@@ -316,12 +319,10 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     if shipped is not None:
         models["ours_filtered_text_only"] = shipped
     if include_runs:
-        found = run_folders(profile)
-        if runs:
-            found = {k: f for k, f in found.items() if f.parent.name in runs or f.parent.name.rsplit("-", 1)[0] in runs}
-            if not found:
-                raise FileNotFoundError(f"--runs {' '.join(runs)}: no such trained run in "
-                                        f"{paths.cache_root() / profile / 'runs' / 'denoisers'}")
+        found = run_folders(profile, runs)
+        if runs and not found:
+            raise FileNotFoundError(f"--runs {' '.join(runs)}: no such trained run in "
+                                    f"{paths.cache_root() / profile / 'runs' / 'denoisers'}")
         models.update(found)
     for name, folder in models.items():
         t0 = time.perf_counter()

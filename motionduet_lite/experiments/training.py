@@ -3,6 +3,7 @@ folder keyed by a hash of everything that shapes it), and the `vae` / `evaluator
 from __future__ import annotations
 
 import dataclasses
+import shutil
 import time
 from pathlib import Path
 
@@ -70,6 +71,24 @@ def vae_dir(cfg: C.Config, root: Path) -> Path:
 SHIPPED = paths.REPO_ROOT / "weights"     # weights/<profile>/vae/: a VAE checkpoint shipped with the repository
 
 
+def copy_checkpoint(src: Path, dst: Path, config=None) -> Path:
+    """Copy the checkpoint folder `src` to `dst` (optionally with `config` as its config.json, e.g. the same run at
+    a longer length): built in a temporary sibling, then renamed, so `dst` appears whole or not at all. A `dst`
+    left without state.json (an interrupted copy or run) is replaced."""
+    src, dst = Path(src), Path(dst)
+    tmp = dst.parent / f".{dst.name}.tmp"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copytree(src, tmp)
+    if config is not None:
+        mio.save_json(tmp / "config.json", config)
+    if dst.exists():
+        shutil.rmtree(dst)
+    tmp.rename(dst)
+    return dst
+
+
 def shipped_vae(cfg: C.Config, root: Path) -> Path | None:
     """The VAE checkpoint shipped in weights/<profile>/vae/ckpt when it was trained with exactly this VAE config
     on exactly this data (config hash and data hash in weights/<profile>/vae/config.json), else None."""
@@ -87,7 +106,6 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None) -> Path:
     """Copy a finished VAE checkpoint of this config to weights/<profile>/vae/: ckpt/ (weights, optimiser,
     history, config, losses.csv) and config.json with the VAE config, its hash, the data hash, the steps, the
     training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data."""
-    import shutil
     state = mio.load_json(Path(ckpt) / "state.json")
     if state["step"] != cfg.vae.steps:
         raise ValueError(f"{ckpt}: trained {state['step']} steps, the config asks for {cfg.vae.steps}")
@@ -100,9 +118,7 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None) -> Path:
     dst = SHIPPED / cfg.profile / "vae"
     if dst.exists():
         shutil.rmtree(dst)
-    dst.mkdir(parents=True)
-    shutil.copytree(ckpt, dst / "ckpt")                      # with ckpt/losses.csv, the logged losses
-    mio.save_json(dst / "ckpt" / "config.json", cfg.vae)     # a run extended in chunks: the steps it reached
+    copy_checkpoint(ckpt, dst / "ckpt", cfg.vae)             # with losses.csv; config: the steps it reached
     mio.save_json(dst / "config.json", {"vae": cfg.vae, "config_hash": mio.config_hash(cfg.vae),
                                         "data": root_hash(data_root(cfg)), "steps": state["step"],
                                         "train_seconds": round(state["history"]["seconds"], 1), **(extra or {})})
@@ -119,13 +135,7 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     folder = vae_dir(cfg, root)
     source = shipped_vae(cfg, root) if shipped else None
     if source is not None and not (folder / "ckpt" / "state.json").is_file() and rank() == 0:
-        import shutil
-        tmp = folder / f".ckpt.{mio.config_hash(str(time.time()))[:6]}.tmp"
-        shutil.copytree(source, tmp)
-        (folder / "ckpt").mkdir(parents=True, exist_ok=True)
-        for f in sorted(tmp.iterdir(), key=lambda f: f.name == "state.json"):   # state.json last: a checkpoint
-            f.replace(folder / "ckpt" / f.name)                                 # counts once its step is there
-        tmp.rmdir()
+        copy_checkpoint(source, folder / "ckpt")
         rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
         mio.save_json(folder / "shipped.json", {"source": str(rel)})
     barrier()
@@ -155,7 +165,8 @@ def stage_vae(cfg: C.Config | str, overrides=None, shipped: bool = True) -> dict
     vae, folder, history = train_vae(cfg, shipped=shipped)
     rec = [v for v in history.get("rec", []) if v is not None]
     source = mio.load_json(folder / "shipped.json")["source"] if (folder / "shipped.json").is_file() else None
-    return {"folder": str(folder), "shipped": source, "train_seconds": round(history.get("seconds", 0.0), 1), "steps": len(history["step"]), "seconds": round(time.perf_counter() - t0, 1),
+    return {"folder": str(folder), "shipped": source, "train_seconds": round(history.get("seconds", 0.0), 1),
+            "steps": len(history["step"]), "seconds": round(time.perf_counter() - t0, 1),
             "rec_first": rec[0] if rec else None, "rec_last": float(np.mean(rec[-20:])) if rec else None}
 
 
