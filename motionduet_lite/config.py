@@ -325,7 +325,12 @@ class ExperimentConfig:
     seed_runs: tuple[str, ...] = ("baseline_filtered", "fusion:duet", "ours_filtered")  # names | claims | all
     PROFILES: ClassVar[dict] = {"smoke": dict(workers=1, test_items=0, sample_steps=4, lambdas=(1.0,), seeds=(),
                                               sweep=("dropout:0.05", "noise:0.1"), omegas=(1.0, 1.25)),
-                                "lite": dict(), "paper": dict(workers=1, test_items=0, sample_steps=50,
+                                # lite: the paper's four weak models, plus one 4x the paper's largest dropout rate
+                                # (on the condition tokens a 5% dropout moves the prediction by ~3%: the sweep
+                                # needs a weak model that is weaker to show what omega does; README)
+                                "lite": dict(sweep=("dropout:0.05", "dropout:0.1", "noise:0.05", "noise:0.1",
+                                                    "dropout:0.4")),
+                                "paper": dict(workers=1, test_items=0, sample_steps=50,
                                                               lambdas=(0.3, 0.5, 0.7, 0.9, 1.0, 50.0, 100.0,
                                                                        200.0, 300.0))}
 

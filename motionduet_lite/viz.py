@@ -207,6 +207,52 @@ def keyframes(joints, n: int = 6, caption: str = "", fps: float = FPS, panel: fl
     return fig
 
 
+def strobe(ax, joints, n: int = 5, radius: float | None = None, title: str = "", fontsize: float = 7,
+           title_width: int = 34) -> None:
+    """n evenly spaced poses of one motion drawn in one 3-D axes where they stand (early poses faint, the last
+    one solid), over the floor and the root's path: a still picture of where a motion goes and what it does."""
+    j = _check(joints)
+    idx = np.linspace(0, len(j) - 1, min(n, len(j))).round().astype(int)
+    stick = _Stick(ax, j, title, radius=radius, title_width=title_width, fontsize=fontsize)
+    for line in stick.lines:
+        line.remove()
+    stick.marker.remove()
+    p = stick.p
+    for k, t in enumerate(idx):
+        alpha = 0.25 + 0.75 * (k + 1) / len(idx)
+        for chain, c in zip(sk.KINEMATIC_CHAIN, CHAIN_COLORS):
+            pts = p[t, list(chain)]
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=c, lw=1.4, alpha=alpha, solid_capstyle="round", zorder=3)
+
+
+def strobe_grid(motions: Sequence[Sequence], row_titles: Sequence[str], col_titles: Sequence[str],
+                n: int = 5, panel: float = 1.9, dpi: int = 80, notes: Sequence[Sequence[str]] | None = None) -> Figure:
+    """A rows x columns grid of `strobe` panels (motions[r][c]), one floor scale per row, rows titled on the
+    left and columns on top; notes[r][c] (optional) is printed under each panel."""
+    rows, cols = len(motions), len(col_titles)
+    if rows != len(row_titles) or any(len(m) != cols for m in motions):
+        raise ValueError(f"strobe_grid: expected {len(row_titles)} rows of {cols} motions, got "
+                         f"{[len(m) for m in motions]}")
+    label_w = 2.2
+    fig = _figure((label_w + panel * cols, panel * rows + 0.4), dpi)
+    for r in range(rows):
+        radius = max(floor_radius(_check(m)) for m in motions[r])
+        for c in range(cols):
+            ax = fig.add_axes([(label_w + c * panel) / (label_w + panel * cols), 1 - (r + 1) * panel /
+                               (panel * rows + 0.4) - 0.4 / (panel * rows + 0.4), panel / (label_w + panel * cols),
+                               panel / (panel * rows + 0.4)], projection="3d")
+            strobe(ax, motions[r][c], n=n, radius=radius)
+            if notes is not None and notes[r][c]:
+                ax.text2D(0.5, 0.0, notes[r][c], transform=ax.transAxes, ha="center", fontsize=6.5)
+        y = 1 - (r + 0.5) * panel / (panel * rows + 0.4) - 0.4 / (panel * rows + 0.4)
+        fig.text(0.005, y, "\n".join(textwrap.wrap(row_titles[r], 30, max_lines=3, placeholder=" ...")),
+                 fontsize=7.5, va="center", ha="left")
+    for c, t in enumerate(col_titles):
+        fig.text((label_w + (c + 0.5) * panel) / (label_w + panel * cols), 1 - 0.2 / (panel * rows + 0.4), t,
+                 fontsize=9, ha="center", va="center", weight="bold")
+    return fig
+
+
 def pose_figure(pose=None, title: str = "", size: float = 3.6, dpi: int = 90) -> Figure:
     """One pose (22, 3) seen from the front, each joint labelled with its index (names: skeleton.JOINT_NAMES).
 

@@ -51,10 +51,29 @@ def main() -> int:
         shutil.copyfile(src, dst)
         copied += 1
         print(f"  {stage}/{rel} ({src.stat().st_size / 1e3:.1f} kB)")
+    copied += render_digest(args.profile, out)
     copied += collect_runs(args.profile, out)
     write_card(args.profile)
     print(f"copied {copied} files to {out}")
     return 0
+
+
+def render_digest(profile: str, out: Path) -> int:
+    """results/<profile>/renders/videos_sha256.json: one SHA-256 over every clip's video hash (and the joints it
+    was rendered from), so a rerun on another machine can check its renders byte for byte without the videos."""
+    import hashlib
+    import json
+    manifest = paths.cache_root() / profile / "renders" / "manifest.json"
+    if not manifest.is_file():
+        print(f"  missing (not run yet): renders/manifest.json")
+        return 0
+    clips = json.loads(manifest.read_text())["clips"]
+    lines = "".join(f"{cid} {c['sha256']} {c['source_sha256']}\n" for cid, c in sorted(clips.items()))
+    from motionduet_lite.io import save_json
+    save_json(out / "renders" / "videos_sha256.json",
+              {"clips": len(clips), "digest": hashlib.sha256(lines.encode()).hexdigest(),
+               "of": "sha256 over sorted lines '<clip id> <video .npy sha256> <joints+anomaly sha256>'"})
+    return 1
 
 
 def _copy(src: Path, dst: Path) -> int:

@@ -84,14 +84,20 @@ def main(argv=None) -> int:
             gaps[key] = {k: float(np.mean([r[k] for r in rows])) for k in ("gap", "H_change", "token_change")}
             gaps[key]["gap_by_t"] = {str(t_): r["gap"] for t_, r in zip(steps, rows)}
             print(key, {k: round(v, 4) for k, v in gaps[key].items() if k != "gap_by_t"}, flush=True)
-    dash = dash_report(den, diffusion, z0r, textr, vid, timesteps=tuple(steps))
+    import copy
+    import dataclasses
+
+    from motionduet_lite.config import DenoiserConfig
+    # the paper's reading (raw features, the paper's margins), whatever reading the model was trained in
+    den_p = copy.deepcopy(den)
+    den_p.cfg = dataclasses.replace(den.cfg, dash_reading="paper", m_cos=DenoiserConfig.m_cos,
+                                    m_pair=DenoiserConfig.m_pair)
+    dash = dash_report(den_p, diffusion, z0r, textr, vid, timesteps=tuple(steps))
     clip_views = video.mean(dim=2)                                      # (N, V, Dv)
     stats = {r: {k: v for k, v in video_statistics(clip_views, r).items() if k not in ("center", "whiten", "view_center")}
              for r in ("paper", "centred", "view_centred", "whitened")}
     # the same held-out terms in the camera-centred reading (centres and margins from these clips, a stand-in for
-    # the training bank's): what the shipped head, trained in the paper's reading, leaves to learn
-    import copy
-    import dataclasses
+    # the training bank's)
     vc = video_statistics(clip_views, "view_centred")
     den_vc = copy.deepcopy(den)
     den_vc.cfg = dataclasses.replace(den.cfg, dash_reading="view_centred", m_cos=vc["m_cos"], m_pair=vc["m_pair"])
@@ -100,7 +106,8 @@ def main(argv=None) -> int:
                           view=torch.arange(V).repeat(N))
     print("dash", json.dumps(dash), json.dumps(dash_vc), flush=True)
     res = {"about": __doc__.split("\n\n")[0], "weights": a.weights, "clips": a.clips, "n_clips": N, "n_views": V,
-           "timesteps": steps, "prediction": pipe.diffusion_cfg.prediction, "guidance_gap": gaps,
+           "timesteps": steps, "prediction": pipe.diffusion_cfg.prediction,
+           "trained_reading": getattr(den.cfg, "dash_reading", "paper"), "guidance_gap": gaps,
            "dash_heldout": dash, "dash_heldout_view_centred": dash_vc, "video_statistics_heldout": stats}
     save_json(REPO / a.out, res)
     return 0

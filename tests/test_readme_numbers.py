@@ -98,7 +98,9 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     from motionduet_lite.eval import quality
     text = " ".join(README.read_text().split())
     after = mio.load_json(REPO / "results" / "lite" / "quality.json")
+    first = mio.load_json(REPO / "results" / "lite" / "quality_first_denoisers.json")
     before = mio.load_json(REPO / "results" / "lite" / "quality_before.json")
+    assert quality.summary_sentence(first, "baseline[x0, 12000 steps]_text_only", "ours_filtered_text_only") in text
     assert quality.summary_sentence(after, "baseline[x0, 12000 steps]_text_only", "ours_filtered_text_only") in text
     assert quality.summary_sentence(before, "ours_filtered_text_only") in text
     rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
@@ -110,5 +112,30 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
 def test_first_model_in_both_ladders_is_quoted_from_them():
     text = " ".join(README.read_text().split())
     b, a = (mio.load_json(REPO / "results" / "lite" / f)["rows"]["ours_filtered_text_only"]
-            for f in ("quality_before.json", "quality.json"))
+            for f in ("quality_before.json", "quality_first_denoisers.json"))
     assert (f"R@3 {b['r3']:.3f} and FID {b['fid']:.2f} before, {a['r3']:.3f} and {a['fid']:.2f} now") in text
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.1f} s"
+
+
+def test_stage_times_are_the_committed_stage_logs():
+    """Each stage row of the README's table quotes the time of the committed stage log (results/lite/reproduce/
+    stages.json), the log of the last lite run, and says when that stage was reused from the cache."""
+    log = mio.load_json(REPO / "results" / "lite" / "reproduce" / "stages.json")
+    text = README.read_text()
+    for stage, entry in log.items():
+        row = next((ln for ln in text.splitlines() if ln.startswith(f"| `{stage}` |")), None)
+        assert row is not None, f"the README's stage table has no row for {stage}"
+        assert _duration(entry["seconds"]) in row, (stage, _duration(entry["seconds"]), row)
+    total = sum(e["seconds"] for e in log.values())
+    assert f"{total / 60:.0f} min in all" in text
+
+
+@pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
+                                          ("gallery", "gallery.json"), ("unseen_appearance", "unseen_appearance.json")])
+def test_figure_script_sentences_are_their_committed_results(name, result):
+    data = mio.load_json(REPO / "results" / "lite" / result)
+    sentence = _script(name).readme_sentence(data)
+    assert sentence and " ".join(sentence.split()) in " ".join(README.read_text().split())

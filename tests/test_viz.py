@@ -107,3 +107,20 @@ def test_show_command_exports_a_clip(tmp_path):
         assert (tmp_path / name).stat().st_size > 500
     assert cli.main(["show", "000007", "--root", str(tmp_path), "--out", str(tmp_path / "walk.avi")]) == 2
     assert cli.main(["show", "404", "--root", str(tmp_path), "--out", str(tmp_path / "x.gif")]) == 2
+
+
+def test_strobe_grid_draws_every_pose_where_it_stands(tmp_path):
+    a, b = swaying(30), swaying(10)
+    fig = viz.strobe_grid([[a, b], [b, a]], ["first row", "second row"], ["one", "two"], n=4,
+                          notes=[["1/1 checks", ""], ["", "0/1 checks"]])
+    axes = fig.axes
+    assert len(axes) == 4
+    # 4 poses x 5 chains plus the root's path in each panel; a 10-frame clip still gets 4 poses
+    assert all(len(ax.lines) == 4 * 5 + 1 for ax in axes)
+    assert [t.get_text() for t in axes[0].texts] == ["1/1 checks"]
+    first = axes[0].lines[1].get_data_3d()
+    last = axes[0].lines[-1].get_data_3d()
+    assert np.ptp(np.concatenate([first[1], last[1]])) > 0.5        # the walk moves the figure along -z (plot y)
+    assert viz.save_figure(fig, tmp_path / "g.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="rows of 2 motions"):
+        viz.strobe_grid([[a]], ["only"], ["one", "two"])

@@ -370,7 +370,8 @@ def _ranges(res) -> tuple[dict, dict]:
     points: dict[tuple[str, float], dict[float, dict[int, Result]]] = {}
     for key in res:
         rk = ResultKey.parse(key)
-        if rk and rk.family == "guidance" and rk.variant != "cfg" and not rk.seed and "FID" in res[key].metrics:
+        if rk and rk.family == "guidance" and rk.variant != "cfg" and not rk.seed and "FID" in res[key].metrics \
+                and (rk.variant, rk.value) in paper.SWEEP_SETTINGS and rk.omega in paper.OMEGAS:   # the paper's sweep only
             points.setdefault((rk.variant, rk.value), {})[rk.omega] = seeds_of(res, key)
     curves = {k: v for k, v in points.items() if len(v) >= 2}
     by_seed = {}

@@ -1,0 +1,234 @@
+"""Motion from videos of an appearance the video encoder never saw (the analogue of the paper's Figs. 4 and 7).
+
+    python scripts/unseen_appearance.py [--profile lite] [--ours weights/lite/ours_filtered] [--clips 96]
+                                        [--out results/lite/unseen_appearance.json] [--png figures/unseen_appearance.png]
+
+Every render of the lite data uses one body (left limbs red, right blue, light chest, dark back) and cameras at
+0.9 m. Here the first `--clips` test clips are rendered again, four views each as in the data, with
+  recoloured      another palette for every part (left limbs orange, right limbs green, a teal chest, a grey back)
+  camera_high     the cameras at 1.4 m instead of 0.9 (still looking horizontally: the body sits lower in frame)
+  both            the two together
+beside the clip's own cached render ("seen"). The video encoder the model was trained on turns each into
+features, and the model generates from the clip's caption and that video (the clip's evaluation view, seed 0,
+its saved guidance), and once from the caption alone. Each generation is scored against the clip's true
+motion: the evaluator's distance between the two motion embeddings, motion retrieval (is the true motion among
+the 1 / 3 nearest of 32 true motions), and the attribute accuracy on the captions (kept checks). Needs a lite
+run's cache (data, encoders, evaluator).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+PALETTE = {"left": (235, 140, 30), "right": (40, 160, 70), "chest": (40, 150, 160), "back": (110, 110, 110),
+           "pelvis": (60, 60, 60), "skin": (200, 160, 130), "hair": (230, 210, 120)}
+VARIANTS = {"recoloured": dict(colours=True, camera_height=None),
+            "camera_high": dict(colours=False, camera_height=1.4),
+            "both": dict(colours=True, camera_height=1.4)}
+BATCH = 32
+
+
+def recolour(body):
+    """The same body with PALETTE's colours by part (hands and feet darker, as in the original)."""
+    colors = body.colors.copy()
+    for i, p in enumerate(body.parts):
+        m = body.part == i
+        if p.side in ("left", "right"):
+            c = PALETTE[p.side]
+        elif p.name == "head":
+            old = body.colors[m].astype(int)
+            skin = old.sum(1) > 300                        # the face was the light part of the head
+            colors[m] = np.where(skin[:, None], PALETTE["skin"], PALETTE["hair"])
+            continue
+        elif p.name in ("nose", "neck"):
+            c = PALETTE["skin"]
+        elif p.name == "pelvis":
+            c = PALETTE["pelvis"]
+        else:
+            light = body.colors[m].astype(int).sum(1) > body.colors[m].astype(int).sum(1).mean()
+            colors[m] = np.where(light[:, None], PALETTE["chest"], PALETTE["back"])
+            continue
+        c = np.array(c) * (0.6 if p.name.endswith(("hand", "foot")) else 1.0)
+        colors[m] = c.astype(np.uint8)
+    import dataclasses
+    return dataclasses.replace(body, colors=colors)
+
+
+def render_state(render_cfg, colours: bool, camera_height: float | None) -> dict:
+    import dataclasses
+
+    from motionduet_lite.render.body import build_body
+    from motionduet_lite.render.renderer import Renderer
+    from motionduet_lite.render.skinning import skinning_weights
+    body = build_body()
+    weights = skinning_weights(body)
+    if colours:
+        body = recolour(body)
+    cfg = dataclasses.replace(render_cfg, camera_height=camera_height) if camera_height else render_cfg
+    return {"cfg": cfg, "body": body, "weights": weights, "renderer": Renderer(body, cfg.resolution, cfg.backend)}
+
+
+def retrieval(gen_emb: torch.Tensor, true_emb: torch.Tensor, batch: int = BATCH) -> dict:
+    """In batches of `batch`, the rank of each generation's own true motion among the batch's true motions."""
+    hits1, hits3, dist = [], [], []
+    for s in range(0, len(gen_emb) - batch + 1, batch):
+        g, t = gen_emb[s:s + batch], true_emb[s:s + batch]
+        d = torch.cdist(g, t, compute_mode="donot_use_mm_for_euclid_dist")   # (B, B), exact
+        rank = (d < d.diagonal()[:, None]).sum(1)                      # how many are nearer than its own
+        hits1 += (rank < 1).tolist()
+        hits3 += (rank < 3).tolist()
+        dist += d.diagonal().tolist()
+    return {"r1": float(np.mean(hits1)), "r3": float(np.mean(hits3)), "distance": float(np.mean(dist)),
+            "distance_ci": float(1.96 * np.std(dist, ddof=1) / np.sqrt(len(dist))), "n": len(dist)}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--profile", default="lite")
+    p.add_argument("--ours", default="weights/lite/ours_filtered")
+    p.add_argument("--encoder", default="finetuned", help="whose video features the model was trained on")
+    p.add_argument("--clips", type=int, default=96)
+    p.add_argument("--out", default="results/lite/unseen_appearance.json")
+    p.add_argument("--png", default="figures/unseen_appearance.png")
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args(argv)
+    torch.set_num_threads(1)
+    from motionduet_lite import config as C
+    from motionduet_lite import io as mio
+    from motionduet_lite import paths
+    from motionduet_lite.dataset import load_joints
+    from motionduet_lite.encoders import store
+    from motionduet_lite.encoders.cache import clip_features
+    from motionduet_lite.eval import attributes as A
+    from motionduet_lite.experiments.bank import video_features, video_rows, view_of
+    from motionduet_lite.experiments.training import train_or_load_evaluator
+    from motionduet_lite.pipeline import MotionDuetPipeline
+    from motionduet_lite.render import job
+
+    cfg = C.load(a.profile)
+    root = paths.stage_dir(a.profile, "data")
+    ids = [i for i in (root / "test.txt").read_text().split()][:a.clips]
+    if len(ids) < BATCH:
+        raise ValueError(f"--clips: expected at least {BATCH} test clips, got {len(ids)}")
+    ids = ids[:len(ids) // BATCH * BATCH]
+    caps = [(root / "texts" / f"{i}.txt").read_text().split("\n")[0].split("#")[0].strip() for i in ids]
+    mean, std = np.load(root / "Mean.npy"), np.load(root / "Std.npy")
+    T = cfg.data.max_frames
+    lengths = [min(len(load_joints(root / "new_joints" / f"{i}.npy")), T) for i in ids]
+    lengths = [n // cfg.data.unit_length * cfg.data.unit_length for n in lengths]
+    joints = [load_joints(root / "new_joints" / f"{i}.npy")[:n] for i, n in zip(ids, lengths)]
+    checks = mio.load_json(REPO / "results" / a.profile / "attribute_checks.json")["kept"]
+    views = np.array([view_of(i, len(cfg.render.views)) for i in ids])
+
+    vid_rows, feats, tag = video_features(cfg, a.encoder)
+    rows = video_rows(vid_rows, ids)
+    videos = {"seen": feats[rows, views]}
+    encoder = store.load_encoder(paths.stage_dir(a.profile, "encoders") / a.encoder).eval()
+    frames = {}
+    for name, v in VARIANTS.items():
+        state = render_state(cfg.render, **v)
+        out = []
+        for k, i in enumerate(ids):
+            clip, _ = job.render_motion(load_joints(root / "new_joints" / f"{i}.npy"), None, state)
+            if k == 0:
+                frames[name] = clip[views[k], len(clip[0]) // 2]
+            out.append(torch.from_numpy(clip_features(encoder, clip)[views[k]]))
+        videos[name] = torch.stack(out)
+        print(f"  rendered and encoded {len(ids)} clips: {name}", flush=True)
+    cached = np.load(paths.stage_dir(a.profile, "renders") / "videos" / f"{ids[0]}.npy")
+    frames = {"seen": cached[views[0], cached.shape[1] // 2], **frames}
+
+    pipe = MotionDuetPipeline.load(REPO / a.ours)
+    evaluator, _ = train_or_load_evaluator(cfg, progress=False)
+    evaluator.eval()
+
+    def norm(f):                                                        # pipeline Mean/Std -> the dataset's
+        raw = f * torch.from_numpy(pipe.std) + torch.from_numpy(pipe.mean)
+        return ((raw - torch.from_numpy(mean)) / torch.from_numpy(std)).float()
+
+    true = torch.zeros(len(ids), T, 263)
+    for k, i in enumerate(ids):
+        true[k, :lengths[k]] = torch.from_numpy((np.load(root / "new_joint_vecs" / f"{i}.npy")[:lengths[k]] - mean) / std)
+    L = torch.tensor(lengths)
+    with torch.no_grad():
+        true_emb = evaluator.embed_motion(true, L)
+    single = [not A.composed(c) for c in caps]
+    table = {}
+    for name in ("text_only", "seen", *VARIANTS):
+        v = None if name == "text_only" else videos[name]
+        g, js = [], []
+        for s in range(0, len(ids), BATCH):
+            out = pipe(caps[s:s + BATCH], lengths[s:s + BATCH], video=None if v is None else v[s:s + BATCH],
+                       seed=a.seed + s, progress=False)
+            f = torch.zeros(out["features_norm"].shape[0], T, 263)
+            f[:, :out["features_norm"].shape[1]] = norm(out["features_norm"])
+            g.append(f)
+            js += [out["joints"][k, :lengths[s + k]].numpy() for k in range(out["joints"].shape[0])]
+        with torch.no_grad():
+            emb = evaluator.embed_motion(torch.cat(g), L)
+        row = retrieval(emb, true_emb)
+        scored = [A.score(m, A.parse_caption(c), checks) for m, c, s1 in zip(js, caps, single) if s1]
+        t = A.tally(scored)
+        row["attribute_accuracy"], row["attribute_checks"] = t["overall"]["accuracy"], t["overall"]["n"]
+        row["attribute_accuracy_ci"] = t["overall"]["interval"]
+        if v is not None:
+            row["feature_cosine_to_seen"] = float(torch.nn.functional.cosine_similarity(
+                v.mean(1), videos["seen"].mean(1), dim=-1).mean())
+        table[name] = row
+        print(f"  {name:12s} motion R@1 {row['r1']:.3f} R@3 {row['r3']:.3f} distance {row['distance']:.3f} "
+              f"attributes {row['attribute_accuracy']:.3f}", flush=True)
+    real_scored = A.tally([A.score(m, A.parse_caption(c), checks) for m, c, s1 in zip(joints, caps, single) if s1])
+    mio.save_json(REPO / a.out, {"about": __doc__.split("\n")[0], "profile": a.profile, "ours": a.ours,
+                                 "video_features": tag, "clips": len(ids), "batch": BATCH, "seed": a.seed,
+                                 "variants": {k: v | {"camera_height": v["camera_height"] or cfg.render.camera_height}
+                                              for k, v in VARIANTS.items()},
+                                 "palette": PALETTE, "rows": table,
+                                 "real_attribute_accuracy": real_scored["overall"]["accuracy"]})
+    plot(frames, table, REPO / a.png)
+    return 0
+
+
+def readme_sentence(data: dict) -> str:
+    """The README's sentence on unseen appearances, generated from the JSON (tests/test_readme_numbers.py checks it)."""
+    rows = data["rows"]
+    return "; ".join(f"{n.replace('_', ' ')}: motion R@3 {r['r3']:.2f}, attributes {r['attribute_accuracy']:.2f}"
+                     for n, r in rows.items())
+
+
+def plot(frames: dict, table: dict, path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from motionduet_lite.viz import save_figure
+    names = list(frames)
+    fig = plt.figure(figsize=(2.0 * len(names) + 4.2, 2.6), dpi=110)
+    for k, n in enumerate(names):
+        ax = fig.add_axes([0.01 + k * 0.145, 0.1, 0.14, 0.75])
+        ax.imshow(frames[n], interpolation="nearest")
+        ax.set_title(n, fontsize=8)
+        ax.set_axis_off()
+    ax = fig.add_axes([0.64, 0.2, 0.34, 0.65])
+    rows = list(table)
+    x = np.arange(len(rows))
+    ax.bar(x - 0.2, [table[r]["r3"] for r in rows], 0.4, label="motion retrieval R@3 (of 32)")
+    ax.bar(x + 0.2, [table[r]["attribute_accuracy"] for r in rows], 0.4, label="attribute accuracy")
+    ax.set_xticks(x, [r.replace("_", "\n") for r in rows], fontsize=7)
+    ax.set_ylim(0, 1)
+    ax.axhline(3 / 32, color="0.4", ls=":", lw=1)
+    ax.legend(fontsize=6.5, loc="upper right")
+    ax.set_title("generated from caption + video, scored against the true motion", fontsize=8)
+    return save_figure(fig, path)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

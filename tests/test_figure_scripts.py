@@ -1,0 +1,101 @@
+"""The analysis scripts behind the DASH-share figure, the gallery and the unseen-appearance figure."""
+import csv
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def script(name):
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def write_curve(path, rows, header=("step", "loss", "mld", "dash")):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def test_dash_share_reads_the_weighted_term_and_skips_runs_without_it(tmp_path):
+    ds = script("dash_share")
+    steps = np.arange(400)
+    dash = np.where(steps < 100, 1.0, 1e-3)                  # the term collapses at step 100
+    mld = np.full(400, 0.5)
+    write_curve(tmp_path / "ours.csv", [(s, m + 0.1 * d, m, d) for s, m, d in zip(steps, mld, dash)])
+    write_curve(tmp_path / "baseline.csv", [(s, 0.5, 0.5, 0.0) for s in steps])
+    write_curve(tmp_path / "vae.csv", [(s, 1.0, 0.9, 0.1) for s in steps], header=("step", "loss", "rec", "kl"))
+    runs = ds.collect(tmp_path)
+    assert list(runs) == ["ours"]
+    r = runs["ours"]
+    assert r["lambda"] == pytest.approx(0.1)
+    assert r["share_first_10pct"] == pytest.approx(0.1 / 0.6, rel=1e-6)      # steps 0..39: full term
+    assert r["share_last_20pct"] == pytest.approx(1e-4 / 0.5001, rel=1e-6)
+    assert r["dash_last_20pct"] == pytest.approx(1e-3)
+    # the trailing 50-step mean holds 3 of the early steps (3 x 0.167 / 50 > 1%) until step 146
+    assert r["below_1pct_after_step"] == 147
+    write_curve(tmp_path / "bad.csv", [(0, "x", 0.5, 0.1)])
+    with pytest.raises(ValueError, match=r"bad\.csv: column 'loss'"):
+        ds.collect(tmp_path)
+
+
+def test_committed_dash_share_is_what_the_committed_curves_give():
+    ds = script("dash_share")
+    for name in ("dash_share.json", "dash_share_before.json"):
+        stored = json.loads((REPO / "results" / "lite" / name).read_text())
+        runs = ds.collect(REPO / stored["curves"])
+        assert set(runs) == set(stored["runs"]), name
+        for n, r in runs.items():
+            for k, v in stored["runs"][n].items():
+                if v is None or isinstance(v, int):
+                    assert r[k] == v, (name, n, k)
+                else:
+                    assert r[k] == pytest.approx(v, rel=1e-9, abs=1e-12), (name, n, k)
+
+
+def test_motion_retrieval_ranks_each_generation_against_its_own_true_motion():
+    ua = script("unseen_appearance")
+    torch.manual_seed(0)
+    true = torch.randn(64, 8)
+    perfect = ua.retrieval(true.clone(), true)
+    assert perfect["r1"] == 1.0 and perfect["r3"] == 1.0 and perfect["distance"] == 0.0 and perfect["n"] == 64
+    shuffled = ua.retrieval(true[torch.randperm(64)], true)
+    assert shuffled["r3"] < 0.3
+    near = ua.retrieval(true + 0.05 * torch.randn(64, 8), true)
+    assert near["r1"] == 1.0 and 0 < near["distance"] < 0.5
+
+
+def test_recoloured_body_keeps_its_geometry_and_changes_every_part():
+    ua = script("unseen_appearance")
+    from motionduet_lite.render.body import build_body
+    body = build_body()
+    new = ua.recolour(body)
+    assert np.array_equal(new.vertices, body.vertices) and np.array_equal(new.faces, body.faces)
+    for i, p in enumerate(body.parts):
+        m = body.part == i
+        assert np.abs(new.colors[m].astype(int) - body.colors[m]).sum(1).mean() > 40, p.name
+    left = [i for i, p in enumerate(body.parts) if p.side == "left" and p.name.endswith("thigh")][0]
+    right = [i for i, p in enumerate(body.parts) if p.side == "right" and p.name.endswith("thigh")][0]
+    assert not np.array_equal(new.colors[body.part == left][0], new.colors[body.part == right][0])  # sides differ
+
+
+def test_gallery_categories_each_pick_a_single_action_caption():
+    g = script("gallery")
+    import re
+    assert len(g.CATEGORIES) == 12 and len(g.COLUMNS) == 4
+    cases = {"walk forward": "a person walks forward.", "walk backward": "walking backward.",
+             "sit down": "the figure sits down.", "kick, right foot": "a person is kicking forward with the right foot.",
+             "turn": "a man turning to face the other way.", "squat": "a man does three squats."}
+    pats = dict(g.CATEGORIES)
+    for label, cap in cases.items():
+        assert re.search(pats[label], cap), label
+    assert not re.search(pats["walk forward"], "walking forwards slowly while curving to the left.")
+    assert not re.search(pats["jump"], "the man did four jumping jacks.")
