@@ -273,12 +273,12 @@ def test_shipped_lite_weights_load():
 
 
 def test_weights_saved_before_a_field_existed_read_it_as_their_former_behaviour():
-    """weights/lite/ours_filtered was saved before vae.decay_steps existed: it reads 0 (no annealing), not the
-    lite profile's current value (which its 1,500 steps would not even allow)."""
+    """Weights saved before vae.decay_steps existed (the first lite models, 1,500 VAE steps: their config has no
+    such key) read 0 (no annealing), not the lite profile's current value, which 1,500 steps would not allow."""
     from motionduet_lite import config as C
     from motionduet_lite import paths
     saved = json.loads((paths.REPO_ROOT / "weights" / "lite" / "ours_filtered" / "config.json").read_text())
-    assert "decay_steps" not in saved["vae"]
-    vae = C.section_from_dict("vae", saved["vae"], profile="lite")
-    assert vae.decay_steps == 0 and vae.steps == saved["vae"]["steps"]
-    assert C.load("lite").vae.decay_steps > 0
+    assert saved["vae"]["decay_steps"] == C.load("lite").vae.decay_steps > 0      # today's weights write it
+    old = {k: v for k, v in saved["vae"].items() if k != "decay_steps"} | {"steps": 1500}
+    vae = C.section_from_dict("vae", old, profile="lite")
+    assert vae.decay_steps == 0 and vae.steps == 1500
