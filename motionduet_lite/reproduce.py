@@ -5,6 +5,7 @@
     motionduet-lite reproduce --profile smoke --only data render
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
     motionduet-lite reproduce --profile lite --retrain vae   # train the VAE too, not the shipped one
+    motionduet-lite reproduce --profile lite --retrain vae encoders   # and the video encoders
 
 The configuration is parsed and checked once (config.load) and the Config object goes to every stage; the module
 that owns the work decides itself what is already done (caches are keyed by config sections and by input hashes)
@@ -46,10 +47,14 @@ def stage_clean(cfg: C.Config) -> dict:
     return score.run_clean(cfg)["split"]                         # source, readings, kept, kept_fraction
 
 
-def stage_encoders(cfg: C.Config) -> dict:
-    from .encoders import cli
-    out = cli.run_encoders(cfg, "all")
-    return {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(out / "probe.json").items()}
+def stage_encoders(cfg: C.Config, retrain: bool = False) -> dict:
+    from .encoders import cli, shipped, store
+    # one torch thread: a matmul's summation order follows the thread count, so the bytes of a trained encoder
+    # do too; the shipped lite encoders were trained with one thread (README, Same seed, same bytes)
+    out = cli.run_encoders(cfg, "all", shipped=not retrain, threads=1)
+    summary = {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(out / "probe.json").items()}
+    summary["shipped"] = [s for s in store.STAGES if shipped.is_shipped(out / s)]
+    return summary
 
 
 def stage_tables(cfg: C.Config) -> dict:
@@ -108,7 +113,7 @@ def check_stage_rules(cfg: C.Config, stages: list[str]) -> None:
             raise ValueError(f"the encoders read the renders: {'; '.join(bad)}")
 
 
-RETRAINABLE = ("vae",)       # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
+RETRAINABLE = ("vae", "encoders")   # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
 
 
 def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None,
@@ -151,7 +156,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", nargs="*", default=None, metavar="STAGE", help="run only these stages")
     p.add_argument("--retrain", nargs="*", default=[], metavar="STAGE", choices=RETRAINABLE,
                    help="train these stages from scratch instead of reusing the weights shipped for their exact "
-                        "config and data (weights/<profile>/vae/; see README, Stage times)")
+                        "config and data (weights/<profile>/vae/ and encoders/; see README, Stage times)")
 
 
 def run(args) -> int:

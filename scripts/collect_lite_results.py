@@ -24,9 +24,6 @@ SMALL = [
     ("clean", "metrics.json"), ("clean", "clean_config.json"), ("clean", "kept.txt"), ("clean", "train_filtered.txt"),
     ("renders", "render_config.json"),
     ("encoders", "config.json"), ("encoders", "probe.json"), ("encoders", "features.json"),
-    ("encoders", "pretrained/model.safetensors"), ("encoders", "pretrained/config.json"),
-    ("encoders", "finetuned/model.safetensors"), ("encoders", "finetuned/config.json"),
-    ("encoders", "distilled/model.safetensors"), ("encoders", "distilled/config.json"),
     ("reproduce", "stages.json"),
 ]
 
@@ -52,6 +49,7 @@ def main() -> int:
         copied += 1
         print(f"  {stage}/{rel} ({src.stat().st_size / 1e3:.1f} kB)")
     copied += render_digest(args.profile, out)
+    copied += ship_encoders(args.profile)
     copied += collect_runs(args.profile, out)
     write_card(args.profile)
     print(f"copied {copied} files to {out}")
@@ -61,19 +59,33 @@ def main() -> int:
 def render_digest(profile: str, out: Path) -> int:
     """results/<profile>/renders/videos_sha256.json: one SHA-256 over every clip's video hash (and the joints it
     was rendered from), so a rerun on another machine can check its renders byte for byte without the videos."""
-    import hashlib
-    import json
-    manifest = paths.cache_root() / profile / "renders" / "manifest.json"
-    if not manifest.is_file():
-        print(f"  missing (not run yet): renders/manifest.json")
-        return 0
-    clips = json.loads(manifest.read_text())["clips"]
-    lines = "".join(f"{cid} {c['sha256']} {c['source_sha256']}\n" for cid, c in sorted(clips.items()))
     from motionduet_lite.io import save_json
-    save_json(out / "renders" / "videos_sha256.json",
-              {"clips": len(clips), "digest": hashlib.sha256(lines.encode()).hexdigest(),
-               "of": "sha256 over sorted lines '<clip id> <video .npy sha256> <joints+anomaly sha256>'"})
+    from motionduet_lite.render.job import videos_digest
+    digest = videos_digest(paths.cache_root() / profile / "renders")
+    if digest is None:
+        print("  missing (not run yet): renders/manifest.json")
+        return 0
+    save_json(out / "renders" / "videos_sha256.json", digest)
     return 1
+
+
+def ship_encoders(profile: str) -> int:
+    """The video encoders trained in this cache go to weights/<profile>/encoders/ with the inputs they were trained
+    on (encoders/shipped.py), so a fresh machine reuses them; copies of shipped weights are left alone."""
+    from motionduet_lite import config as C
+    from motionduet_lite.encoders import shipped, store
+    from motionduet_lite.render.job import dataset_root
+    out = paths.stage_dir(profile, "encoders")
+    if not all(store.is_done(out / s) for s in store.STAGES):
+        print("  missing (not run yet): encoders")
+        return 0
+    if any(shipped.is_shipped(out / s) for s in store.STAGES):
+        print("  encoders: the cache holds the shipped weights (not trained here); weights/ left as it is")
+        return 0
+    cfg = C.load(profile)
+    dest = shipped.ship(cfg, out, paths.stage_dir(profile, "renders"), dataset_root(cfg))
+    print(f"  encoders -> {dest.relative_to(REPO)}")
+    return len(store.STAGES)
 
 
 def _copy(src: Path, dst: Path) -> int:

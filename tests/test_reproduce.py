@@ -15,7 +15,8 @@ def test_reproduce_smoke_runs_every_stage_and_resumes(smoke_reproduction, monkey
     assert list(log) == ["data", "render", "clean", "encoders", "vae", "evaluator", "denoisers", "extras", "tables"]
     assert log["data"]["summary"]["clips"] == log["render"]["summary"]["clips"] > 0
     assert 0 < log["clean"]["summary"]["kept_fraction"] <= 1
-    assert set(log["encoders"]["summary"]) == {"pretrained", "finetuned", "distilled"}
+    assert set(log["encoders"]["summary"]) == {"pretrained", "finetuned", "distilled", "shipped"}
+    assert log["encoders"]["summary"]["shipped"] == []          # no smoke encoders are shipped: trained here
     assert log["denoisers"]["summary"]["runs"] >= 27
     built = log["tables"]["summary"]["built"]
     for table in ("comparison", "fusion_full", "components", "video_encoders", "guidance_full", "lambda_dash",
@@ -37,3 +38,38 @@ def test_reproduce_rejects_unknown_stage_and_bad_override(tmp_path, monkeypatch,
     assert "unknown stage" in capsys.readouterr().err
     assert cli.main(["reproduce", "--profile", "smoke", "--set", "data.nope=1"]) == 2
     assert "unknown field" in capsys.readouterr().err
+
+
+@pytest.mark.render
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_shipped_encoders_are_reused_on_the_same_inputs(smoke_reproduction, tmp_path, monkeypatch):
+    """Encoders shipped for exactly these renders and settings are copied in instead of trained; `--retrain
+    encoders` trains them here and, seeded, gives the same bytes."""
+    import shutil
+
+    from motionduet_lite import config
+    from motionduet_lite.encoders import shipped, store
+    from motionduet_lite.render.job import dataset_root
+    cache, _ = smoke_reproduction
+    work = tmp_path / "cache"
+    shutil.copytree(cache, work, ignore=shutil.ignore_patterns("runs", "figures"))
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(work))
+    monkeypatch.setattr(paths, "weights_dir", lambda: tmp_path / "weights")
+    cfg = config.load("smoke")
+    enc = paths.stage_dir("smoke", "encoders")
+    (enc / "inputs.json").unlink()                       # it names the original cache's data folder
+    shipped.ship(cfg, enc, paths.stage_dir("smoke", "renders"), dataset_root(cfg))
+    trained = {s: (enc / s / "model.safetensors").read_bytes() for s in store.STAGES}
+    probe = json.loads((enc / "probe.json").read_text())
+    for s in store.STAGES:
+        shutil.rmtree(enc / s)
+    (enc / "probe.json").unlink()
+
+    def encoders(*extra):
+        assert cli.main(["reproduce", "--profile", "smoke", "--only", "encoders", *extra]) == 0
+        return json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())["encoders"]
+    assert encoders()["summary"]["shipped"] == list(store.STAGES)
+    assert {s: (enc / s / "model.safetensors").read_bytes() for s in store.STAGES} == trained
+    assert json.loads((enc / "probe.json").read_text()) == probe
+    assert encoders("--retrain", "encoders")["summary"]["shipped"] == []
+    assert {s: (enc / s / "model.safetensors").read_bytes() for s in store.STAGES} == trained

@@ -11,6 +11,7 @@ than silently reused. From Python: `run_encoders(cfg, "all")`.
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -62,12 +63,17 @@ def run(args) -> int:
 
 
 def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=None, limit: int = 0,
-                 threads: int = 0) -> Path:
-    """Run one step (or all) for a Config (or a profile name); returns the output folder."""
+                 threads: int = 0, shipped: bool = True) -> Path:
+    """Run one step (or all) for a Config (or a profile name); returns the output folder.
+
+    shipped=True: the training steps reuse the encoders shipped in weights/<profile>/encoders/ when they were
+    trained on exactly these inputs (encoders/shipped.py; not with `limit`). shipped=False trains them here and
+    first removes any stage this output folder holds as a shipped copy."""
     import torch
 
     from .. import config, io as mio, paths
     from . import data, jobs
+    from . import shipped as ship_mod
 
     cfg = config.resolve(cfg)
     if step not in STEPS + ("all",):
@@ -103,7 +109,24 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
     if need_motion:
         targets = data.motion_targets(root, videos.ids, c.num_frames, c.tubelet_size, data.render_frames(render_root))
     config.save(cfg, out / "config.json")
+    training = {"pretrain": "pretrained", "finetune": "finetuned", "distill": "distilled"}
+    if any(s in training for s in steps):
+        if shipped and not limit:
+            source, why = ship_mod.find(cfg, render_root, root)
+            copied = ship_mod.restore(source, out) if source is not None else []
+            if copied:
+                print(f"[encoders] reusing the shipped {', '.join(copied)} from {source} (trained on these exact "
+                      f"inputs; --retrain encoders trains them here)", flush=True)
+            elif why:
+                print(f"[encoders] training here: {why}", flush=True)
+        elif not shipped:
+            for stage in training.values():
+                if ship_mod.is_shipped(out / stage):
+                    shutil.rmtree(out / stage)
     for step in steps:
+        if step in training and ship_mod.is_shipped(out / training[step]):
+            print(f"[encoders] {step}: shipped weights in {out / training[step]}", flush=True)
+            continue
         print(f"[encoders] {step} -> {out}", flush=True)
         if step == "pretrain":
             _, hist = jobs.run_pretrain(c, videos, out / "pretrained", clips=train_clips, seed=c.seed)

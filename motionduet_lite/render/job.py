@@ -149,6 +149,20 @@ def render_clip_id(cid: str) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------------- parent
+def videos_digest(render_root: str | Path) -> dict | None:
+    """One SHA-256 over every rendered clip's video hash and the joints it was rendered from (the manifest's
+    per-clip hashes), so two render folders can be compared byte for byte without reading the videos.
+    {"clips": n, "digest": hex, "of": what was hashed}; None when render_root has no manifest yet."""
+    import hashlib
+    manifest = Path(render_root) / "manifest.json"
+    if not manifest.is_file():
+        return None
+    clips = load_json(manifest)["clips"]
+    lines = "".join(f"{cid} {c['sha256']} {c['source_sha256']}\n" for cid, c in sorted(clips.items()))
+    return {"clips": len(clips), "digest": hashlib.sha256(lines.encode()).hexdigest(),
+            "of": "sha256 over sorted lines '<clip id> <video .npy sha256> <joints+anomaly sha256>'"}
+
+
 def manifest_path(out: Path, shard: tuple[int, int]) -> Path:
     return out / ("manifest.json" if shard[1] == 1 else f"manifest-{shard[0]}-of-{shard[1]}.json")
 

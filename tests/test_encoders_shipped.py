@@ -1,0 +1,115 @@
+"""Shipped video encoders: reused only on exactly their inputs, copied whole, refused when their bytes are wrong;
+and the committed lite encoders name the inputs they were trained on."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motionduet_lite import config, paths
+from motionduet_lite import io as mio
+from motionduet_lite.encoders import shipped, store
+from motionduet_lite.encoders.video import VideoViT
+from motionduet_lite.render.job import videos_digest
+
+
+@pytest.fixture()
+def world(tmp_path):
+    """A render folder with a manifest, a dataset folder with splits and stats, and three trained stages."""
+    cfg = config.load("smoke")
+    renders = tmp_path / "renders"
+    renders.mkdir()
+    clips = {f"{i:06d}": {"sha256": f"{i:064x}", "source_sha256": f"{i + 7:064x}"} for i in range(4)}
+    mio.save_json(renders / "manifest.json", {"config": {}, "clips": clips})
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "train.txt").write_text("000000\n000001\n000002\n")
+    (data / "test.txt").write_text("000003\n")
+    np.save(data / "Mean.npy", np.zeros(263, np.float32))
+    np.save(data / "Std.npy", np.ones(263, np.float32))
+    out = tmp_path / "trained"
+    for stage in store.STAGES:
+        enc = VideoViT(cfg.video.image_size, cfg.video.patch_size, cfg.video.num_frames, cfg.video.tubelet_size,
+                       16, num_layers=1, num_heads=2)
+        store.save_encoder(out / stage, enc, {"stage": stage, "seconds": 1.5})
+    return cfg, renders, data, out, tmp_path / "weights"
+
+
+def test_digest_follows_every_clip(world):
+    cfg, renders, data, out, dest = world
+    d0 = videos_digest(renders)
+    assert d0["clips"] == 4 and len(d0["digest"]) == 64
+    m = mio.load_json(renders / "manifest.json")
+    m["clips"]["000002"]["sha256"] = "f" * 64
+    mio.save_json(renders / "manifest.json", m)
+    assert videos_digest(renders)["digest"] != d0["digest"]
+    assert videos_digest(renders.parent / "none") is None
+
+
+def test_ship_find_restore(world):
+    cfg, renders, data, out, dest = world
+    shipped.ship(cfg, out, renders, data, dest)
+    meta = mio.load_json(dest / shipped.MARK)
+    assert set(meta["inputs"]) == {"video", "renders", "splits", "data"} and meta["seconds"]["finetuned"] == 1.5
+    source, why = shipped.find(cfg, renders, data, dest)
+    assert source == dest and why == ""
+    cache = out.parent / "cache"
+    assert shipped.restore(source, cache) == list(store.STAGES)
+    for stage in store.STAGES:
+        assert shipped.is_shipped(cache / stage) and store.is_done(cache / stage)
+        assert (cache / stage / "model.safetensors").read_bytes() == (out / stage / "model.safetensors").read_bytes()
+    assert shipped.restore(source, cache) == []                   # done stages are left alone
+    with pytest.raises(ValueError, match="copied from shipped weights"):
+        shipped.ship(cfg, cache, renders, data, out.parent / "again")
+
+
+@pytest.mark.parametrize("change, field", [("video", "video"), ("renders", "renders"), ("split", "data")])
+def test_other_inputs_train_here(world, change, field):
+    cfg, renders, data, out, dest = world
+    shipped.ship(cfg, out, renders, data, dest)
+    if change == "video":
+        cfg = config.load("smoke", ["video.lr=0.5"])
+    elif change == "renders":
+        m = mio.load_json(renders / "manifest.json")
+        m["clips"]["000001"]["source_sha256"] = "0" * 64
+        mio.save_json(renders / "manifest.json", m)
+    else:
+        (data / "train.txt").write_text("000000\n000001\n")
+    source, why = shipped.find(cfg, renders, data, dest)
+    assert source is None and field in why and "differ" in why
+
+
+def test_corrupt_shipped_weights_are_refused(world):
+    cfg, renders, data, out, dest = world
+    shipped.ship(cfg, out, renders, data, dest)
+    p = dest / "finetuned" / "model.safetensors"
+    b = bytearray(p.read_bytes())
+    b[-1] ^= 0xFF
+    p.write_bytes(bytes(b))
+    cache = out.parent / "cache"
+    with pytest.raises(ValueError, match="does not match the hash"):
+        shipped.restore(dest, cache)
+    assert not (cache / "finetuned").exists() and not (cache / ".finetuned.tmp").exists()
+
+
+def test_missing_stage_is_named(world):
+    cfg, renders, data, out, dest = world
+    shipped.ship(cfg, out, renders, data, dest)
+    (dest / "distilled" / "config.json").unlink()
+    source, why = shipped.find(cfg, renders, data, dest)
+    assert source is None and "distilled" in why
+
+
+def test_committed_lite_encoders_name_their_inputs():
+    """weights/lite/encoders: three stages whose bytes match their hashes, trained with the lite video section and
+    on the renders whose digest results/lite/renders/videos_sha256.json records."""
+    root = shipped.shipped_root("lite")
+    meta = json.loads((root / shipped.MARK).read_text())
+    cfg = config.load("lite")
+    assert meta["inputs"]["video"] == mio.config_hash(cfg.video)
+    digest = json.loads((paths.REPO_ROOT / "results" / "lite" / "renders" / "videos_sha256.json").read_text())
+    assert meta["inputs"]["renders"] == digest["digest"]
+    vae = json.loads((paths.weights_dir() / "lite" / "vae" / "config.json").read_text())
+    assert meta["inputs"]["data"] == vae["data"]                   # the same dataset the shipped VAE was trained on
+    for stage in store.STAGES:
+        store.load_encoder(root / stage)                          # raises when the bytes do not match the hash
