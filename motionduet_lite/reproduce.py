@@ -5,7 +5,7 @@
     motionduet-lite reproduce --profile smoke --only data render
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
     motionduet-lite reproduce --profile lite --retrain vae   # train the VAE too, not the shipped one
-    motionduet-lite reproduce --profile lite --retrain vae encoders   # and the video encoders
+    motionduet-lite reproduce --profile lite --retrain vae encoders evaluator   # train every shipped stage
 
 The configuration is parsed and checked once (config.load) and the Config object goes to every stage; the module
 that owns the work decides itself what is already done (caches are keyed by config sections and by input hashes)
@@ -73,9 +73,9 @@ def stage_vae(cfg: C.Config, retrain: bool = False) -> dict:
     return experiments.stage_vae(cfg, shipped=not retrain)
 
 
-def stage_evaluator(cfg: C.Config) -> dict:
+def stage_evaluator(cfg: C.Config, retrain: bool = False) -> dict:
     from . import experiments
-    return experiments.stage_evaluator(cfg)
+    return experiments.stage_evaluator(cfg, shipped=not retrain)
 
 
 def stage_denoisers(cfg: C.Config) -> dict:
@@ -113,7 +113,7 @@ def check_stage_rules(cfg: C.Config, stages: list[str]) -> None:
             raise ValueError(f"the encoders read the renders: {'; '.join(bad)}")
 
 
-RETRAINABLE = ("vae", "encoders")   # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
+RETRAINABLE = ("vae", "encoders", "evaluator")   # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
 
 
 def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None,
@@ -156,7 +156,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", nargs="*", default=None, metavar="STAGE", help="run only these stages")
     p.add_argument("--retrain", nargs="*", default=[], metavar="STAGE", choices=RETRAINABLE,
                    help="train these stages from scratch instead of reusing the weights shipped for their exact "
-                        "config and data (weights/<profile>/vae/ and encoders/; see README, Stage times)")
+                        "config and data (weights/<profile>/vae/, encoders/, evaluator/; see README, Stage times)")
 
 
 def run(args) -> int:

@@ -24,7 +24,6 @@ SMALL = [
     ("clean", "metrics.json"), ("clean", "clean_config.json"), ("clean", "kept.txt"), ("clean", "train_filtered.txt"),
     ("renders", "render_config.json"),
     ("encoders", "config.json"), ("encoders", "probe.json"), ("encoders", "features.json"),
-    ("reproduce", "stages.json"),
 ]
 
 
@@ -32,6 +31,9 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--profile", default="lite")
     ap.add_argument("--card-only", action="store_true", help="only rewrite the shipped weights' model card")
+    ap.add_argument("--stage-log", default="", help="where the run's stage log goes (default "
+                    "results/<profile>/reproduce/stages.json, the README's stage table; a run of part of the grid, "
+                    "such as the seed grid, keeps its own)")
     args = ap.parse_args()
     if args.card_only:
         write_card(args.profile)
@@ -48,8 +50,12 @@ def main() -> int:
         shutil.copyfile(src, dst)
         copied += 1
         print(f"  {stage}/{rel} ({src.stat().st_size / 1e3:.1f} kB)")
+    log = paths.cache_root() / args.profile / "reproduce" / "stages.json"
+    if log.is_file():
+        copied += _copy(log, Path(args.stage_log) if args.stage_log else out / "reproduce" / "stages.json")
     copied += render_digest(args.profile, out)
     copied += ship_encoders(args.profile)
+    copied += ship_evaluator(args.profile)
     copied += collect_runs(args.profile, out)
     write_card(args.profile)
     print(f"copied {copied} files to {out}")
@@ -88,6 +94,23 @@ def ship_encoders(profile: str) -> int:
     return len(store.STAGES)
 
 
+def ship_evaluator(profile: str) -> int:
+    """The evaluator trained in this cache goes to weights/<profile>/evaluator/<key>/ (experiments.ship_evaluator),
+    so a fresh machine scores with the same bytes; a copy of the shipped one is left alone."""
+    from motionduet_lite import config as C
+    from motionduet_lite import experiments as X
+    cfg = C.load(profile)
+    folder = X.evaluator_dir(cfg, X.data_root(cfg))
+    if not (folder / "evaluator.json").is_file():
+        print("  missing (not run yet): evaluator")
+        return 0
+    if (folder / "shipped.json").is_file():
+        print("  evaluator: the cache holds the shipped one (not trained here); weights/ left as it is")
+        return 0
+    print(f"  evaluator -> {X.ship_evaluator(cfg).relative_to(REPO)}")
+    return 3
+
+
 def _copy(src: Path, dst: Path) -> int:
     dst.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(src, dst)
@@ -108,9 +131,15 @@ def collect_runs(profile: str, out: Path) -> int:
     n = 0
     for f in sorted((runs / "results").glob("*.json")):
         n += _copy(f, out / "runs" / "results" / f.name)
-    for f in ("grid_log.json",):
-        if (runs / f).is_file():
-            n += _copy(runs / f, out / "runs" / f)
+    if (runs / "grid_log.json").is_file():
+        # merged: a cache that ran part of the grid (a seed grid on a fresh machine) adds its runs to the log
+        # of the committed ones instead of replacing it
+        dst = out / "runs" / "grid_log.json"
+        merged = json.loads(dst.read_text()) if dst.is_file() else {}
+        merged.update(json.loads((runs / "grid_log.json").read_text()))
+        from motionduet_lite.io import save_json
+        save_json(dst, merged)
+        n += 1
     curves = out / "runs" / "curves"
     cfg = C.load(profile)
     root = X.data_root(cfg)

@@ -73,3 +73,36 @@ def test_shipped_encoders_are_reused_on_the_same_inputs(smoke_reproduction, tmp_
     assert json.loads((enc / "probe.json").read_text()) == probe
     assert encoders("--retrain", "encoders")["summary"]["shipped"] == []
     assert {s: (enc / s / "model.safetensors").read_bytes() for s in store.STAGES} == trained
+
+
+@pytest.mark.render
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_shipped_evaluator_is_reused_for_its_key(smoke_reproduction, tmp_path, monkeypatch):
+    """An evaluator shipped under its cache key is copied in instead of trained (every machine then scores with the
+    same bytes); `--retrain evaluator` trains one here again."""
+    import shutil
+
+    from motionduet_lite import config
+    from motionduet_lite import experiments as X
+    from motionduet_lite.experiments import training
+    cache, _ = smoke_reproduction
+    work = tmp_path / "cache"
+    shutil.copytree(cache, work, ignore=shutil.ignore_patterns("denoisers", "results", "figures", "renders"))
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(work))
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    cfg = config.load("smoke")
+    folder = X.evaluator_dir(cfg, X.data_root(cfg))
+    dest = X.ship_evaluator(cfg)
+    assert dest == tmp_path / "weights" / "smoke" / "evaluator" / folder.name
+    trained = (folder / "evaluator.safetensors").read_bytes()
+    shutil.rmtree(folder)
+
+    def evaluator(*extra):
+        assert cli.main(["reproduce", "--profile", "smoke", "--only", "evaluator", *extra]) == 0
+        return json.loads((paths.stage_dir("smoke", "reproduce") / "stages.json").read_text())["evaluator"]
+    assert evaluator()["summary"]["shipped"] == str(dest)
+    assert (folder / "evaluator.safetensors").read_bytes() == trained
+    with pytest.raises(ValueError, match="copied from shipped weights"):
+        X.ship_evaluator(cfg)
+    assert evaluator("--retrain", "evaluator")["summary"]["shipped"] is None
+    assert not (folder / "shipped.json").is_file() and (folder / "evaluator.json").is_file()

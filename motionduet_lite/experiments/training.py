@@ -186,10 +186,52 @@ def word_vectorizer(cfg: C.Config):
     return words.WordVectorizer()
 
 
-def train_or_load_evaluator(cfg: C.Config, progress: bool = True):
-    """The frozen evaluator of this profile: loaded when trained before, else trained now. Returns (model, folder)."""
+def shipped_evaluator(cfg: C.Config, root: Path) -> Path | None:
+    """weights/<profile>/evaluator/<key>/, the evaluator shipped for exactly this eval section, data and length
+    limit (the same key as its cache folder, evaluator_dir), else None."""
+    folder = SHIPPED / cfg.profile / "evaluator" / evaluator_dir(cfg, root).name
+    ok = all((folder / f).is_file() for f in ("evaluator.safetensors", "evaluator.json", "history.json"))
+    return folder if ok else None
+
+
+def ship_evaluator(cfg: C.Config) -> Path:
+    """Copy this cache's trained evaluator (weights, config, loss history) to weights/<profile>/evaluator/<key>/,
+    where train_or_load_evaluator finds it on a fresh machine. A copy of shipped weights is not shipped again."""
     root = data_root(cfg)
     folder = evaluator_dir(cfg, root)
+    if not (folder / "evaluator.json").is_file():
+        raise FileNotFoundError(f"no trained evaluator in {folder}: run the evaluator stage first")
+    if (folder / "shipped.json").is_file():
+        raise ValueError(f"{folder} was copied from shipped weights, not trained here")
+    dest = SHIPPED / cfg.profile / "evaluator" / folder.name
+    for name in ("evaluator.safetensors", "evaluator.json", "history.json"):
+        mio.atomic_write_bytes(dest / name, (folder / name).read_bytes())
+    return dest
+
+
+def train_or_load_evaluator(cfg: C.Config, progress: bool = True, shipped: bool = True):
+    """The frozen evaluator of this profile: loaded when trained before, else trained now. Returns (model, folder).
+
+    shipped=True: a cache without one first takes the evaluator shipped for this exact key (shipped_evaluator):
+    every machine then scores with the same evaluator bytes as the committed results. shipped=False (`reproduce
+    --retrain evaluator`) trains one here (and replaces a shipped copy in the cache)."""
+    root = data_root(cfg)
+    folder = evaluator_dir(cfg, root)
+    if not shipped and (folder / "shipped.json").is_file():
+        shutil.rmtree(folder)
+    source = shipped_evaluator(cfg, root) if shipped else None
+    if source is not None and not (folder / "evaluator.json").is_file() and rank() == 0:
+        rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
+        E.load(source)                                                # a bad shipped file stops here, named
+        tmp = folder.parent / f".{folder.name}.tmp"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        shutil.copytree(source, tmp)
+        mio.save_json(tmp / "shipped.json", {"source": str(rel)})
+        if folder.exists():
+            shutil.rmtree(folder)
+        tmp.rename(folder)
+    barrier()
     if (folder / "evaluator.json").is_file():
         return E.load(folder), folder
     t0 = time.perf_counter()
@@ -203,14 +245,17 @@ def train_or_load_evaluator(cfg: C.Config, progress: bool = True):
     return model, folder
 
 
-def stage_evaluator(cfg: C.Config | str, overrides=None) -> dict:
-    """The `evaluator` reproduce stage (a Config, or a profile name and overrides)."""
+def stage_evaluator(cfg: C.Config | str, overrides=None, shipped: bool = True) -> dict:
+    """The `evaluator` reproduce stage (a Config, or a profile name and overrides); shipped: see
+    train_or_load_evaluator."""
     cfg = C.resolve(cfg, overrides)
     threads(max(1, cfg.exp.workers))
-    model, folder = train_or_load_evaluator(cfg)
+    model, folder = train_or_load_evaluator(cfg, shipped=shipped)
     history = mio.load_json(folder / "history.json") if (folder / "history.json").is_file() else []
     last = [h["loss"] for h in history if h["stage"] == "contrastive"][-50:]
-    return {"folder": str(folder), "params": model.parameter_counts(),
+    source = mio.load_json(folder / "shipped.json")["source"] if (folder / "shipped.json").is_file() else None
+    return {"folder": str(folder), "shipped": source, "params": model.parameter_counts(),
+            "train_seconds": mio.load_json(folder / "evaluator.json").get("seconds"),
             "contrastive_loss_last": float(np.mean(last)) if last else None}
 
 
