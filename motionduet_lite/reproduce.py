@@ -141,13 +141,28 @@ def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: li
         summary = (fn(cfg, retrain=name in (retrain or [])) if name in RETRAINABLE else fn(cfg)) or {}
         seconds = time.perf_counter() - t0
         log[name] = {"seconds": round(seconds, 2), "overrides": overrides, "config": C.section_hash(cfg, *_SECTIONS),
-                     "summary": summary}
+                     "machine": machine(), "summary": summary}
         mio.save_json(log_path, log)
         print(f"[reproduce] stage {name} done in {seconds:.1f} s", flush=True)
     return log
 
 
 _SECTIONS = tuple(f.name for f in dataclasses.fields(C.Config) if f.name != "profile")
+
+
+def machine() -> dict:
+    """The CPU model, core count and torch build a stage ran on: trained bytes follow the CPU's arithmetic (a
+    rerun on another CPU model differs from the first steps on, README), so the stage log records it."""
+    import os
+    import platform
+
+    import torch
+    cpu = platform.processor() or "unknown"
+    try:
+        cpu = next(ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "torch": torch.__version__}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
