@@ -105,11 +105,14 @@ def grid(cfg: C.Config) -> list[Run]:
 def claim_runs(cfg: C.Config) -> tuple[str, ...]:
     """The runs whose rows the claims compare (eval/claims.py), for `exp.seed_runs=claims`."""
     from ..eval.claims import STANDARD_FUSIONS
-    from ..eval.paper import lambda_key
+    from ..eval.paper import SWEEP_SETTINGS, lambda_key
     lams = [lam for lam in cfg.exp.lambdas if lam != cfg.denoiser.dash_weight]
-    return ("baseline", "baseline_filtered", "ours", "ours_filtered", "encoder_zeroshot", "encoder_distilled",
+    paper_sweeps = {f"{kind}:{p:g}" for kind, p in SWEEP_SETTINGS}     # the stability claim reads these
+    return tuple(dict.fromkeys((
+            "baseline", "baseline_filtered", "ours", "ours_filtered", "encoder_zeroshot", "encoder_distilled",
             *(f"fusion:{f}" for f in ("add", "concat", "duet", *STANDARD_FUSIONS)), "loss:infonce", "loss:token",
-            *([lambda_key(max(lams))] if lams else []), "sweep:cfg")
+            *([lambda_key(max(lams))] if lams else []), "sweep:cfg",
+            *(f"sweep:{item}" for item in cfg.exp.sweep if item in paper_sweeps))))
 
 
 def seed_replicas(cfg: C.Config, runs: list[Run]) -> list[Run]:
