@@ -5,6 +5,7 @@
 Run it in a cache where the stages ran again on this machine (`reproduce --profile lite`, with the runs named by
 --runs retrained at their committed seed). It compares, with the committed files:
 
+  data        the dataset hash (split lists, Mean/Std) against the one the shipped VAE was trained on
   renders     the digest of every clip (results/lite/renders/videos_sha256.json)
   cleaning    kept.txt, train_filtered.txt and the per-source metrics (results/lite/clean/)
   evaluator   the loss history of the evaluator trained here (results/lite/runs/curves/evaluator.json): the first
@@ -68,6 +69,11 @@ def compare(runs: list[str], profile: str = "lite") -> dict:
     cfg = C.load(profile)
     out = {"machine": {"cpu": cpu_model(), "torch": torch.__version__},
            "committed_machine": "not recorded by the committed runs' logs"}
+    from motionduet_lite.experiments.common import root_hash
+    data_hash = root_hash(X.data_root(cfg))
+    shipped_vae = json.loads((REPO / "weights" / profile / "vae" / "config.json").read_text())
+    out["data"] = {"hash": data_hash, "identical": data_hash == shipped_vae["data"],
+                   "of": "split lists and Mean/Std, against the data hash the shipped VAE was trained on"}
     digest = videos_digest(cache / "renders")
     want = json.loads((committed / "renders" / "videos_sha256.json").read_text())
     out["renders"] = {"clips": digest["clips"] if digest else 0,
@@ -129,9 +135,9 @@ def readme_sentence(d: dict) -> str:
     r = ev["real_rows"]["real"]
     parts = [f"On another machine ({d['machine']['cpu']}, torch {d['machine']['torch']}), the data, "
              f"the {d['renders']['clips']:,} rendered clips and the cleaning's kept lists came out byte for byte "
-             f"the same" if d["renders"]["identical"] and all(d["cleaning"][f] for f in ("kept.txt",
-                                                                                         "train_filtered.txt"))
-             else f"On another machine ({d['machine']['cpu']}), the renders or the cleaning differed"]
+             f"the same" if d["data"]["identical"] and d["renders"]["identical"]
+             and all(d["cleaning"][f] for f in ("kept.txt", "train_filtered.txt"))
+             else f"On another machine ({d['machine']['cpu']}), the data, the renders or the cleaning differed"]
     parts.append(f"training did not: the evaluator's loss first differs at step {ev['loss']['first_differing_step']}"
                  f" (by {ev['loss']['relative_difference_there']:.0e} of its value), and scored with it the real test motions read R@3 "
                  f"{r['here']['R_precision_top3']:.3f}, FID {r['here']['FID']:.4f} and MM Dist "

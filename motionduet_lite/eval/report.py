@@ -125,14 +125,36 @@ def claims_block(verdicts: list[dict], results: Mapping[str, Result]) -> str:
                      f"{max(sds):.2f} ({', '.join(f'`{k}`' for k in spread)}, {max(s['n'] for s in spread.values())}"
                      f" seeds each), against sampling intervals of ±{min(halves):.2f}–{max(halves):.2f} "
                      f"within one trained model.")
+    lam = lambda_line(results)
+    if lam:
+        lines.append(lam)
     ctl = ("ours", "baseline_auto", "ours_text_only")
     if all(k in results and "FID" in results[k].metrics for k in ctl):
-        f = {k: results[k].metrics["FID"] for k in ctl}
-        lines.append(f"A control the paper does not print, the same auto-guidance for both (one seed): the "
-                     f"video-trained model has FID {f['ours'][0]:.2f} ± {f['ours'][1]:.2f} against the baseline's "
-                     f"{f['baseline_auto'][0]:.2f} ± {f['baseline_auto'][1]:.2f} (unfiltered), and "
-                     f"{f['ours_text_only'][0]:.2f} ± {f['ours_text_only'][1]:.2f} used with text only.")
+        video, text = C.compare(results, "ours", "baseline_auto", "FID"), \
+            C.compare(results, "ours_text_only", "baseline_auto", "FID")
+        lines.append(f"A control the paper does not print, the same auto-guidance for both (unfiltered): the "
+                     f"video-trained model against the baseline, {video.text} ({video.basis}); the same model used "
+                     f"with text only, {text.text} ({text.basis}).")
     return "\n".join(lines) + "\n"
+
+
+def lambda_line(results: Mapping[str, Result]) -> str:
+    """The λ_DASH sweep in one line: FID and R@3 of every λ row, over its seeds where it has several (λ = 0 is
+    DUET without DASH, `fusion:duet`)."""
+    from .keys import ResultKey
+    from .paper import lambda_key
+    lams = sorted({rk.value for k in results if (rk := ResultKey.parse(k)) and rk.family == "lambda_dash"
+                   and not rk.seed})
+    rows = ([(0.0, "fusion:duet")] if "fusion:duet" in results else []) + [(v, lambda_key(v)) for v in lams]
+    if len(rows) < 3:
+        return ""
+    parts = []
+    for v, key in rows:
+        try:
+            parts.append(f"λ {v:g}: FID {C._pm(results, key, 'FID')}, R@3 {C._pm(results, key, 'R_precision_top3')}")
+        except C.Missing:
+            continue
+    return "The λ_DASH sweep (λ 0 is DUET without DASH; `figures/table_lambda_dash.md`): " + "; ".join(parts) + "."
 
 
 def readme_blocks(results: Mapping[str, Result], verdicts: list[dict] | None = None) -> dict[str, str]:
