@@ -113,3 +113,23 @@ def test_committed_lite_encoders_name_their_inputs():
     assert meta["inputs"]["data"] == vae["data"]                   # the same dataset the shipped VAE was trained on
     for stage in store.STAGES:
         store.load_encoder(root / stage)                          # raises when the bytes do not match the hash
+
+
+def test_committed_lite_evaluator_is_found_for_the_lite_key():
+    """weights/lite/evaluator/<key>: the evaluator the seed grid was scored with, under the key of the lite eval
+    section and data, loadable, with the loss history beside it."""
+    from motionduet_lite.eval import evaluator as E
+    from motionduet_lite.experiments.training import SHIPPED
+    cfg = config.load("lite")
+    folders = sorted((SHIPPED / "lite" / "evaluator").iterdir())
+    assert len(folders) == 1
+    folder = folders[0]
+    meta = json.loads((folder / "evaluator.json").read_text())
+    vae = json.loads((paths.weights_dir() / "lite" / "vae" / "config.json").read_text())
+    assert meta["data"] == vae["data"] and meta["config"] == json.loads(json.dumps(mio._to_jsonable(cfg.eval)))
+    # the name is evaluator_dir's key: the eval section, the data hash and the length limit
+    assert folder.name == mio.config_hash({"eval": cfg.eval, "data": vae["data"], "max_frames": cfg.data.max_frames})
+    model = E.load(folder)
+    assert sum(model.parameter_counts().values()) > 0
+    history = json.loads((folder / "history.json").read_text())
+    assert {h["stage"] for h in history} == {"movement", "contrastive"}
