@@ -18,6 +18,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
+# The stage logs of runs made before the stage log recorded the machine have no CPU: the report then names the
+# CPU it runs on, so run it on the machine that trained the grid.
 
 
 def report(grid_log: dict, stage_logs: list[dict]) -> dict:
@@ -31,6 +33,8 @@ def report(grid_log: dict, stage_logs: list[dict]) -> dict:
         names += runs
     logged = [grid_log[n] for n in names if n in grid_log]
     rows = sorted({n.split("@")[0] for n in names if "@seed" in n})
+    from motionduet_lite.reproduce import machine
+    cpu = next((p["machine"]["cpu"] for p in parts if p.get("machine")), None) or machine()["cpu"]
     return {"command": "motionduet-lite reproduce --profile lite --only denoisers tables --set exp.seeds=1,2,3,4 "
                        "exp.seed_runs=claims",
             "seeds": seeds, "rows_with_replicas": rows,
@@ -38,11 +42,11 @@ def report(grid_log: dict, stage_logs: list[dict]) -> dict:
             "invocations": parts, "wall_s": round(sum(p["wall_s"] for p in parts), 1),
             "train_s": round(sum(e.get("trained_s", 0.0) for e in logged), 1),
             "eval_s": round(sum(e.get("eval_s", 0.0) for e in logged), 1),
-            "workers": 2}
+            "workers": 2, "cpu": cpu}
 
 
 def readme_sentence(d: dict) -> str:
-    m = (d["invocations"][0].get("machine") or {}).get("cpu", "this machine")
+    m = d["cpu"]
     return (f"This run's seed grid trained {d['replicas']} replicas (seeds {d['seeds'].replace(',', ', ')} of "
             f"{len(d['rows_with_replicas'])} rows) and {len(d['other_runs'])} other runs in "
             f"{d['wall_s'] / 3600:.2f} h on 2 cores ({m}; {d['train_s'] / 3600:.2f} core-hours of training and "

@@ -135,7 +135,8 @@ def test_stage_times_are_the_committed_stage_logs():
 
 @pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
                                           ("gallery", "gallery.json"), ("unseen_appearance", "unseen_appearance.json"),
-                                          ("cross_machine", "cross_machine.json")])
+                                          ("cross_machine", "cross_machine.json"),
+                                          ("seed_grid_report", "seed_grid.json")])
 def test_figure_script_sentences_are_their_committed_results(name, result):
     data = mio.load_json(REPO / "results" / "lite" / result)
     sentence = _script(name).readme_sentence(data)
