@@ -112,3 +112,17 @@ def test_headline_counts():
     assert h["claims"] == len(claims.CLAIMS)
     assert h["reproduced"] + h["not reproduced"] + h["inconclusive"] == h["claims"]
     assert h["reproduced"] >= 1 and h["not run"] == h["claims"] - 2    # duet vs add, best fusion
+
+
+def test_basis_kind_reads_every_seed_basis():
+    """The README headline's count: a claim is judged "on training seeds" when every comparison is over seeds
+    (paired, unpaired, or a per-seed gap such as the stability claim's), "partly" when one row has one seed."""
+    from motionduet_lite.eval.report import basis_kind
+
+    def v(*bases):
+        return {"comparisons": [{"basis": b} for b in bases]}
+    assert basis_kind(v("paired over 5 seeds", "unpaired, 5 and 3 seeds")) == "seeds"
+    assert basis_kind(v("over 5 seeds")) == "seeds"
+    assert basis_kind(v("paired over 5 seeds", "5 seeds of a vs 1 of b")) == "partly"
+    assert basis_kind(v("single seed", "single seed")) == "single seed"
+    assert basis_kind(v("same run")) == "none"

@@ -98,7 +98,7 @@ def basis_kind(v: dict) -> str:
     bases = [c["basis"] for c in v.get("comparisons", []) if c["basis"] != "same run"]
     if not bases:
         return "none"
-    if all(b.startswith(("paired over", "unpaired")) for b in bases):
+    if all(b.startswith(("paired over", "unpaired", "over ")) for b in bases):      # "over N seeds": a per-seed gap
         return "seeds"
     return "single seed" if all(b == "single seed" for b in bases) else "partly"
 
