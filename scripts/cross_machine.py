@@ -29,11 +29,6 @@ sys.path.insert(0, str(REPO))
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity")
 
 
-def cpu_model() -> str:
-    from motionduet_lite.reproduce import machine
-    return machine()["cpu"]
-
-
 def first_difference(a: list[float], b: list[float]) -> dict:
     """The first index where two float sequences differ, the largest relative difference, and the last values."""
     n = min(len(a), len(b))
@@ -56,8 +51,6 @@ def _row(path: Path) -> dict:
 
 
 def compare(runs: list[str], profile: str = "lite") -> dict:
-    import torch
-
     from motionduet_lite import config as C
     from motionduet_lite import experiments as X
     from motionduet_lite import paths
@@ -67,7 +60,9 @@ def compare(runs: list[str], profile: str = "lite") -> dict:
     committed = REPO / "results" / profile
     cache = paths.cache_root() / profile
     cfg = C.load(profile)
-    out = {"machine": {"cpu": cpu_model(), "torch": torch.__version__},
+    from motionduet_lite.reproduce import machine
+    here = machine()
+    out = {"machine": {"cpu": here["cpu"], "torch": here["torch"]},
            "committed_machine": "not recorded by the committed runs' logs"}
     from motionduet_lite.experiments.common import root_hash
     data_hash = root_hash(X.data_root(cfg))

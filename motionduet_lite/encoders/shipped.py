@@ -19,11 +19,11 @@ stage is seeded, the result is the shipped bytes when the machine's arithmetic i
 """
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 from .. import io as mio
 from .. import paths
+from ..experiments.training import copy_checkpoint
 from . import store
 
 MARK = "shipped.json"        # <cache stage folder>/shipped.json: {"source": the folder it was copied from}
@@ -77,16 +77,9 @@ def restore(source: Path, out: Path) -> list[str]:
         if store.is_done(dst):
             continue
         store.load_encoder(source / stage)                   # raises on weights that do not match their hash
-        tmp = out / f".{stage}.tmp"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        out.mkdir(parents=True, exist_ok=True)
-        shutil.copytree(source / stage, tmp)
         rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
-        mio.save_json(tmp / MARK, {"source": str(rel / stage)})
-        if dst.exists():
-            shutil.rmtree(dst)                                # an interrupted training run's leftovers
-        tmp.rename(dst)
+        # replaces an interrupted training run's leftovers in dst
+        copy_checkpoint(source / stage, dst, extra={MARK: {"source": str(rel / stage)}})
         copied.append(stage)
     return copied
 

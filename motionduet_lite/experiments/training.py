@@ -71,10 +71,11 @@ def vae_dir(cfg: C.Config, root: Path) -> Path:
 SHIPPED = paths.REPO_ROOT / "weights"     # weights/<profile>/vae/: a VAE checkpoint shipped with the repository
 
 
-def copy_checkpoint(src: Path, dst: Path, config=None) -> Path:
-    """Copy the checkpoint folder `src` to `dst` (optionally with `config` as its config.json, e.g. the same run at
-    a longer length): built in a temporary sibling, then renamed, so `dst` appears whole or not at all. A `dst`
-    left without state.json (an interrupted copy or run) is replaced."""
+def copy_checkpoint(src: Path, dst: Path, config=None, extra: dict | None = None) -> Path:
+    """Copy the folder `src` to `dst` (optionally with `config` as its config.json, e.g. the same run at a longer
+    length, and `extra` {file name: JSON object} written beside it, e.g. a shipped-copy mark): built in a temporary
+    sibling, then renamed, so `dst` appears whole or not at all. A `dst` already there (an interrupted copy or
+    run) is replaced."""
     src, dst = Path(src), Path(dst)
     tmp = dst.parent / f".{dst.name}.tmp"
     if tmp.exists():
@@ -83,6 +84,8 @@ def copy_checkpoint(src: Path, dst: Path, config=None) -> Path:
     shutil.copytree(src, tmp)
     if config is not None:
         mio.save_json(tmp / "config.json", config)
+    for name, obj in (extra or {}).items():
+        mio.save_json(tmp / name, obj)
     if dst.exists():
         shutil.rmtree(dst)
     tmp.rename(dst)
@@ -223,14 +226,7 @@ def train_or_load_evaluator(cfg: C.Config, progress: bool = True, shipped: bool 
     if source is not None and not (folder / "evaluator.json").is_file() and rank() == 0:
         rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
         E.load(source)                                                # a bad shipped file stops here, named
-        tmp = folder.parent / f".{folder.name}.tmp"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        shutil.copytree(source, tmp)
-        mio.save_json(tmp / "shipped.json", {"source": str(rel)})
-        if folder.exists():
-            shutil.rmtree(folder)
-        tmp.rename(folder)
+        copy_checkpoint(source, folder, extra={"shipped.json": {"source": str(rel)}})
     barrier()
     if (folder / "evaluator.json").is_file():
         return E.load(folder), folder
