@@ -170,11 +170,19 @@ class VAEConfig:
     kl_reduction: str = "mean"    # mean: KL averaged over every latent element (MLD) | sum: summed over n x d
     joint_weight: float = 1.0     # MLD LAMBDA_JOINT: SmoothL1 on joints rebuilt from the de-normalised features
     precision: str = "fp32"       # fp32 | bf16 (autocast of the forward pass; benchmarks/bench_vae_flops.py)
+    decoder_arch: str = "cross_attention"   # cross_attention: frame queries cross-attend to the latent tokens |
+                                  # all_encoder: the latent tokens join the frames in self-attention (MLD's default)
+    posterior_noise: float = 1.0  # scale of the reparameterisation noise in training (1: a VAE; 0: the posterior
+                                  # mean, a plain autoencoder; the KL term still shapes mu and logvar)
     scale_latents: bool = True    # the denoiser sees mu / std(mu) (latent diffusion's scale_factor); MLD: no
     steps: int = 3000
     batch_size: int = 64
     lr: float = 1e-4              # paper: AdamW 1e-4
     decay_steps: int = 0          # the last decay_steps fall linearly to lr 0 (train.lr_at); 0: constant throughout
+    finetune_steps: int = 0       # a second cycle after `steps` (a warm restart): from the first cycle's weights, a
+                                  # fresh AdamW, warm-up, constant lr, the last finetune_decay steps annealed to 0;
+                                  # it replays the first cycle's batch order (experiments.training.train_vae)
+    finetune_decay: int = 0
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
         # lite (measured, 1 CPU thread): 5 layers at batch 64 x 196 frames cost 6.5 s a step, attention dropout
@@ -185,11 +193,23 @@ class VAEConfig:
         # against 0.786 / 65.1 / 293 / 1.18 at 2,400 constant-rate steps. 4 latent tokens: the same training
         # loss as 1 over the first 900 steps, so 1 (MLD). bf16 autocast is slower than fp32 on CPUs without
         # AMX or AVX-512 BF16 (results/lite/vae_flops.json), so lite stays fp32. Trained once and shipped in
-        # weights/lite/vae/ (reproduce reuses it; --retrain vae trains it again, about 55 min on one core)
+        # weights/lite/vae/ (reproduce reuses it; --retrain vae trains it again, about 55 min on one core).
+        # That VAE keeps 3% of a motion's left/right difference (side_gain, scripts/vae_study.py): which hand,
+        # which foot. A second cycle from it (--set vae.finetune_steps=6000 vae.finetune_decay=1600, shipped in
+        # weights/lite/vae-two-cycle/) keeps 53%, MSE 0.676 -> 0.518, MPJPE 60.0 -> 49.3 mm (4,000 steps of it:
+        # 46%, 0.569, 52.7 mm). The lite profile moves to it when the grid is retrained on it, so that the
+        # committed tables and the profile keep describing the same VAE.
+        # A decoder whose latent token joins the self-attention (decoder_arch=all_encoder, MLD's default) and a
+        # learning rate of 1e-3 both had a higher training loss than the shipped run at the same step, over their
+        # first 700-800 steps (vae_study.json rows allenc, lr1e3; weights/lite/vae/ckpt/losses.csv).
         "lite": dict(n_layers=3, dropout=0.0, steps=4000, decay_steps=1600, batch_size=32, lr=5e-4),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256,
                       scale_latents=False),
     }
+    # fields added after caches and shipped weights were keyed by the config hash: at these values they are left
+    # out of the hash (io.config_hash), so the weights trained before the field existed keep their keys
+    HASH_NEUTRAL: ClassVar[dict] = {"decoder_arch": "cross_attention", "posterior_noise": 1.0, "finetune_steps": 0,
+                                    "finetune_decay": 0}
 
 
 @dataclass
@@ -491,7 +511,8 @@ def section_hash(cfg: Config, *sections: str, **extra) -> str:
 
 # Fields added after weights were first saved, with the value that gives the behaviour those weights were trained
 # with: a saved section without the field reads it as this value, not as the profile's current one.
-ADDED_FIELDS = {"vae": {"decay_steps": 0}}
+ADDED_FIELDS = {"vae": {"decay_steps": 0, "decoder_arch": "cross_attention", "posterior_noise": 1.0,
+                        "finetune_steps": 0, "finetune_decay": 0}}
 
 
 def section_from_dict(name: str, values: dict, where: str = "", profile: str = "lite"):
@@ -568,6 +589,7 @@ CHOICES = {
     "denoiser.dash_reading": ("paper", "centred", "view_centred", "whitened"),
     "vae.kl_reduction": ("mean", "sum"),
     "vae.precision": ("fp32", "bf16"),
+    "vae.decoder_arch": ("cross_attention", "all_encoder"),
     "guidance.perturb_at": ("H", "tokens"),
     "diffusion.beta_schedule": ("scaled_linear", "linear"),
     "diffusion.prediction": ("epsilon", "sample"),
@@ -699,13 +721,17 @@ def _check_vae(c):
     c.ints("n_layers", "d_model", "n_heads", "ff_dim", "latent_tokens", "latent_dim", "batch_size")
     c.ints("steps", lo=0)
     c.range("decay_steps", 0, c.val("steps"))
+    c.ints("finetune_steps", lo=0)
+    c.range("finetune_decay", 0, c.val("finetune_steps"))
     c.odd("n_layers")
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)
     c.range("kl_weight", 0)
     c.range("joint_weight", 0)
+    c.range("posterior_noise", 0, 1)
     c.choice("kl_reduction")
     c.choice("precision")
+    c.choice("decoder_arch")
     c.lr("lr")
 
 

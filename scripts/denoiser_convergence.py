@@ -117,6 +117,15 @@ def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto
     return "; ".join(out)
 
 
+def row_sentence(data: dict, key: str, row: str = "baseline_auto") -> str:
+    """One stage of the study in a sentence for the README (tests/test_readme_numbers.py checks it)."""
+    v = data["rows"][key]
+    m, t = v["rows"][row], v["training"]
+    return (f"`{key}`: R@3 {m['R_precision_top3']['mean']:.3f}, FID {m['FID']['mean']:.2f} "
+            f"± {m['FID']['interval']:.2f} ({row}); over the last 20% of its {v['steps']:,} steps the loss changes by "
+            f"{t['slope_pct_per_1000']:+.1f}% per 1,000 steps")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run", nargs="?", default="baseline")

@@ -5,6 +5,8 @@
     python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
     python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
+    python scripts/vae_study.py export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
+        vae.finetune_decay=1600 --first-cycle weights/lite/vae/ckpt   # a second cycle, shipped beside
 
 Training uses the reproduce stage's pieces (experiments.LengthBuckets, the training split, the same step loss)
 in <cache>/lite/runs/vae_study/NAME/ckpt, one torch thread, in chunks of `--chunk` steps, each a resumed
@@ -16,6 +18,10 @@ Scores (posterior mean, encode -> decode), on every whole-clip lite test item (n
     mpjpe_mm           mean per-joint position error of the rebuilt joints relative to the root (MLD's
                        root-aligned MPJPE), millimetres; global_mpjpe_mm: the same on world positions
     root_travel_ratio  median over travelling clips (source net XZ displacement > 0.5 m) of recon / source
+    side_gain          how much of the left/right difference survives: the least-squares slope of the
+                       reconstructed against the source height difference y_left - y_right of the paired joints
+                       (skeleton.LEFT_JOINTS / RIGHT_JOINTS), over every frame (1 = kept, 0 = a symmetric average;
+                       the "which hand" and "which foot" attribute checks read this difference)
 """
 from __future__ import annotations
 
@@ -120,7 +126,10 @@ def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dic
     from motionduet_lite.features import features_to_joints
     vae.eval()
     order = np.argsort([len(m) for _, m in clips])
+    from motionduet_lite.skeleton import LEFT_JOINTS, RIGHT_JOINTS
+    left, right = list(LEFT_JOINTS), list(RIGHT_JOINTS)
     sq, n_el, err, err_g, n_j, ratios, travel_src = 0.0, 0, 0.0, 0.0, 0, [], []
+    side_xy, side_xx = 0.0, 0.0
     for s in range(0, len(order), batch):
         idx = order[s:s + batch]
         T = max(len(clips[i][1]) for i in idx)
@@ -138,6 +147,10 @@ def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dic
         err += float(((j_rec - j_rec[..., :1, :] - j_src + j_src[..., :1, :]).norm(dim=-1) * valid[..., None]).sum())
         err_g += float(((j_rec - j_src).norm(dim=-1) * valid[..., None]).sum())
         n_j += int(valid.sum()) * 22
+        a_src = (j_src[..., left, 1] - j_src[..., right, 1]) * valid[..., None]      # (B, T, 8) metres
+        a_rec = (j_rec[..., left, 1] - j_rec[..., right, 1]) * valid[..., None]
+        side_xy += float((a_src * a_rec).sum())
+        side_xx += float((a_src * a_src).sum())
         for k, L in enumerate(lengths.tolist()):
             d_src = float((j_src[k, L - 1, 0, [0, 2]] - j_src[k, 0, 0, [0, 2]]).norm())
             d_rec = float((j_rec[k, L - 1, 0, [0, 2]] - j_rec[k, 0, 0, [0, 2]]).norm())
@@ -146,6 +159,7 @@ def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dic
                 ratios.append(d_rec / d_src)
     return {"rec_mse": sq / n_el, "mpjpe_mm": 1000 * err / n_j, "global_mpjpe_mm": 1000 * err_g / n_j,
             "root_travel_ratio": float(np.median(ratios)) if ratios else None,
+            "side_gain": side_xy / side_xx if side_xx > 0 else None,
             "n_clips": len(clips), "n_travelling": len(ratios)}
 
 
@@ -195,17 +209,40 @@ def evaluate_weights(name: str, folder: str) -> None:
     print(name, json.dumps({k: row[k] for k in ("rec_mse", "mpjpe_mm", "root_travel_ratio")}))
 
 
-def export(name: str) -> None:
-    """The study run's VAE as weights/lite/vae/ (experiments.training.ship_vae: the checkpoint, losses.csv and
-    config.json with the hashes and this run's scores), which `reproduce --profile lite` then reuses. The lite
-    profile must be this run's config (its overrides folded in, vae.steps = the steps it reached)."""
+def export(name: str, overrides: list[str], folder: str, first_cycle: str | None) -> None:
+    """The study run's VAE as weights/lite/<folder>/ (experiments.training.ship_vae: the checkpoint, losses.csv
+    and config.json with the hashes and this run's scores), which `reproduce --profile lite` (with `overrides`,
+    for a folder other than "vae") then reuses. The lite profile plus `overrides` must be this run's config
+    (vae.steps, or vae.finetune_steps for a second cycle, = the steps it reached). A second cycle (a run started
+    with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside)."""
     from motionduet_lite.experiments import training
-    cfg = C.load("lite")
+    cfg = C.load("lite", overrides)
     row = mio.load_json(RESULTS)["rows"][name]
-    dst = training.ship_vae(cfg, study_dir(name) / "ckpt",
-                            {"study_run": name, "scores": {k: row[k] for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm",
-                                                                               "root_travel_ratio")}})
+    scores = {k: row.get(k) for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm", "root_travel_ratio", "side_gain")}
+    dst = training.ship_vae(cfg, study_dir(name) / "ckpt", {"study_run": name, "overrides": overrides,
+                                                            "scores": scores},
+                            first_cycle=REPO / first_cycle if first_cycle else None, name=folder)
     print(f"exported {name} to {dst}")
+
+
+def readme_sentence(d: dict) -> str:
+    """The README's account of the second VAE cycle, from results/lite/vae_study.json: the rows named in its
+    "readme" entry (the shipped first cycle, rescored, and the second cycles)."""
+    spec = d["readme"]
+    first = d["rows"][spec["first_cycle"]]
+
+    def part(r):
+        return (f"MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, global MPJPE {r['global_mpjpe_mm']:.0f} mm, "
+                f"side gain {r['side_gain']:.2f}")
+    out = [f"The shipped VAE (4,000 steps) keeps almost none of a motion's left/right difference: {part(first)}"]
+    for name in spec["second_cycles"]:
+        r = d["rows"][name]
+        out.append(f"a second cycle of {r['steps']:,} steps from it (`{name}`): {part(r)}")
+    early = [(n, d["rows"][n]) for n in spec.get("early", [])]
+    if early:
+        out.append("runs from scratch stopped early score side gain "
+                   + ", ".join(f"{round(r['side_gain'], 2) + 0.0:.2f} (`{n}`, {r['steps']:,} steps)" for n, r in early))
+    return "; ".join(out) + " (`results/lite/vae_study.json`)."
 
 
 def main(argv=None) -> int:
@@ -225,6 +262,9 @@ def main(argv=None) -> int:
     w.add_argument("folder")
     x = sub.add_parser("export")
     x.add_argument("name")
+    x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
+    x.add_argument("--folder", default="vae", help="weights/lite/<folder>: vae (the profile's) or vae-<name>")
+    x.add_argument("--first-cycle", default=None, help="a second cycle's first-cycle checkpoint folder")
     a = p.parse_args(argv)
     if a.cmd == "train":
         train(a.name, a.set, a.until, a.max_steps, a.chunk, a.init)
@@ -233,7 +273,7 @@ def main(argv=None) -> int:
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder)
     else:
-        export(a.name)
+        export(a.name, a.set, a.folder, a.first_cycle)
     return 0
 
 

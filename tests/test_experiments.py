@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from motionduet_lite import config as C
+from motionduet_lite import io as mio
 from motionduet_lite import experiments as X
 from motionduet_lite.eval import paper
 
@@ -281,6 +282,46 @@ def test_shipped_vae_is_reused_only_for_its_config_and_data(tmp_path, monkeypatc
     assert log["vae"]["summary"]["shipped"] is None
     with pytest.raises(ValueError, match="ship no weights"):
         reproduce.run_stages("smoke", only=["data"], retrain=["render"])
+
+
+def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path, monkeypatch):
+    """vae.finetune_steps: a warm restart from the first cycle's weights (its own folder, reused), shipped whole."""
+    from motionduet_lite.experiments import training
+    from motionduet_lite.train import load_checkpoint
+    from motionduet_lite.models import MotionVAE
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    cfg = C.load("smoke", ["vae.finetune_steps=10", "vae.finetune_decay=4"])
+    first_cfg = training.first_cycle_config(cfg)
+    assert mio.config_hash(first_cfg.vae) == mio.config_hash(C.load("smoke").vae)   # hash-neutral at 0
+    _, first, _ = X.train_vae(first_cfg, progress=False)
+    vae, folder, hist = X.train_vae(cfg, progress=False)
+    assert folder != first and len(hist["step"]) == 10 and hist["step"][0] == 0
+    # the second cycle started from the first cycle's weights: one step of it moves them only a little
+    start = MotionVAE(first_cfg.vae)
+    load_checkpoint(first / "ckpt", start)
+    fresh = MotionVAE(first_cfg.vae)
+    w = "out.weight"
+    moved = (vae.state_dict()[w] - start.state_dict()[w]).norm()
+    assert moved < 0.5 * (fresh.state_dict()[w] - start.state_dict()[w]).norm()
+    with pytest.raises(ValueError, match="first cycle"):
+        training.ship_vae(cfg, folder / "ckpt")
+    with pytest.raises(ValueError, match="vae-<something>"):
+        training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt", name="other")
+    dst = training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt", name="vae-two")   # beside weights/smoke/vae
+    assert dst == tmp_path / "weights" / "smoke" / "vae-two"
+    meta = json.loads((dst / "config.json").read_text())
+    assert meta["steps"] == cfg.vae.steps + 10 and (dst / "first_cycle_losses.csv").is_file()
+    assert meta["config_hash"] == mio.config_hash(cfg.vae) != mio.config_hash(first_cfg.vae)
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "fresh"))       # a fresh cache reuses the shipped cycle
+    from motionduet_lite import reproduce
+    reproduce.run_stages("smoke", only=["data"])
+    again, again_folder, _ = X.train_vae(cfg, progress=False)
+    assert not (again_folder.parent / first.name).exists()                 # the first cycle was not retrained
+    for k, t in vae.state_dict().items():
+        assert torch.equal(t, again.state_dict()[k]), k
+    with pytest.raises(ValueError, match="finetune_decay"):
+        C.load("smoke", ["vae.finetune_steps=10", "vae.finetune_decay=11"])
 
 
 @pytest.mark.xdist_group("smoke_reproduction")

@@ -99,3 +99,36 @@ def test_gallery_categories_each_pick_a_single_action_caption():
         assert re.search(pats[label], cap), label
     assert not re.search(pats["walk forward"], "walking forwards slowly while curving to the left.")
     assert not re.search(pats["jump"], "the man did four jumping jacks.")
+
+
+def test_vae_study_side_gain_is_one_for_a_copy_and_zero_for_a_mirror_average():
+    """side_gain: the share of the left/right height differences a reconstruction keeps (scripts/vae_study.py)."""
+    from motionduet_lite import features as F
+    from motionduet_lite.skeleton import mirror_joints
+    from motionduet_lite.synth import ACTION_NAMES, action_example
+    vs = script("vae_study")
+    name = next(a for a in ("punch", "kick", "wave") if a in ACTION_NAMES)
+    joints, _ = action_example(name, seed=1)
+    feats = F.joints_to_features(joints, uniform=False)           # no retargeting: an exact mirror
+    mirrored = F.joints_to_features(mirror_joints(joints), uniform=False)
+    mean, std = feats.mean(0), feats.std(0) + 1e-2
+    norm = lambda f: torch.from_numpy(((f - mean) / std).astype(np.float32))[None]   # noqa: E731
+
+    class Fake(torch.nn.Module):            # decode returns a fixed motion: the clip, or the clip/mirror average
+        def __init__(self, out):
+            super().__init__()
+            self.out = out
+
+        def encode(self, x, lengths, sample=False):
+            return x, x, x
+
+        def decode(self, z, lengths, max_len=None):
+            return self.out
+
+    clip = [("a", feats)]
+    copy = vs.score(Fake(norm(feats)), clip, mean, std)
+    assert copy["side_gain"] == pytest.approx(1.0, abs=1e-4) and copy["mpjpe_mm"] == pytest.approx(0.0, abs=0.5)
+    sym = vs.score(Fake(norm((feats + mirrored) / 2)), clip, mean, std)   # heights are linear in the features
+    assert abs(sym["side_gain"]) < 0.02
+    half = vs.score(Fake(norm((3 * feats + mirrored) / 4)), clip, mean, std)
+    assert half["side_gain"] == pytest.approx(0.5, abs=0.02)

@@ -80,9 +80,15 @@ def test_convergence_sentence_is_the_committed_studys():
     conv = _script("denoiser_convergence")
     data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
     assert " ".join(conv.readme_sentence(data).split()) in " ".join(README.read_text().split())
+    for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
+        if data["rows"][key]["overrides"] and "vae." in key:
+            assert conv.row_sentence(data, key) in " ".join(README.read_text().split()), key
     card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
-    best = max(data["rows"].values(), key=lambda v: v["steps"] if not v["overrides"] else -1)
-    assert card["quality"] == best["rows"]["baseline_auto"]                # the shipped baseline is that run
+    row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
+    assert card["quality"] == row["rows"]["baseline_auto"]
+    # and it is the best text-only baseline the study measured (FID of the auto-guided result)
+    best = min(data["rows"].values(), key=lambda v: v["rows"]["baseline_auto"]["FID"]["mean"])
+    assert best is row
 
 
 def test_shipped_vae_is_the_lite_profiles_and_its_scores_are_the_studys():
@@ -103,6 +109,11 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert quality.summary_sentence(first, "baseline[x0, 12000 steps]_text_only", "ours_filtered_text_only") in text
     assert quality.summary_sentence(after, "baseline[x0, 12000 steps]_text_only", "ours_filtered_text_only") in text
     assert quality.summary_sentence(before, "ours_filtered_text_only") in text
+    two = mio.load_json(REPO / "results" / "lite" / "quality_two_cycle_vae.json")
+    assert two["config"]["overrides"] == ["vae.finetune_steps=6000", "vae.finetune_decay=1600"]
+    assert quality.summary_sentence(two, "baseline_two_cycle_vae_text_only", "baseline_shipped_vae_text_only") in text
+    sides = ["punch_hand", "pick_hand", "kick_foot", "lifted_foot", "wrist_up", "turn"]
+    assert quality.checks_sentence(after, two, checks=sides) in text
     rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
     a, b = rows["mld_2400"], rows["final"]
     assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "
@@ -136,7 +147,7 @@ def test_stage_times_are_the_committed_stage_logs():
 @pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
                                           ("gallery", "gallery.json"), ("unseen_appearance", "unseen_appearance.json"),
                                           ("cross_machine", "cross_machine.json"),
-                                          ("seed_grid_report", "seed_grid.json")])
+                                          ("seed_grid_report", "seed_grid.json"), ("vae_study", "vae_study.json")])
 def test_figure_script_sentences_are_their_committed_results(name, result):
     data = mio.load_json(REPO / "results" / "lite" / result)
     sentence = _script(name).readme_sentence(data)

@@ -11,9 +11,10 @@ def _vae(**over):
     return MotionVAE(config.load("smoke", {"vae": {"dropout": 0.0, **over}}).vae)
 
 
-def test_overfits_one_batch():
+@pytest.mark.parametrize("arch", ["cross_attention", "all_encoder"])
+def test_overfits_one_batch(arch):
     torch.set_num_threads(1)
-    vae = _vae()
+    vae = _vae(decoder_arch=arch)
     g = torch.Generator().manual_seed(0)
     t = torch.arange(16).float()[None, :, None]                       # smooth per-sample curves, like motion
     x = torch.sin(torch.rand(4, 1, 263, generator=g) * 0.5 * t + torch.rand(4, 1, 263, generator=g) * 6.28)
@@ -29,8 +30,9 @@ def test_overfits_one_batch():
     assert float(out["rec"]) < 0.1 * first, (first, float(out["rec"]))
 
 
-def test_padding_is_masked():
-    vae = _vae().eval()
+@pytest.mark.parametrize("arch", ["cross_attention", "all_encoder"])
+def test_padding_is_masked(arch):
+    vae = _vae(decoder_arch=arch).eval()
     x = torch.randn(2, 12, 263)
     lengths = torch.tensor([12, 7])
     mu1 = vae.encode(x, lengths, sample=False)[1]
@@ -40,6 +42,24 @@ def test_padding_is_masked():
     assert torch.allclose(mu1, mu2, atol=1e-5)
     recon = vae.decode(mu1, lengths)
     assert recon.shape == (2, 12, 263) and recon[1, 7:].abs().max() == 0
+    alone = vae.decode(mu1[1:], lengths[1:])                     # the padding of a batch changes nothing
+    assert torch.allclose(alone, recon[1:, :7], atol=1e-5)
+
+
+def test_decoder_arch_is_checked_and_hash_neutral_at_its_former_value():
+    from motionduet_lite import io as mio
+    with pytest.raises(ValueError, match="decoder_arch"):
+        config.load("smoke", ["vae.decoder_arch=unet"])
+    lite = config.load("lite").vae
+    assert lite.decoder_arch == "cross_attention"
+    # the field was added after the lite VAE was shipped: at its former value it leaves the hash unchanged
+    view = {k: v for k, v in config.dataclasses.asdict(lite).items() if k not in ("decoder_arch", "posterior_noise")}
+    assert mio.config_hash(lite) == mio.config_hash(view)
+    other = config.load("lite", ["vae.decoder_arch=all_encoder"]).vae
+    assert mio.config_hash(other) != mio.config_hash(lite)
+    # a saved VAE section without the field reads it as the former behaviour
+    old = config.section_from_dict("vae", view)
+    assert (old.decoder_arch, old.posterior_noise) == ("cross_attention", 1.0)
 
 
 def test_latent_shape_configurable():
@@ -172,3 +192,15 @@ def test_pipeline_decodes_through_the_latent_scale_and_keeps_it(tmp_path):
     assert torch.allclose(out["features_norm"], ref, atol=1e-6)
     loaded = MotionDuetPipeline.load(pipe.save(tmp_path / "p"))
     assert float(loaded.vae.latent_scale) == 4.0
+
+
+def test_posterior_noise_zero_trains_on_the_posterior_mean():
+    x, lengths = torch.randn(2, 10, 263), torch.tensor([10, 6])
+    det = _vae(posterior_noise=0.0)
+    z, mu, _ = det.encode(x, lengths, generator=torch.Generator().manual_seed(0))
+    assert torch.equal(z, mu)
+    vae = _vae()
+    z, mu, _ = vae.encode(x, lengths, generator=torch.Generator().manual_seed(0))
+    assert not torch.allclose(z, mu)
+    with pytest.raises(ValueError, match="posterior_noise"):
+        config.load("smoke", ["vae.posterior_noise=2"])

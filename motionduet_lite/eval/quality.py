@@ -256,10 +256,11 @@ def run_folders(profile: str, runs: list[str] | None = None) -> dict[str, Path]:
 
 def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None, vae: str | Path | None = None,
           include_runs: bool = True, split: str = "all", out: str | Path | None = None, progress: bool = True,
-          protocol: bool = True, runs: list[str] | None = None) -> dict:
+          protocol: bool = True, runs: list[str] | None = None, with_shipped: bool = True) -> dict:
     """Compute the ladder and write it (quality.json) plus its markdown table. Returns the JSON dict.
 
     shipped: a MotionDuetPipeline folder (default weights/<profile>/ours_filtered, else weights/lite/...);
+    with_shipped=False leaves the shipped model's rows out (a ladder of other settings, e.g. another VAE);
     vae: the pipeline folder whose VAE makes the reconstruction row (default: the shipped one).
     protocol=False skips the T2M protocol (no evaluator needed): only the per-item metrics.
     runs: the run folders (names as <cache>/<profile>/runs/denoisers/<name>-<hash>, or the whole folder name) to
@@ -281,6 +282,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
                                                               wdir / "lite" / "ours_filtered")
                                                   if (p / "config.json").is_file()), None)
     vae_folder = Path(vae) if vae else shipped
+    shipped = shipped if with_shipped else None
     if vae_folder is None:
         raise FileNotFoundError(f"no shipped pipeline in {wdir}/<profile>/ours_filtered; pass --vae a pipeline folder")
     evaluator, ev_folder = X.train_or_load_evaluator(cfg, progress=progress) if protocol else (None, None)
@@ -357,7 +359,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     out = Path(out) if out else ((paths.REPO_ROOT / "results" / "lite" / "quality.json") if profile == "lite"
                                  else paths.cache_root() / profile / "quality.json")
     mio.save_json(out, result)
-    table = paths.figures_dir(profile) / "table_quality.md"
+    table = paths.figures_dir(profile) / f"table_{out.stem}.md"      # quality.json -> table_quality.md
     mio.atomic_write_text(table, markdown_table(result))
     say(f"[quality] wrote {out} and {table}")
     return result
@@ -463,6 +465,13 @@ def summary_sentence(result: dict, model: str, before: str | None = None) -> str
     return out
 
 
+def checks_sentence(before: dict, after: dict, row: str = "vae_reconstruction", checks=None) -> str:
+    """Per-check attribute accuracy of one row in two ladders, "check a -> b" (the README quotes it)."""
+    b, a = before["rows"][row]["attribute_by_check"], after["rows"][row]["attribute_by_check"]
+    names = checks or [k for k in a if k in b]
+    return ", ".join(f"{k} {b[k]:.2f} → {a[k]:.2f}" for k in names)
+
+
 # ---------------------------------------------------------------------------------------------- CLI
 def add_arguments(p) -> None:
     from ..config import PROFILE_NAMES
@@ -473,6 +482,7 @@ def add_arguments(p) -> None:
     p.add_argument("--vae", default="", help="pipeline folder whose VAE makes the reconstruction row "
                                              "(default: the shipped one)")
     p.add_argument("--no-runs", action="store_true", help="skip the trained run folders of the cache")
+    p.add_argument("--no-shipped", action="store_true", help="leave the shipped model's rows out")
     p.add_argument("--split", default="all", choices=["all", "filtered"], help="the test set (filtered: cleaning-kept)")
     p.add_argument("--out", default="", help="output JSON (default results/lite/quality.json for lite, else cache)")
     p.add_argument("--no-protocol", action="store_true", help="per-item metrics only (no evaluator needed)")
@@ -484,5 +494,5 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     torch.set_num_threads(max(1, args.threads))
     build(args.profile, args.set, args.shipped or None, args.vae or None, not args.no_runs, args.split,
-          args.out or None, protocol=not args.no_protocol, runs=args.runs)
+          args.out or None, protocol=not args.no_protocol, runs=args.runs, with_shipped=not args.no_shipped)
     return 0

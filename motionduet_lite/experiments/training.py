@@ -21,7 +21,7 @@ from ..eval.training import WithWords, train_evaluator
 from ..losses import denoiser_training_step
 from ..models import Denoiser, MotionVAE, vae_training_step
 from ..pipeline import MotionDuetPipeline
-from ..train import rank_and_world, train
+from ..train import load_checkpoint, rank_and_world, train
 from .bank import Bank, video_features, video_rows
 from .common import barrier, base_id, data_root, rank, root_hash, threads
 from .runs import Run, safe_name, split_hash, train_ids
@@ -93,39 +93,66 @@ def copy_checkpoint(src: Path, dst: Path, config=None, extra: dict | None = None
 
 
 def shipped_vae(cfg: C.Config, root: Path) -> Path | None:
-    """The VAE checkpoint shipped in weights/<profile>/vae/ckpt when it was trained with exactly this VAE config
-    on exactly this data (config hash and data hash in weights/<profile>/vae/config.json), else None."""
-    folder = SHIPPED / cfg.profile / "vae"
-    meta = folder / "config.json"
-    if not meta.is_file() or not (folder / "ckpt" / "state.json").is_file():
-        return None
-    m = mio.load_json(meta)
-    if m.get("config_hash") != mio.config_hash(cfg.vae) or m.get("data") != root_hash(root):
-        return None
-    return folder / "ckpt"
+    """The VAE checkpoint shipped in weights/<profile>/vae/ckpt (the profile's VAE), or in another shipped
+    weights/<profile>/vae-<name>/ckpt (a VAE of other settings, e.g. one selected with --set), trained with
+    exactly this VAE config on exactly this data (config hash and data hash in its config.json), else None."""
+    here = SHIPPED / cfg.profile
+    for folder in [here / "vae", *sorted(here.glob("vae-*"))]:
+        meta = folder / "config.json"
+        if not meta.is_file() or not (folder / "ckpt" / "state.json").is_file():
+            continue
+        m = mio.load_json(meta)
+        if m.get("config_hash") == mio.config_hash(cfg.vae) and m.get("data") == root_hash(root):
+            return folder / "ckpt"
+    return None
 
 
-def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None) -> Path:
-    """Copy a finished VAE checkpoint of this config to weights/<profile>/vae/: ckpt/ (weights, optimiser,
+def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: Path | None = None,
+             name: str = "vae") -> Path:
+    """Copy a finished VAE checkpoint of this config to weights/<profile>/<name>/ (name "vae": the profile's VAE;
+    "vae-<something>": another shipped one, see shipped_vae): ckpt/ (weights, optimiser,
     history, config, losses.csv) and config.json with the VAE config, its hash, the data hash, the steps, the
-    training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data."""
+    training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data.
+
+    With vae.finetune_steps > 0, `ckpt` is the second cycle's checkpoint (finetune_steps steps) and
+    `first_cycle` the first cycle's: its losses are kept as first_cycle_losses.csv and its seconds counted."""
+    v = cfg.vae
     state = mio.load_json(Path(ckpt) / "state.json")
-    if state["step"] != cfg.vae.steps:
-        raise ValueError(f"{ckpt}: trained {state['step']} steps, the config asks for {cfg.vae.steps}")
+    want_steps = v.finetune_steps or v.steps
+    if state["step"] != want_steps:
+        raise ValueError(f"{ckpt}: trained {state['step']} steps, the config asks for {want_steps}"
+                         + (" (the second cycle, vae.finetune_steps)" if v.finetune_steps else ""))
     saved = mio.load_json(Path(ckpt) / "config.json") if (Path(ckpt) / "config.json").is_file() else None
-    want = dataclasses.asdict(cfg.vae)
-    if saved is not None and {k: v for k, v in saved.items() if k != "steps"} != \
-            {k: v for k, v in want.items() if k != "steps"}:
-        raise ValueError(f"{ckpt}/config.json: trained with another VAE config than the {cfg.profile} profile's "
-                         f"({ {k: v for k, v in saved.items() if want.get(k) != v} })")
-    dst = SHIPPED / cfg.profile / "vae"
+    schedule = ("steps", "finetune_steps", "finetune_decay")        # the lengths it was trained to
+    want = dataclasses.asdict(v)
+    if saved is not None:
+        saved = dataclasses.asdict(C.section_from_dict("vae", saved, where=f"{ckpt}/config.json",
+                                                       profile=cfg.profile))
+        diff = {k: saved[k] for k in want if k not in schedule and saved[k] != want[k]}
+        if diff:
+            raise ValueError(f"{ckpt}/config.json: trained with another VAE config than the {cfg.profile} "
+                             f"profile's ({diff})")
+    if v.finetune_steps and first_cycle is None:
+        raise ValueError("ship_vae: vae.finetune_steps > 0 needs the first cycle's checkpoint (first_cycle=)")
+    if name != "vae" and not name.startswith("vae-"):
+        raise ValueError(f"ship_vae: name must be 'vae' or 'vae-<something>', got {name!r}")
+    seconds = state["history"]["seconds"]
+    dst = SHIPPED / cfg.profile / name
     if dst.exists():
         shutil.rmtree(dst)
-    copy_checkpoint(ckpt, dst / "ckpt", cfg.vae)             # with losses.csv; config: the steps it reached
-    mio.save_json(dst / "config.json", {"vae": cfg.vae, "config_hash": mio.config_hash(cfg.vae),
-                                        "data": root_hash(data_root(cfg)), "steps": state["step"],
-                                        "train_seconds": round(state["history"]["seconds"], 1), **(extra or {})})
+    copy_checkpoint(ckpt, dst / "ckpt", v)                 # with losses.csv; config: the steps it reached
+    if first_cycle is not None:
+        seconds += mio.load_json(Path(first_cycle) / "state.json")["history"]["seconds"]
+        shutil.copyfile(Path(first_cycle) / "losses.csv", dst / "first_cycle_losses.csv")
+    mio.save_json(dst / "config.json", {"vae": v, "config_hash": mio.config_hash(v),
+                                        "data": root_hash(data_root(cfg)), "steps": v.steps + v.finetune_steps,
+                                        "train_seconds": round(seconds, 1), **(extra or {})})
     return dst
+
+
+def first_cycle_config(cfg: C.Config) -> C.Config:
+    """The config of a two-cycle VAE's first cycle (vae.finetune_steps set to 0)."""
+    return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_steps=0, finetune_decay=0))
 
 
 def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
@@ -133,7 +160,12 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
 
     shipped=True: when this run has no checkpoint yet and weights/<profile>/vae/ holds one trained with the same
     VAE config on the same data (shipped_vae), that checkpoint is copied in and used (training then resumes from
-    it only if cfg.vae.steps is larger). shipped=False trains from scratch (`reproduce --retrain vae`)."""
+    it only if cfg.vae.steps is larger). shipped=False trains from scratch (`reproduce --retrain vae`).
+
+    vae.finetune_steps > 0: a second cycle (a warm restart). The first cycle is this function on
+    first_cycle_config(cfg), in its own folder (a shipped VAE of that config is reused); the second starts from
+    its weights with a fresh optimiser, warm-up, a constant rate and the last vae.finetune_decay steps annealed,
+    and replays the first cycle's batches from batch 0. The returned history and folder are the second cycle's."""
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
     source = shipped_vae(cfg, root) if shipped else None
@@ -142,10 +174,17 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
         mio.save_json(folder / "shipped.json", {"source": str(rel)})
     barrier()
+    v = cfg.vae
+    first = None
+    if v.finetune_steps and not (folder / "ckpt" / "state.json").is_file():
+        _, first, _ = train_vae(first_cycle_config(cfg), progress, shipped)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
-    buckets = LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed)
+    buckets = LengthBuckets([len(m) for _, m, _ in ds.items], v.batch_size, seed=cfg.data.seed)
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
-    vae = MotionVAE(cfg.vae).set_feature_stats(ds.mean, ds.std)       # de-normalisation for the joint loss
+    vae = MotionVAE(v)
+    if first is not None:                                             # a fresh second cycle: the first's weights
+        load_checkpoint(first / "ckpt", vae)
+    vae.set_feature_stats(ds.mean, ds.std)                            # de-normalisation for the joint loss
     proc, world = rank_and_world()
 
     def step_loss(step):
@@ -154,9 +193,9 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         b = collate([ds[int(i)] for i in idx])
         return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
 
-    history = train(vae, step_loss, cfg.vae.steps, cfg.vae.lr, folder / "ckpt", cfg.vae, save_every=100,
-                    seed=cfg.data.seed, warmup=min(100, cfg.vae.steps // 10), desc="VAE", progress=progress,
-                    decay=cfg.vae.decay_steps)
+    steps, decay = (v.finetune_steps, v.finetune_decay) if v.finetune_steps else (v.steps, v.decay_steps)
+    history = train(vae, step_loss, steps, v.lr, folder / "ckpt", v, save_every=100,
+                    seed=cfg.data.seed, warmup=min(100, steps // 10), desc="VAE", progress=progress, decay=decay)
     return vae.eval(), folder, history
 
 

@@ -1,7 +1,11 @@
 """MLD motion VAE: 263-dim motion features <-> a latent of n tokens x d (MLD: 1 x 256).
 
 Encoder: learned distribution tokens (n for mu, n for log-variance) are prepended to the embedded frames and
-read out after a skip transformer. Decoder: one positional query per frame cross-attends to the latent.
+read out after a skip transformer. Decoder (`decoder_arch`): one positional query per frame, and either
+  - "cross_attention": the queries cross-attend to the latent tokens in every layer (with one token the
+    attention weight is 1, so each layer adds the same latent-dependent vector to every frame), or
+  - "all_encoder": the latent tokens are prepended to the queries and take part in self-attention, so they
+    are updated layer by layer with the frames (MLD's default `arch`).
 
 Loss (MLD's `losses/mld.py` with its `base.yaml` weights; docs/paper_notes.md#mld):
     L = SmoothL1(recon, x) + kl_weight KL + joint_weight SmoothL1(joints(recon), joints(x))
@@ -28,6 +32,7 @@ from .skip_transformer import SkipTransformer, sinusoidal_embedding
 
 N_FEATS = 263  # HumanML3D feature width
 KL_REDUCTIONS = ("mean", "sum")
+DECODER_ARCHS = ("cross_attention", "all_encoder")
 PRECISIONS = ("fp32", "bf16")
 # buffers (not trained) and the values they take in weights saved before they existed
 _BUFFER_DEFAULTS = {"feature_mean": 0.0, "feature_std": 1.0, "latent_scale": 1.0, "has_feature_stats": False}
@@ -50,7 +55,11 @@ class MotionVAE(nn.Module):
         self.encoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout)
         self.to_latent = nn.Linear(D, cfg.latent_dim)
         self.from_latent = nn.Linear(cfg.latent_dim, D)
-        self.decoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout, cross_attention=True)
+        self.decoder_arch = getattr(cfg, "decoder_arch", "cross_attention")
+        if self.decoder_arch not in DECODER_ARCHS:
+            raise ValueError(f"vae.decoder_arch must be one of {DECODER_ARCHS}, got {self.decoder_arch!r}")
+        self.decoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout,
+                                       cross_attention=self.decoder_arch == "cross_attention")
         self.out = nn.Linear(D, n_feats)
         self.register_buffer("feature_mean", torch.zeros(n_feats))        # de-normalisation for the joint loss
         self.register_buffer("feature_std", torch.ones(n_feats))
@@ -112,6 +121,7 @@ class MotionVAE(nn.Module):
         if not sample:
             return mu, mu, logvar
         eps = torch.randn(mu.shape, generator=generator, device=mu.device, dtype=mu.dtype)
+        eps = eps * getattr(self.cfg, "posterior_noise", 1.0)                   # 1: a VAE, 0: the posterior mean
         return mu + torch.exp(0.5 * logvar) * eps, mu, logvar                   # reparameterisation
 
     def decode(self, z: Tensor, lengths: Tensor, max_len: int | None = None) -> Tensor:
@@ -122,7 +132,13 @@ class MotionVAE(nn.Module):
         valid = lengths_to_mask(lengths, T)                                        # (B, T)
         pos = sinusoidal_embedding(torch.arange(T, device=z.device), self.cfg.d_model).to(z.dtype)
         queries = pos[None].expand(z.shape[0], -1, -1)                             # (B, T, D)
-        h = self.decoder(queries, padding_mask=~valid, memory=self.from_latent(z))
+        memory = self.from_latent(z)                                               # (B, n, D)
+        if self.decoder_arch == "cross_attention":
+            h = self.decoder(queries, padding_mask=~valid, memory=memory)
+        else:                                                                       # all_encoder
+            n = memory.shape[1]
+            pad = torch.cat([torch.zeros(z.shape[0], n, dtype=torch.bool, device=z.device), ~valid], dim=1)
+            h = self.decoder(torch.cat([memory, queries], dim=1), padding_mask=pad)[:, n:]   # (B, T, D)
         return self.out(h) * valid[..., None]                                      # (B, T, 263)
 
     def forward(self, x: Tensor, lengths: Tensor, generator: torch.Generator | None = None):
