@@ -53,13 +53,15 @@ def test_decoder_arch_is_checked_and_hash_neutral_at_its_former_value():
     lite = config.load("lite").vae
     assert lite.decoder_arch == "cross_attention"
     # the field was added after the lite VAE was shipped: at its former value it leaves the hash unchanged
-    view = {k: v for k, v in config.dataclasses.asdict(lite).items() if k not in ("decoder_arch", "posterior_noise")}
+    later = type(lite).HASH_NEUTRAL
+    assert set(later) == {"decoder_arch", "posterior_noise", "finetune_steps", "finetune_decay"}
+    view = {k: v for k, v in config.dataclasses.asdict(lite).items() if k not in later}
     assert mio.config_hash(lite) == mio.config_hash(view)
     other = config.load("lite", ["vae.decoder_arch=all_encoder"]).vae
     assert mio.config_hash(other) != mio.config_hash(lite)
     # a saved VAE section without the field reads it as the former behaviour
     old = config.section_from_dict("vae", view)
-    assert (old.decoder_arch, old.posterior_noise) == ("cross_attention", 1.0)
+    assert {k: getattr(old, k) for k in later} == later
 
 
 def test_latent_shape_configurable():
