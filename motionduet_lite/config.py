@@ -511,8 +511,7 @@ def section_hash(cfg: Config, *sections: str, **extra) -> str:
 
 # Fields added after weights were first saved, with the value that gives the behaviour those weights were trained
 # with: a saved section without the field reads it as this value, not as the profile's current one.
-ADDED_FIELDS = {"vae": {"decay_steps": 0, "decoder_arch": "cross_attention", "posterior_noise": 1.0,
-                        "finetune_steps": 0, "finetune_decay": 0}}
+ADDED_FIELDS = {"vae": {"decay_steps": 0, **VAEConfig.HASH_NEUTRAL}}
 
 
 def section_from_dict(name: str, values: dict, where: str = "", profile: str = "lite"):

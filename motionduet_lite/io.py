@@ -116,13 +116,17 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def _to_jsonable(obj: Any) -> Any:
+def _to_jsonable(obj: Any, hashing: bool = False) -> Any:
+    """obj as JSON values. hashing=True (config_hash): a dataclass's fields listed in its HASH_NEUTRAL (a field
+    added later -> the value it had in effect before) are left out while they hold that value."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {k: _to_jsonable(v) for k, v in dataclasses.asdict(obj).items()}
+        neutral = getattr(type(obj), "HASH_NEUTRAL", {}) if hashing else {}
+        return {f.name: _to_jsonable(getattr(obj, f.name), hashing) for f in dataclasses.fields(obj)
+                if not (f.name in neutral and getattr(obj, f.name) == neutral[f.name])}
     if isinstance(obj, dict):
-        return {str(k): _to_jsonable(v) for k, v in obj.items()}
+        return {str(k): _to_jsonable(v, hashing) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_to_jsonable(v) for v in obj]
+        return [_to_jsonable(v, hashing) for v in obj]
     if isinstance(obj, Path):
         return str(obj)
     if isinstance(obj, np.generic):
@@ -176,22 +180,8 @@ def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
-def _hash_view(obj: Any) -> Any:
-    """obj as JSON values for hashing: a dataclass's fields listed in its HASH_NEUTRAL (a field added later ->
-    the value it had in effect before) are left out while they hold that value."""
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        neutral = getattr(type(obj), "HASH_NEUTRAL", {})
-        return {f.name: _hash_view(getattr(obj, f.name)) for f in dataclasses.fields(obj)
-                if not (f.name in neutral and getattr(obj, f.name) == neutral[f.name])}
-    if isinstance(obj, dict):
-        return {str(k): _hash_view(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_hash_view(v) for v in obj]
-    return _to_jsonable(obj)
-
-
 def config_hash(cfg: Any, n: int = 12) -> str:
     """Short stable hash of a config (dataclass or dict), used to key caches. A field added later that holds
     its former value (the dataclass's HASH_NEUTRAL) does not change the hash."""
-    text = json.dumps(_hash_view(cfg), sort_keys=True)
+    text = json.dumps(_to_jsonable(cfg, hashing=True), sort_keys=True)
     return sha256_bytes(text.encode())[:n]

@@ -22,9 +22,12 @@ CONVERGENCE = REPO / "results" / "lite" / "convergence.json"
 
 
 def card(key: str, row: dict, notes: str) -> dict:
+    from motionduet_lite import config as C
+    data = C.load("lite").data
+    n_clips = data.n_base * (2 if data.mirror else 1)
     res = row["rows"]["baseline_auto"]
-    return {"data": "the project's generated HumanML3D-format data, profile lite (4,000 clips with mirrors), all "
-                    "training clips; text only (no video)",
+    return {"data": f"the project's generated HumanML3D-format data, profile lite ({n_clips:,} clips with mirrors), "
+                    "all training clips; text only (no video)",
             "quality": res, "quality_source": "results/lite/convergence.json",
             "quality_row": key,
             "quality_note": f"row {key}, result baseline_auto: text only, guidance auto",
