@@ -5,7 +5,8 @@ next session (or a reader without 4 hours) starts from them. Large artifacts (vi
 
 Also: every result JSON of the denoiser grid (results/<profile>/runs/results, what the tables read), the loss
 curves of the VAE, the evaluator and each denoiser run (results/<profile>/runs/curves), and the shipped weights:
-the ours_filtered pipeline in weights/<profile>/ours_filtered plus the video features of a few test clips
+the ours_filtered pipeline in weights/<profile>/ours_filtered (unless a longer-trained model shipped by
+scripts/ship_model.py is there) plus the video features of a few test clips
 (weights/<profile>/test_clips.safetensors) for notebooks 00 and 09.
 """
 from __future__ import annotations
@@ -161,8 +162,11 @@ def collect_runs(profile: str, out: Path) -> int:
             n += _copy(folder / "ckpt" / "losses.csv", curves / f"{name.replace(':', '__')}.csv")
     if "ours_filtered" in used:
         dst = REPO / "weights" / profile / "ours_filtered"
-        for f in (used["ours_filtered"] / "pipeline").iterdir():
-            n += _copy(f, dst / f.name)
+        if _longer_trained(dst):
+            print(f"  {dst} holds a longer-trained model (scripts/ship_model.py); left as it is")
+        else:
+            for f in (used["ours_filtered"] / "pipeline").iterdir():
+                n += _copy(f, dst / f.name)
         # a few test clips' video features (first 12 whole-clip test items), for notebooks 00 and 09
         rows, feats, tag = X.video_features(cfg, "finetuned")
         ids = [i for i in (root / "test.txt").read_text().split() if i in rows][:12]
@@ -180,6 +184,17 @@ def collect_runs(profile: str, out: Path) -> int:
     return n
 
 
+def _longer_trained(folder: Path) -> bool:
+    """Whether the shipped pipeline in `folder` came from the convergence study (scripts/ship_model.py), not the
+    grid: its card's quality comes from results/lite/convergence.json. Such weights are not replaced by the grid's
+    shorter run, and their card is not rewritten."""
+    import json
+    meta = folder / "config.json"
+    if not meta.is_file():
+        return False
+    return json.loads(meta.read_text()).get("card", {}).get("quality_source") == "results/lite/convergence.json"
+
+
 def write_card(profile: str) -> None:
     """Record the profile and data in the shipped pipeline's config.json and write its model card (README.md)
     with the quality row of its own evaluation (results/<profile>/runs/results/ours_filtered.json)."""
@@ -191,6 +206,9 @@ def write_card(profile: str) -> None:
     folder = REPO / "weights" / profile / "ours_filtered"
     if not (folder / "config.json").is_file():
         print(f"  no shipped weights in {folder}")
+        return
+    if _longer_trained(folder):
+        print(f"  {folder}: the card of a longer-trained model (scripts/ship_model.py); left as it is")
         return
     cfg = C.load(profile)
     pipe = MotionDuetPipeline.from_pretrained(folder)

@@ -32,24 +32,24 @@ from motionduet_lite import experiments as X  # noqa: E402
 from motionduet_lite import io as mio  # noqa: E402
 from motionduet_lite.experiments.evaluation import training_summary  # noqa: E402
 from motionduet_lite.experiments.runs import find_run  # noqa: E402
-from motionduet_lite.experiments.training import copy_checkpoint, run_config, run_dir  # noqa: E402
+from motionduet_lite.experiments.training import copy_checkpoint, plan_run  # noqa: E402
 
 RESULTS = REPO / "results" / "lite" / "convergence.json"
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")
 
 
 def _tag(overrides: list[str]) -> str:
-    return "".join(f"[{o}]" for o in overrides)
+    """The row key's tag: every override but exp.* (those choose which runs exist, e.g. exp.seed_runs=baseline
+    for baseline@seed1, and leave the run itself unchanged)."""
+    return "".join(f"[{o}]" for o in overrides if not o.startswith("exp."))
 
 
 def _folder(cfg: C.Config, name: str):
     vae, vae_folder, _ = X.train_vae(cfg, progress=False)
     bank = X.build_bank(cfg, vae, vae_folder, progress=False)
     run, weights = find_run(cfg, name)
-    if weights.denoiser.get("fusion", cfg.denoiser.fusion) != "none":
-        raise ValueError(f"run {name}: the convergence study takes text-only runs (fusion none)")
-    den_cfg = run_config(cfg, weights, bank, None)
-    return run_dir(cfg, weights, den_cfg, bank, ""), den_cfg
+    den_cfg, folder, _video, _stats = plan_run(cfg, weights, bank)      # the grid's own folder and config
+    return folder, den_cfg
 
 
 def _seed_from(prev: Path, folder: Path, den_cfg) -> None:
@@ -117,9 +117,16 @@ def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto
     return "; ".join(out)
 
 
-def row_sentence(data: dict, key: str, row: str = "baseline_auto") -> str:
+def main_row(v: dict) -> str:
+    """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
+    own row (a video run samples with auto-guidance, with video)."""
+    return f"{v['run']}_auto" if f"{v['run']}_auto" in v["rows"] else v["run"]
+
+
+def row_sentence(data: dict, key: str, row: str | None = None) -> str:
     """One stage of the study in a sentence for the README (tests/test_readme_numbers.py checks it)."""
     v = data["rows"][key]
+    row = row or main_row(v)
     m, t = v["rows"][row], v["training"]
     return (f"`{key}`: R@3 {m['R_precision_top3']['mean']:.3f}, FID {m['FID']['mean']:.2f} "
             f"± {m['FID']['interval']:.2f} ({row}); over the last 20% of its {v['steps']:,} steps the loss changes by "

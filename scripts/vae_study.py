@@ -209,19 +209,20 @@ def evaluate_weights(name: str, folder: str) -> None:
     print(name, json.dumps({k: row[k] for k in ("rec_mse", "mpjpe_mm", "root_travel_ratio")}))
 
 
-def export(name: str, overrides: list[str], folder: str, first_cycle: str | None) -> None:
+def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] | None) -> None:
     """The study run's VAE as weights/lite/<folder>/ (experiments.training.ship_vae: the checkpoint, losses.csv
     and config.json with the hashes and this run's scores), which `reproduce --profile lite` (with `overrides`,
     for a folder other than "vae") then reuses. The lite profile plus `overrides` must be this run's config
     (vae.steps, or vae.finetune_steps for a second cycle, = the steps it reached). A second cycle (a run started
-    with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside)."""
+    with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside);
+    a later restart (vae.finetune_cycles > 1) every earlier cycle's, first cycle first."""
     from motionduet_lite.experiments import training
     cfg = C.load("lite", overrides)
     row = mio.load_json(RESULTS)["rows"][name]
     scores = {k: row.get(k) for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm", "root_travel_ratio", "side_gain")}
     dst = training.ship_vae(cfg, study_dir(name) / "ckpt", {"study_run": name, "overrides": overrides,
                                                             "scores": scores},
-                            first_cycle=REPO / first_cycle if first_cycle else None, name=folder)
+                            first_cycle=[REPO / f for f in first_cycle] if first_cycle else None, name=folder)
     print(f"exported {name} to {dst}")
 
 
@@ -264,7 +265,8 @@ def main(argv=None) -> int:
     x.add_argument("name")
     x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
     x.add_argument("--folder", default="vae", help="weights/lite/<folder>: vae (the profile's) or vae-<name>")
-    x.add_argument("--first-cycle", default=None, help="a second cycle's first-cycle checkpoint folder")
+    x.add_argument("--first-cycle", nargs="+", default=None,
+                   help="a second cycle's first-cycle checkpoint folder (a later restart: every earlier cycle's)")
     a = p.parse_args(argv)
     if a.cmd == "train":
         train(a.name, a.set, a.until, a.max_steps, a.chunk, a.init)

@@ -322,6 +322,21 @@ def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path
         assert torch.equal(t, again.state_dict()[k]), k
     with pytest.raises(ValueError, match="finetune_decay"):
         C.load("smoke", ["vae.finetune_steps=10", "vae.finetune_decay=11"])
+    # a third cycle (finetune_cycles=2) starts from the shipped second one, which is not trained again
+    third_cfg = C.load("smoke", ["vae.finetune_steps=10", "vae.finetune_decay=4", "vae.finetune_cycles=2"])
+    assert training.previous_cycle_config(third_cfg).vae == cfg.vae
+    third, third_folder, third_hist = X.train_vae(third_cfg, progress=False)
+    assert third_folder not in (again_folder, first) and len(third_hist["step"]) == 10
+    assert (again_folder / "ckpt" / "state.json").is_file()              # the second cycle: copied, not retrained
+    assert any(not torch.equal(t, again.state_dict()[k]) for k, t in third.state_dict().items())
+    with pytest.raises(ValueError, match="2 in all"):
+        training.ship_vae(third_cfg, third_folder / "ckpt", first_cycle=first / "ckpt", name="vae-three")
+    dst3 = training.ship_vae(third_cfg, third_folder / "ckpt", first_cycle=[first / "ckpt", again_folder / "ckpt"],
+                             name="vae-three")
+    meta3 = json.loads((dst3 / "config.json").read_text())
+    assert meta3["steps"] == cfg.vae.steps + 20 and (dst3 / "cycle2_losses.csv").is_file()
+    with pytest.raises(ValueError, match="finetune_cycles"):
+        C.load("smoke", ["vae.finetune_cycles=0"])
 
 
 @pytest.mark.xdist_group("smoke_reproduction")

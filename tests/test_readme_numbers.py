@@ -87,7 +87,8 @@ def test_convergence_sentence_is_the_committed_studys():
     row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
     assert card["quality"] == row["rows"]["baseline_auto"]
     # and it is the best text-only baseline the study measured (FID of the auto-guided result)
-    best = min(data["rows"].values(), key=lambda v: v["rows"]["baseline_auto"]["FID"]["mean"])
+    baselines = [v for v in data["rows"].values() if v["run"] == "baseline"]
+    best = min(baselines, key=lambda v: v["rows"]["baseline_auto"]["FID"]["mean"])
     assert best is row
 
 

@@ -107,15 +107,17 @@ def shipped_vae(cfg: C.Config, root: Path) -> Path | None:
     return None
 
 
-def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: Path | None = None,
+def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: Path | list[Path] | None = None,
              name: str = "vae") -> Path:
     """Copy a finished VAE checkpoint of this config to weights/<profile>/<name>/ (name "vae": the profile's VAE;
     "vae-<something>": another shipped one, see shipped_vae): ckpt/ (weights, optimiser,
     history, config, losses.csv) and config.json with the VAE config, its hash, the data hash, the steps, the
     training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data.
 
-    With vae.finetune_steps > 0, `ckpt` is the second cycle's checkpoint (finetune_steps steps) and
-    `first_cycle` the first cycle's: its losses are kept as first_cycle_losses.csv and its seconds counted."""
+    With vae.finetune_steps > 0, `ckpt` is the last cycle's checkpoint (finetune_steps steps) and
+    `first_cycle` the first cycle's: its losses are kept as first_cycle_losses.csv and its seconds counted. With
+    vae.finetune_cycles = n > 1 it is the list of the n earlier checkpoints, first cycle first (the k-th kept as
+    cycle<k>_losses.csv)."""
     v = cfg.vae
     state = mio.load_json(Path(ckpt) / "state.json")
     want_steps = v.finetune_steps or v.steps
@@ -132,8 +134,11 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
         if diff:
             raise ValueError(f"{ckpt}/config.json: trained with another VAE config than the {cfg.profile} "
                              f"profile's ({diff})")
-    if v.finetune_steps and first_cycle is None:
-        raise ValueError("ship_vae: vae.finetune_steps > 0 needs the first cycle's checkpoint (first_cycle=)")
+    earlier = [] if first_cycle is None else [first_cycle] if isinstance(first_cycle, (str, Path)) else list(first_cycle)
+    if v.finetune_steps and len(earlier) != v.finetune_cycles:
+        raise ValueError(f"ship_vae: vae.finetune_steps > 0 with finetune_cycles={v.finetune_cycles} needs the first "
+                         f"cycle's checkpoint and every earlier restart's, {v.finetune_cycles} in all (first_cycle=), "
+                         f"got {len(earlier)}")
     if name != "vae" and not name.startswith("vae-"):
         raise ValueError(f"ship_vae: name must be 'vae' or 'vae-<something>', got {name!r}")
     seconds = state["history"]["seconds"]
@@ -141,18 +146,28 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
     if dst.exists():
         shutil.rmtree(dst)
     copy_checkpoint(ckpt, dst / "ckpt", v)                 # with losses.csv; config: the steps it reached
-    if first_cycle is not None:
-        seconds += mio.load_json(Path(first_cycle) / "state.json")["history"]["seconds"]
-        shutil.copyfile(Path(first_cycle) / "losses.csv", dst / "first_cycle_losses.csv")
+    for k, prev in enumerate(earlier, start=1):
+        seconds += mio.load_json(Path(prev) / "state.json")["history"]["seconds"]
+        shutil.copyfile(Path(prev) / "losses.csv", dst / ("first_cycle_losses.csv" if k == 1 else f"cycle{k}_losses.csv"))
+    steps = v.steps + v.finetune_steps * (v.finetune_cycles if v.finetune_steps else 0)
     mio.save_json(dst / "config.json", {"vae": v, "config_hash": mio.config_hash(v),
-                                        "data": root_hash(data_root(cfg)), "steps": v.steps + v.finetune_steps,
+                                        "data": root_hash(data_root(cfg)), "steps": steps,
                                         "train_seconds": round(seconds, 1), **(extra or {})})
     return dst
 
 
 def first_cycle_config(cfg: C.Config) -> C.Config:
     """The config of a two-cycle VAE's first cycle (vae.finetune_steps set to 0)."""
-    return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_steps=0, finetune_decay=0))
+    return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_steps=0, finetune_decay=0,
+                                                            finetune_cycles=1))
+
+
+def previous_cycle_config(cfg: C.Config) -> C.Config:
+    """The config of the cycle a warm restart starts from: one restart fewer (vae.finetune_cycles - 1), or the
+    first cycle when this is the only restart."""
+    if cfg.vae.finetune_cycles > 1:
+        return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_cycles=cfg.vae.finetune_cycles - 1))
+    return first_cycle_config(cfg)
 
 
 def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
@@ -165,7 +180,9 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     vae.finetune_steps > 0: a second cycle (a warm restart). The first cycle is this function on
     first_cycle_config(cfg), in its own folder (a shipped VAE of that config is reused); the second starts from
     its weights with a fresh optimiser, warm-up, a constant rate and the last vae.finetune_decay steps annealed,
-    and replays the first cycle's batches from batch 0. The returned history and folder are the second cycle's."""
+    and replays the first cycle's batches from batch 0. The returned history and folder are the second cycle's.
+    vae.finetune_cycles = n > 1 repeats the restart: cycle n starts from cycle n - 1 (previous_cycle_config),
+    each in its own folder, each reused when shipped."""
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
     source = shipped_vae(cfg, root) if shipped else None
@@ -177,7 +194,7 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     v = cfg.vae
     first = None
     if v.finetune_steps and not (folder / "ckpt" / "state.json").is_file():
-        _, first, _ = train_vae(first_cycle_config(cfg), progress, shipped)
+        _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
     buckets = LengthBuckets([len(m) for _, m, _ in ds.items], v.batch_size, seed=cfg.data.seed)
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
@@ -351,8 +368,9 @@ def make_step_loss(cfg: C.Config, run: Run, den, bank: Bank, video=({}, None)):
     return step_loss
 
 
-def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
-    """Train (or resume, or load) one run's denoiser; returns (MotionDuetPipeline, folder, video bank or None)."""
+def plan_run(cfg: C.Config, run: Run, bank: Bank) -> tuple[C.DenoiserConfig, Path, tuple, dict | None]:
+    """One run's denoiser config, cache folder, video bank ((rows, features), or ({}, None) for text-only runs)
+    and DASH statistics (centres / whitening / margins of the bank's video features, or None)."""
     with_video = run.denoiser.get("fusion", cfg.denoiser.fusion) != "none"
     vid_rows, vid, tag = video_features(cfg, run.encoder) if with_video else ({}, None, "")
     den_cfg = run_config(cfg, run, bank, vid)
@@ -362,7 +380,12 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
         rows = np.unique(video_rows(vid_rows, bank.item_ids))
         stats = video_statistics(vid[rows[rows >= 0]].mean(dim=2), den_cfg.dash_reading)
         den_cfg = dataclasses.replace(den_cfg, m_cos=round(stats["m_cos"], 4), m_pair=round(stats["m_pair"], 4))
-    folder = run_dir(cfg, run, den_cfg, bank, tag)
+    return den_cfg, run_dir(cfg, run, den_cfg, bank, tag), (vid_rows, vid), stats
+
+
+def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
+    """Train (or resume, or load) one run's denoiser; returns (MotionDuetPipeline, folder, video bank or None)."""
+    den_cfg, folder, (vid_rows, vid), stats = plan_run(cfg, run, bank)
     if (folder / "pipeline" / "config.json").is_file():
         return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
     seed = cfg.data.seed + 7919 * run.seed

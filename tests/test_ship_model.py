@@ -1,0 +1,60 @@
+"""scripts/ship_model.py (a convergence-study model shipped as weights/lite/<run>) and the grid's collection
+(scripts/collect_lite_results.py) leaving such a folder alone."""
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _script(name):
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _row(run, results):
+    return {"run": run, "overrides": ["vae.finetune_steps=6000"], "steps": 12000, "folder": f"{run}-x",
+            "rows": {k: {"FID": {"mean": v, "interval": 0.1}} for k, v in results.items()}}
+
+
+def test_the_card_names_what_the_run_trained_on_and_its_auto_guided_result():
+    ship = _script("ship_model")
+    text = ship.card("baseline[a]@12000", _row("baseline", {"baseline": 0.9, "baseline_auto": 0.5}), "n")
+    assert text["quality"] == {"FID": {"mean": 0.5, "interval": 0.1}}           # <run>_auto, not the CFG row
+    assert "all training clips; text only (no video)" in text["data"]
+    assert text["quality_note"] == "row baseline[a]@12000, result baseline_auto: text only, guidance auto"
+    ours = ship.card("ours_filtered[a]@12000",
+                     _row("ours_filtered", {"ours_filtered": 0.7, "ours_filtered_text_only": 0.8}), "")
+    assert ours["quality"]["FID"]["mean"] == 0.7                                 # text + video, the run's own row
+    assert "filtered by the automated cleaning" in ours["data"] and "finetuned lite video encoder" in ours["data"]
+    assert ours["quality_source"] == ship.SOURCE == "results/lite/convergence.json"
+    with pytest.raises(ValueError, match="run 'nonsense'"):
+        ship.data_text("nonsense")
+
+
+def test_collection_leaves_a_longer_trained_model_in_place(tmp_path):
+    collect = _script("collect_lite_results")
+    assert not collect._longer_trained(tmp_path / "absent")
+    grid = tmp_path / "grid"
+    grid.mkdir()
+    (grid / "config.json").write_text(json.dumps({"card": {"quality_source": "results/lite/runs/results/x.json"}}))
+    assert not collect._longer_trained(grid)
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "config.json").write_text(json.dumps({"card": {"quality_source": _script("ship_model").SOURCE}}))
+    assert collect._longer_trained(study)
+
+
+def test_shipped_cards_are_their_convergence_rows():
+    conv = _script("denoiser_convergence")
+    data = json.loads((REPO / "results" / "lite" / "convergence.json").read_text())
+    for name in ("baseline", "ours_filtered"):
+        card = json.loads((REPO / "weights" / "lite" / name / "config.json").read_text())["card"]
+        if card.get("quality_source") != "results/lite/convergence.json":
+            continue                                  # a grid model (collect_lite_results wrote its card)
+        row = data["rows"][card["quality_row"]]
+        assert row["run"] == name and card["quality"] == row["rows"][conv.main_row(row)]
