@@ -117,10 +117,48 @@ def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto
     return "; ".join(out)
 
 
+def seed_rows(data: dict, run: str, tag: str, steps: int, row: str | None = None) -> dict[int, dict]:
+    """{training seed: metrics} of `run` and its replicas <run>@seed<k> at `tag` and `steps`; `row`: a result row
+    name without the seed (default: the stage's main_row)."""
+    out = {}
+    for v in data["rows"].values():
+        base, _, seed = v["run"].partition("@")
+        if base != run or _tag(v["overrides"]) != tag or v["steps"] != steps:
+            continue
+        k = int(seed.removeprefix("seed")) if seed else 0
+        name = main_row(v) if row is None else row + (f"@seed{k}" if k else "")
+        out[k] = v["rows"][name]
+    return dict(sorted(out.items()))
+
+
+def seed_sentence(data: dict, tag: str, steps: int,
+                  items=(("baseline", None, "baseline (text)"), ("ours", None, "ours (text + video)"),
+                         ("ours", "ours_text_only", "ours (text)"))) -> str:
+    """The README's comparison of runs trained on the same data over their training seeds, generated from the JSON:
+    FID and R@3 per seed, and each model's FID minus the first's, paired by seed."""
+    first = seed_rows(data, items[0][0], tag, steps, items[0][1])
+    parts = []
+    for i, (run, row, label) in enumerate(items):
+        res = seed_rows(data, run, tag, steps, row)
+        if not res:
+            continue
+        fid = ", ".join(f"{m['FID']['mean']:.2f}" for m in res.values())
+        r3 = ", ".join(f"{m['R_precision_top3']['mean']:.3f}" for m in res.values())
+        text = f"{label}, seeds {', '.join(map(str, res))}: FID {fid}, R@3 {r3}"
+        if i and (common := [k for k in res if k in first]):
+            diff = ", ".join(f"{res[k]['FID']['mean'] - first[k]['FID']['mean']:+.2f}" for k in common)
+            text += f" (FID minus {items[0][2]}'s, same seed: {diff})"
+        parts.append(text)
+    return "; ".join(parts)
+
+
 def main_row(v: dict) -> str:
     """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
-    own row (a video run samples with auto-guidance, with video)."""
-    return f"{v['run']}_auto" if f"{v['run']}_auto" in v["rows"] else v["run"]
+    own row (a video run samples with auto-guidance, with video). A seed replica <run>@seed<k> has the same rows,
+    each with @seed<k>."""
+    base, at, seed = v["run"].partition("@")
+    auto = f"{base}_auto{at}{seed}"
+    return auto if auto in v["rows"] else v["run"]
 
 
 def row_sentence(data: dict, key: str, row: str | None = None) -> str:

@@ -58,3 +58,23 @@ def test_shipped_cards_are_their_convergence_rows():
             continue                                  # a grid model (collect_lite_results wrote its card)
         row = data["rows"][card["quality_row"]]
         assert row["run"] == name and card["quality"] == row["rows"][conv.main_row(row)]
+
+
+def test_a_seed_replicas_main_row_and_the_seed_comparison():
+    conv = _script("denoiser_convergence")
+    res = lambda fid: {"FID": {"mean": fid, "interval": 0.1}, "R_precision_top3": {"mean": 0.8, "interval": 0.02}}
+    data = {"rows": {
+        "baseline[t]@12": {"run": "baseline", "overrides": ["t"], "steps": 12,
+                           "rows": {"baseline": res(9.0), "baseline_auto": res(0.5)}},
+        "baseline@seed1[t]@12": {"run": "baseline@seed1", "overrides": ["t", "exp.seed_runs=baseline"], "steps": 12,
+                                 "rows": {"baseline@seed1": res(9.0), "baseline_auto@seed1": res(0.7)}},
+        "ours[t]@12": {"run": "ours", "overrides": ["t"], "steps": 12,
+                       "rows": {"ours": res(0.6), "ours_text_only": res(0.9)}},
+        "ours[t]@6": {"run": "ours", "overrides": ["t"], "steps": 6, "rows": {"ours": res(3.0)}}}}
+    assert conv.main_row(data["rows"]["baseline@seed1[t]@12"]) == "baseline_auto@seed1"
+    assert conv._tag(["t", "exp.seed_runs=baseline"]) == "[t]"
+    assert list(conv.seed_rows(data, "baseline", "[t]", 12)) == [0, 1]
+    text = conv.seed_sentence(data, "[t]", 12)
+    assert text.startswith("baseline (text), seeds 0, 1: FID 0.50, 0.70, R@3 0.800, 0.800; "
+                           "ours (text + video), seeds 0: FID 0.60, R@3 0.800 (FID minus baseline (text)'s, same seed: +0.10)")
+    assert "ours (text), seeds 0: FID 0.90" in text
