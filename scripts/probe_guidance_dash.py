@@ -30,6 +30,16 @@ PERTURBATIONS = (("dropout", 0.05), ("dropout", 0.1), ("dropout", 0.2), ("dropou
                  ("noise", 0.05), ("noise", 0.1), ("noise", 0.3), ("noise", 0.6))
 
 
+def readme_sentence(data: dict) -> str:
+    """The README's summary of one probe, generated from its JSON (tests/test_readme_numbers.py checks it)."""
+    g, dv = data["guidance_gap"], data["dash_heldout_view_centred"]
+    return (f"dropout 5% moves the prediction by {g['dropout:0.05@H']['gap']:.3f} on H and "
+            f"{g['dropout:0.05@tokens']['gap']:.3f} on the condition tokens, dropout 40% on the tokens by "
+            f"{g['dropout:0.4@tokens']['gap']:.3f}, CFG's null condition by {g['cfg_null']['gap']:.3f}; on the held-out "
+            f"clips its head scores the camera-centred DASH token term {dv['token']:.3f} (a constant head: "
+            f"{dv['constant_head_token']:.3f}) and pair term {dv['pair']:.3f} ({dv['constant_head_pair']:.3f})")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--weights", default="weights/lite/ours_filtered")

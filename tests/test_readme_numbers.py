@@ -147,6 +147,7 @@ def test_stage_times_are_the_committed_stage_logs():
 
 @pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
                                           ("gallery", "gallery.json"), ("unseen_appearance", "unseen_appearance.json"),
+                                          ("probe_guidance_dash", "probe_guidance_dash_12k.json"),
                                           ("cross_machine", "cross_machine.json"),
                                           ("seed_grid_report", "seed_grid.json"), ("vae_study", "vae_study.json")])
 def test_figure_script_sentences_are_their_committed_results(name, result):
