@@ -279,9 +279,9 @@ class GuidanceConfig:
     p: float = 0.05               # dropout rate, or noise std as a fraction of the feature scale
     perturb_at: str = "H"         # H: the fused condition before the condition head (paper) | tokens: after it
     cfg_scale: float = 6.5        # paper's CFG row; MLD uses 7.5
-    # lite: on the condition tokens. Shipped lite model, 12 test clips x 4 views, t = 100..900
-    # (results/lite/probe_guidance_dash.json): dropout 5% moves the prediction by 2.1% on H, 5.0% on the tokens
-    # (CFG's null condition: 52%)
+    # lite: on the condition tokens. 12 test clips x 4 views, t = 100..900: dropout 5% moves the prediction by
+    # 1.4% on H, 3.3% on the tokens for the grid's 2,000-step ours_filtered (results/lite/probe_guidance_dash.json;
+    # CFG's null condition: 34%), 1.7% and 4.3% for the shipped 12,000-step one (probe_guidance_dash_12k.json; 38%)
     PROFILES: ClassVar[dict] = {"smoke": dict(), "lite": dict(perturb_at="tokens"), "paper": dict(perturb_at="H")}
 
 

@@ -83,6 +83,9 @@ def test_convergence_sentence_is_the_committed_studys():
     for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
         if data["rows"][key]["overrides"] and "vae." in key:
             assert conv.row_sentence(data, key) in " ".join(README.read_text().split()), key
+    # the full model against the baseline, paired by training seed, on the two-cycle VAE
+    pairs = conv.seed_sentence(data, "[vae.finetune_steps=6000][vae.finetune_decay=1600]", 12000)
+    assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
     card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
     row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
     assert card["quality"] == row["rows"]["baseline_auto"]
@@ -115,6 +118,9 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert quality.summary_sentence(two, "baseline_two_cycle_vae_text_only", "baseline_shipped_vae_text_only") in text
     sides = ["punch_hand", "pick_hand", "kick_foot", "lifted_foot", "wrist_up", "turn"]
     assert quality.checks_sentence(after, two, checks=sides) in text
+    longer = mio.load_json(REPO / "results" / "lite" / "quality_12k.json")           # 12,000 steps, two-cycle VAE
+    assert quality.summary_sentence(longer, "baseline_text_only", "ours_filtered_text_only") in text
+    assert quality.rows_sentence(longer, ["baseline@seed1_text_only", "ours_text_only", "ours@seed1_text_only"]) in text
     rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
     a, b = rows["mld_2400"], rows["final"]
     assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "

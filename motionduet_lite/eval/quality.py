@@ -360,7 +360,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
                                  else paths.cache_root() / profile / "quality.json")
     mio.save_json(out, result)
     table = paths.figures_dir(profile) / f"table_{out.stem}.md"      # quality.json -> table_quality.md
-    mio.atomic_write_text(table, markdown_table(result))
+    mio.atomic_write_text(table, markdown_table(result, out.name))
     say(f"[quality] wrote {out} and {table}")
     return result
 
@@ -418,14 +418,14 @@ def _fmt(row: dict, key: str, digits: int = 3) -> str:
     return s + (f" ± {ci:.{digits}f}" if ci is not None and np.isfinite(ci) else "")
 
 
-def markdown_table(result: dict) -> str:
-    """The ladder as a markdown table (one row per quality.json row) plus the attribute checks' validation."""
+def markdown_table(result: dict, source: str = "quality.json") -> str:
+    """The ladder as a markdown table (one row per row of `source`, its JSON) plus the attribute checks' validation."""
     heads = [("R@1", "r1", 3), ("R@2", "r2", 3), ("R@3", "r3", 3), ("FID", "fid", 3), ("MM-Dist", "mm_dist", 3),
              ("Diversity", "diversity", 3), ("MModality", "multimodality", 3), ("MPJPE (mm)", "mpjpe_mm", 1),
              ("root travel", "root_travel_ratio", 3), ("skate", "skate_ratio", 3),
              ("attributes", "attribute_accuracy", 3)]
     lines = ["# Quality ladder", "",
-             "Made by `motionduet-lite quality` from `quality.json`. Real test motions, the VAE's reconstruction "
+             f"Made by `motionduet-lite quality` from `{source}`. Real test motions, the VAE's reconstruction "
              "of them (posterior mean: the ceiling of every model decoded by that VAE), and each model; "
              "± is the 95% interval. root travel: median net displacement over the source's (items travelling "
              f"> {TRAVEL_MIN_M} m); attributes: share of stated attributes shown, single-action captions.", "",
@@ -451,9 +451,7 @@ def summary_sentence(result: dict, model: str, before: str | None = None) -> str
     rows = result["rows"]
 
     def part(name):
-        r = rows[name]
-        return (f"R@3 {r['r3']:.3f}, FID {r['fid']:.2f}, root travel {r['root_travel_ratio']:.2f}, "
-                f"attribute accuracy {r['attribute_accuracy']:.3f}")
+        return _row_part(rows[name])
 
     real, vae = rows["real"], rows["vae_reconstruction"]
     out = (f"the VAE's reconstruction of the test motions scores R@3 {vae['r3']:.3f} (real motions "
@@ -463,6 +461,16 @@ def summary_sentence(result: dict, model: str, before: str | None = None) -> str
     if before:
         out += f"; `{before}`: {part(before)}"
     return out
+
+
+def _row_part(r: dict) -> str:
+    return (f"R@3 {r['r3']:.3f}, FID {r['fid']:.2f}, root travel {r['root_travel_ratio']:.2f}, "
+            f"attribute accuracy {r['attribute_accuracy']:.3f}")
+
+
+def rows_sentence(result: dict, names) -> str:
+    """Several model rows of one ladder for the README, "`row`: R@3 .., FID .., ..." joined by "; "."""
+    return "; ".join(f"`{n}`: {_row_part(result['rows'][n])}" for n in names)
 
 
 def checks_sentence(before: dict, after: dict, row: str = "vae_reconstruction", checks=None) -> str:
