@@ -261,7 +261,8 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
 
     shipped: a MotionDuetPipeline folder (default weights/<profile>/ours_filtered, else weights/lite/...);
     with_shipped=False leaves the shipped model's rows out (a ladder of other settings, e.g. another VAE);
-    vae: the pipeline folder whose VAE makes the reconstruction row (default: the shipped one).
+    vae: the pipeline folder whose VAE makes the reconstruction row (default: the shipped one, which must then
+    have this config's VAE when it is of this profile: a clear error otherwise).
     protocol=False skips the T2M protocol (no evaluator needed): only the per-item metrics.
     runs: the run folders (names as <cache>/<profile>/runs/denoisers/<name>-<hash>, or the whole folder name) to
     include; None: every trained one.
@@ -275,7 +276,6 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
 
     t_start = time.perf_counter()
     cfg = C.load(profile, list(overrides))
-    root = X.data_root(cfg)
     say = print if progress else (lambda *a, **k: None)
     wdir = paths.weights_dir()
     shipped = Path(shipped) if shipped else next((p for p in (wdir / profile / "ours_filtered",
@@ -285,6 +285,19 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     shipped = shipped if with_shipped else None
     if vae_folder is None:
         raise FileNotFoundError(f"no shipped pipeline in {wdir}/<profile>/ours_filtered; pass --vae a pipeline folder")
+    saved_cfg = mio.load_json(vae_folder / "config.json") if (vae_folder / "config.json").is_file() else {}
+    if vae is None and saved_cfg.get("profile") == profile:
+        # the reconstruction row bounds the models decoded by this config's VAE: a shipped pipeline of this profile
+        # trained on another VAE (e.g. the 12,000-step model on the two-cycle VAE) would put the wrong ceiling
+        # beside them (another profile's weights, the smoke fallback, are a demonstration and are not checked)
+        saved = C.section_from_dict("vae", saved_cfg["vae"], where=str(vae_folder / "config.json"), profile=profile)
+        if mio.config_hash(saved) != mio.config_hash(cfg.vae):
+            diff = ", ".join(f"vae.{k}={v}" for k, v in dataclasses.asdict(saved).items()
+                             if getattr(cfg.vae, k) != v)
+            raise ValueError(f"{vae_folder / 'config.json'}: its VAE is not this config's ({diff} there); pass "
+                             f"--vae a pipeline decoded by this config's VAE, or --set {diff.replace(', ', ' ')} "
+                             f"to score the models of that VAE")
+    root = X.data_root(cfg)
     evaluator, ev_folder = X.train_or_load_evaluator(cfg, progress=progress) if protocol else (None, None)
     loader = X.test_loader(cfg, split, X.word_vectorizer(cfg))
     ds = loader.loader.dataset if hasattr(loader, "loader") else loader.dataset
@@ -488,7 +501,7 @@ def add_arguments(p) -> None:
     p.add_argument("--shipped", default="", help="pipeline folder of the shipped model (default weights/<profile>/"
                                                  "ours_filtered, else weights/lite/ours_filtered)")
     p.add_argument("--vae", default="", help="pipeline folder whose VAE makes the reconstruction row "
-                                             "(default: the shipped one)")
+                                             "(default: the shipped one, when its VAE is this config's)")
     p.add_argument("--no-runs", action="store_true", help="skip the trained run folders of the cache")
     p.add_argument("--no-shipped", action="store_true", help="leave the shipped model's rows out")
     p.add_argument("--split", default="all", choices=["all", "filtered"], help="the test set (filtered: cleaning-kept)")
