@@ -161,6 +161,22 @@ def main_row(v: dict) -> str:
     return auto if auto in v["rows"] else v["run"]
 
 
+def sweep_sentence(data: dict, key: str) -> str:
+    """A guidance sweep's stage (run sweep:<kind>:<p>, the weights of the run it reads) in a sentence: FID and R@3
+    with their intervals at each ω, and whether the extremes' intervals are apart."""
+    v = data["rows"][key]
+    rows = sorted(v["rows"].items(), key=lambda kv: float(kv[0].rsplit("omega", 1)[1]))
+    parts = [f"ω {k.rsplit('omega', 1)[1]}: FID {m['FID']['mean']:.2f} ± {m['FID']['interval']:.2f}, "
+             f"R@3 {m['R_precision_top3']['mean']:.3f} ± {m['R_precision_top3']['interval']:.3f}" for k, m in rows]
+
+    def apart(metric):
+        vals = [m[metric] for _, m in rows]
+        lo, hi = min(vals, key=lambda x: x["mean"]), max(vals, key=lambda x: x["mean"])
+        return "apart" if hi["mean"] - hi["interval"] > lo["mean"] + lo["interval"] else "overlapping"
+    return (f"`{key}`: " + "; ".join(parts) + f" (lowest and highest: FID {apart('FID')}, "
+            f"R@3 {apart('R_precision_top3')})")
+
+
 def row_sentence(data: dict, key: str, row: str | None = None) -> str:
     """One stage of the study in a sentence for the README (tests/test_readme_numbers.py checks it)."""
     v = data["rows"][key]

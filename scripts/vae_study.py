@@ -228,7 +228,8 @@ def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] 
 
 def readme_sentence(d: dict) -> str:
     """The README's account of the second VAE cycle, from results/lite/vae_study.json: the rows named in its
-    "readme" entry (the shipped first cycle, rescored, and the second cycles)."""
+    "readme" entry (the shipped first cycle, rescored, the second cycles and any third cycle, started from the
+    last second cycle)."""
     spec = d["readme"]
     first = d["rows"][spec["first_cycle"]]
 
@@ -239,6 +240,9 @@ def readme_sentence(d: dict) -> str:
     for name in spec["second_cycles"]:
         r = d["rows"][name]
         out.append(f"a second cycle of {r['steps']:,} steps from it (`{name}`): {part(r)}")
+    for name in spec.get("third_cycles", []):
+        r = d["rows"][name]
+        out.append(f"a third cycle of {r['steps']:,} steps from `{spec['second_cycles'][-1]}` (`{name}`): {part(r)}")
     early = [(n, d["rows"][n]) for n in spec.get("early", [])]
     if early:
         out.append("runs from scratch stopped early score side gain "

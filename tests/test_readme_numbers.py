@@ -82,7 +82,8 @@ def test_convergence_sentence_is_the_committed_studys():
     assert " ".join(conv.readme_sentence(data).split()) in " ".join(README.read_text().split())
     for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
         if data["rows"][key]["overrides"] and "vae." in key:
-            assert conv.row_sentence(data, key) in " ".join(README.read_text().split()), key
+            say = conv.sweep_sentence if key.startswith("sweep:") else conv.row_sentence
+            assert say(data, key) in " ".join(README.read_text().split()), key
     # the full model against the baseline, paired by training seed, on the two-cycle VAE
     pairs = conv.seed_sentence(data, "[vae.finetune_steps=6000][vae.finetune_decay=1600]", 12000)
     assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())

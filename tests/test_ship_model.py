@@ -78,3 +78,13 @@ def test_a_seed_replicas_main_row_and_the_seed_comparison():
     assert text.startswith("baseline (text), seeds 0, 1: FID 0.50, 0.70, R@3 0.800, 0.800; "
                            "ours (text + video), seeds 0: FID 0.60, R@3 0.800 (FID minus baseline (text)'s, same seed: +0.10)")
     assert "ours (text), seeds 0: FID 0.90" in text
+
+
+def test_a_guidance_sweeps_sentence_orders_omega_and_says_whether_the_extremes_are_apart():
+    conv = _script("denoiser_convergence")
+    m = lambda fid, r3: {"FID": {"mean": fid, "interval": 0.1}, "R_precision_top3": {"mean": r3, "interval": 0.01}}
+    data = {"rows": {"sweep:dropout:0.4[t]@12": {"run": "sweep:dropout:0.4", "overrides": ["t"], "steps": 12, "rows": {
+        "guidance:dropout0.4:omega5": m(0.85, 0.80), "guidance:dropout0.4:omega1": m(0.7, 0.88)}}}}
+    text = conv.sweep_sentence(data, "sweep:dropout:0.4[t]@12")
+    assert text == ("`sweep:dropout:0.4[t]@12`: ω 1: FID 0.70 ± 0.10, R@3 0.880 ± 0.010; ω 5: FID 0.85 ± 0.10, "
+                    "R@3 0.800 ± 0.010 (lowest and highest: FID overlapping, R@3 apart)")
