@@ -161,3 +161,14 @@ def test_figure_script_sentences_are_their_committed_results(name, result):
     data = mio.load_json(REPO / "results" / "lite" / result)
     sentence = _script(name).readme_sentence(data)
     assert sentence and " ".join(sentence.split()) in " ".join(README.read_text().split())
+
+
+def test_the_later_shipped_vaes_are_selected_by_their_overrides_and_carry_the_studys_scores():
+    from motionduet_lite import config
+    rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
+    for folder in ("vae-two-cycle", "vae-three-cycle"):
+        meta = mio.load_json(REPO / "weights" / "lite" / folder / "config.json")
+        assert meta["config_hash"] == mio.config_hash(config.load("lite", meta["overrides"]).vae), folder
+        if "study_run" in meta:
+            row = rows[meta["study_run"]]
+            assert meta["scores"] == {k: row[k] for k in meta["scores"]}, folder

@@ -125,7 +125,7 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
         raise ValueError(f"{ckpt}: trained {state['step']} steps, the config asks for {want_steps}"
                          + (" (the second cycle, vae.finetune_steps)" if v.finetune_steps else ""))
     saved = mio.load_json(Path(ckpt) / "config.json") if (Path(ckpt) / "config.json").is_file() else None
-    schedule = ("steps", "finetune_steps", "finetune_decay")        # the lengths it was trained to
+    schedule = ("steps", "finetune_steps", "finetune_decay", "finetune_cycles")   # the lengths it was trained to
     want = dataclasses.asdict(v)
     if saved is not None:
         saved = dataclasses.asdict(C.section_from_dict("vae", saved, where=f"{ckpt}/config.json",
