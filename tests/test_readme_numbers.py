@@ -90,8 +90,10 @@ def test_convergence_sentence_is_the_committed_studys():
     card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
     row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
     assert card["quality"] == row["rows"]["baseline_auto"]
-    # and it is the best text-only baseline the study measured (FID of the auto-guided result)
-    baselines = [v for v in data["rows"].values() if v["run"] == "baseline"]
+    # and it is the best text-only baseline the study measured on its VAE (FID of the auto-guided result); a better
+    # VAE's baseline may exist before it ships (the README says so: the three-cycle VAE's)
+    vae_of = lambda v: sorted(o for o in v["overrides"] if o.startswith("vae."))
+    baselines = [v for v in data["rows"].values() if v["run"] == "baseline" and vae_of(v) == vae_of(row)]
     best = min(baselines, key=lambda v: v["rows"]["baseline_auto"]["FID"]["mean"])
     assert best is row
 
