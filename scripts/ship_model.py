@@ -14,25 +14,19 @@ copies the grid's ours_filtered there.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "scripts"))
+from denoiser_convergence import main_row  # noqa: E402
 from motionduet_lite import io as mio  # noqa: E402
 from motionduet_lite import paths  # noqa: E402
 from motionduet_lite.pipeline import MotionDuetPipeline  # noqa: E402
 
 CONVERGENCE = REPO / "results" / "lite" / "convergence.json"
 SOURCE = "results/lite/convergence.json"         # the card's quality_source for a model shipped by this script
-
-
-def _convergence():
-    spec = importlib.util.spec_from_file_location("denoiser_convergence", REPO / "scripts" / "denoiser_convergence.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def data_text(run_name: str) -> str:
@@ -50,7 +44,7 @@ def data_text(run_name: str) -> str:
 
 
 def card(key: str, row: dict, notes: str) -> dict:
-    res_key = _convergence().main_row(row)
+    res_key = main_row(row)
     what = "text only" if res_key.endswith("_auto") else "text + video"
     return {"data": data_text(row["run"]), "quality": row["rows"][res_key], "quality_source": SOURCE,
             "quality_row": key, "quality_note": f"row {key}, result {res_key}: {what}, guidance auto",

@@ -1,6 +1,5 @@
 """scripts/ship_model.py (a convergence-study model shipped as weights/lite/<run>) and the grid's collection
 (scripts/collect_lite_results.py) leaving such a folder alone."""
-import importlib.util
 import json
 from pathlib import Path
 
@@ -9,20 +8,13 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 
 
-def _script(name):
-    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def _row(run, results):
     return {"run": run, "overrides": ["vae.finetune_steps=6000"], "steps": 12000, "folder": f"{run}-x",
             "rows": {k: {"FID": {"mean": v, "interval": 0.1}} for k, v in results.items()}}
 
 
-def test_the_card_names_what_the_run_trained_on_and_its_auto_guided_result():
-    ship = _script("ship_model")
+def test_the_card_names_what_the_run_trained_on_and_its_auto_guided_result(load_script):
+    ship = load_script("ship_model")
     text = ship.card("baseline[a]@12000", _row("baseline", {"baseline": 0.9, "baseline_auto": 0.5}), "n")
     assert text["quality"] == {"FID": {"mean": 0.5, "interval": 0.1}}           # <run>_auto, not the CFG row
     assert "all training clips; text only (no video)" in text["data"]
@@ -36,8 +28,8 @@ def test_the_card_names_what_the_run_trained_on_and_its_auto_guided_result():
         ship.data_text("nonsense")
 
 
-def test_collection_leaves_a_longer_trained_model_in_place(tmp_path):
-    collect = _script("collect_lite_results")
+def test_collection_leaves_a_longer_trained_model_in_place(tmp_path, load_script):
+    collect = load_script("collect_lite_results")
     assert not collect._longer_trained(tmp_path / "absent")
     grid = tmp_path / "grid"
     grid.mkdir()
@@ -45,12 +37,12 @@ def test_collection_leaves_a_longer_trained_model_in_place(tmp_path):
     assert not collect._longer_trained(grid)
     study = tmp_path / "study"
     study.mkdir()
-    (study / "config.json").write_text(json.dumps({"card": {"quality_source": _script("ship_model").SOURCE}}))
+    (study / "config.json").write_text(json.dumps({"card": {"quality_source": load_script("ship_model").SOURCE}}))
     assert collect._longer_trained(study)
 
 
-def test_shipped_cards_are_their_convergence_rows():
-    conv = _script("denoiser_convergence")
+def test_shipped_cards_are_their_convergence_rows(load_script):
+    conv = load_script("denoiser_convergence")
     data = json.loads((REPO / "results" / "lite" / "convergence.json").read_text())
     for name in ("baseline", "ours_filtered"):
         card = json.loads((REPO / "weights" / "lite" / name / "config.json").read_text())["card"]
@@ -60,8 +52,8 @@ def test_shipped_cards_are_their_convergence_rows():
         assert row["run"] == name and card["quality"] == row["rows"][conv.main_row(row)]
 
 
-def test_a_seed_replicas_main_row_and_the_seed_comparison():
-    conv = _script("denoiser_convergence")
+def test_a_seed_replicas_main_row_and_the_seed_comparison(load_script):
+    conv = load_script("denoiser_convergence")
     res = lambda fid: {"FID": {"mean": fid, "interval": 0.1}, "R_precision_top3": {"mean": 0.8, "interval": 0.02}}
     data = {"rows": {
         "baseline[t]@12": {"run": "baseline", "overrides": ["t"], "steps": 12,
@@ -80,8 +72,8 @@ def test_a_seed_replicas_main_row_and_the_seed_comparison():
     assert "ours (text), seeds 0: FID 0.90" in text
 
 
-def test_a_guidance_sweeps_sentence_orders_omega_and_says_whether_the_extremes_are_apart():
-    conv = _script("denoiser_convergence")
+def test_a_guidance_sweeps_sentence_orders_omega_and_says_whether_the_extremes_are_apart(load_script):
+    conv = load_script("denoiser_convergence")
     m = lambda fid, r3: {"FID": {"mean": fid, "interval": 0.1}, "R_precision_top3": {"mean": r3, "interval": 0.01}}
     data = {"rows": {"sweep:dropout:0.4[t]@12": {"run": "sweep:dropout:0.4", "overrides": ["t"], "steps": 12, "rows": {
         "guidance:dropout0.4:omega5": m(0.85, 0.80), "guidance:dropout0.4:omega1": m(0.7, 0.88)}}}}
