@@ -330,11 +330,16 @@ def model_card(pipe: MotionDuetPipeline) -> str:
     card, den, vae = pipe.card, pipe.denoiser.cfg, pipe.vae.cfg
     n_params = sum(p.numel() for m in (pipe.vae, pipe.denoiser) for p in m.parameters())
     g = pipe.guidance_cfg
+    # the alignment term acts only on a model with video (losses.denoiser_loss): a text-only model had none,
+    # whatever its config's dash_loss says
+    if pipe.denoiser.has_video and den.dash_loss != "none" and den.dash_weight > 0:
+        align = f"DASH loss `{den.dash_loss}` with weight {den.dash_weight}"
+    else:
+        align = "no DASH loss" + ("" if pipe.denoiser.has_video else ": text only, no video")
     lines = ["---", "license: mit", "library_name: motionduet_lite", "tags: [text-to-motion, humanml3d, diffusion]",
              "---", "", "# MotionDuet (lite reproduction) pipeline", "",
              "A latent-diffusion text-to-motion model in the MotionDuet layout (MLD VAE + denoiser, fusion "
-             f"`{den.fusion}`, DASH loss `{den.dash_loss}` with weight {den.dash_weight}). Outputs HumanML3D's "
-             "263 features per frame and 22 joints.", "",
+             f"`{den.fusion}`, {align}). Outputs HumanML3D's 263 features per frame and 22 joints.", "",
              "| | |", "|---|---|",
              f"| profile | `{pipe.profile or 'not recorded'}` |",
              f"| data | {card.get('data', 'not recorded')} |",

@@ -175,3 +175,17 @@ def test_progress_bar(capsys):
     pipe, cfg = _pipe()
     pipe(torch.randn(1, cfg.denoiser.text_dim), 8, progress=True, return_joints=False)
     assert "DDIM" in capsys.readouterr().err
+
+
+def test_model_card_of_a_text_only_model_names_no_dash(tmp_path):
+    """DASH acts only where there is video (losses.denoiser_loss): a fusion-none model's card must not claim it, even
+    though its config keeps the profile's dash_loss; a model with video names its loss and weight."""
+    pipe, cfg = _pipe(fusion="none")
+    assert cfg.denoiser.dash_loss != "none" and cfg.denoiser.dash_weight > 0
+    pipe.save_pretrained(tmp_path / "p")
+    text = (tmp_path / "p" / "README.md").read_text()
+    assert "fusion `none`, no DASH loss: text only, no video)" in text and "DASH loss `" not in text
+    pipe, cfg = _pipe()
+    pipe.save_pretrained(tmp_path / "q")
+    text = (tmp_path / "q" / "README.md").read_text()
+    assert f"DASH loss `{cfg.denoiser.dash_loss}` with weight {cfg.denoiser.dash_weight})" in text

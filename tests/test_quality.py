@@ -85,10 +85,11 @@ def test_run_folders_name_every_length_and_prediction_of_one_run(tmp_path, monke
 
 
 def test_the_reconstruction_row_must_come_from_the_configs_vae(tmp_path, monkeypatch):
-    """The shipped lite model was trained on the two-cycle VAE: the lite profile's ladder (single-cycle VAE) may
+    """The shipped lite model was trained on the three-cycle VAE: the lite profile's ladder (single-cycle VAE) may
     not take its VAE row from it unless told so, and the error names the settings that select that VAE."""
     from motionduet_lite.eval import quality
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     with pytest.raises(ValueError, match=r"ours_filtered/config\.json: its VAE is not this config's "
-                                         r"\(vae\.finetune_steps=6000, vae\.finetune_decay=1600 there\)"):
+                                         r"\(vae\.finetune_steps=6000, vae\.finetune_decay=1600, "
+                                         r"vae\.finetune_cycles=2 there\)"):
         quality.build("lite", [], protocol=False, include_runs=False, progress=False, out=tmp_path / "q.json")

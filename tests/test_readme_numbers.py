@@ -76,6 +76,9 @@ def _script(name):
     return mod
 
 
+THREE_CYCLE = "[vae.finetune_steps=6000][vae.finetune_decay=1600][vae.finetune_cycles=2]"
+
+
 def test_convergence_sentence_is_the_committed_studys():
     conv = _script("denoiser_convergence")
     data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
@@ -86,6 +89,9 @@ def test_convergence_sentence_is_the_committed_studys():
             assert say(data, key) in " ".join(README.read_text().split()), key
     # the full model against the baseline, paired by training seed, on the two-cycle VAE
     pairs = conv.seed_sentence(data, "[vae.finetune_steps=6000][vae.finetune_decay=1600]", 12000)
+    assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
+    # and on the three-cycle VAE, where the shipped models were trained
+    pairs = conv.seed_sentence(data, THREE_CYCLE, 12000)
     assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
     card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
     row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
@@ -124,6 +130,10 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     longer = mio.load_json(REPO / "results" / "lite" / "quality_12k.json")           # 12,000 steps, two-cycle VAE
     assert quality.summary_sentence(longer, "baseline_text_only", "ours_filtered_text_only") in text
     assert quality.rows_sentence(longer, ["baseline@seed1_text_only", "ours_text_only", "ours@seed1_text_only"]) in text
+    three = mio.load_json(REPO / "results" / "lite" / "quality_12k_three_cycle.json")   # the shipped models' VAE
+    assert three["config"]["overrides"] == ["vae.finetune_steps=6000", "vae.finetune_decay=1600", "vae.finetune_cycles=2"]
+    assert quality.summary_sentence(three, "baseline_text_only", "ours_filtered_text_only") in text
+    assert quality.rows_sentence(three, ["baseline@seed1_text_only", "ours_text_only", "ours@seed1_text_only"]) in text
     rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
     a, b = rows["mld_2400"], rows["final"]
     assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "
@@ -157,6 +167,7 @@ def test_stage_times_are_the_committed_stage_logs():
 @pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
                                           ("gallery", "gallery.json"), ("unseen_appearance", "unseen_appearance.json"),
                                           ("probe_guidance_dash", "probe_guidance_dash_12k.json"),
+                                          ("probe_guidance_dash", "probe_guidance_dash_three_cycle.json"),
                                           ("cross_machine", "cross_machine.json"),
                                           ("seed_grid_report", "seed_grid.json"), ("vae_study", "vae_study.json")])
 def test_figure_script_sentences_are_their_committed_results(name, result):

@@ -288,7 +288,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     saved_cfg = mio.load_json(vae_folder / "config.json") if (vae_folder / "config.json").is_file() else {}
     if vae is None and saved_cfg.get("profile") == profile:
         # the reconstruction row bounds the models decoded by this config's VAE: a shipped pipeline of this profile
-        # trained on another VAE (e.g. the 12,000-step model on the two-cycle VAE) would put the wrong ceiling
+        # trained on another VAE (e.g. the 12,000-step model on the three-cycle VAE) would put the wrong ceiling
         # beside them (another profile's weights, the smoke fallback, are a demonstration and are not checked)
         saved = C.section_from_dict("vae", saved_cfg["vae"], where=str(vae_folder / "config.json"), profile=profile)
         if mio.config_hash(saved) != mio.config_hash(cfg.vae):
