@@ -137,6 +137,13 @@ def video_statistics(views: Tensor, reading: str = "centred", eps: float = 0.01,
             "raw_pairwise_cos": float(raw[~torch.eye(N, dtype=torch.bool)].mean()), "mean_energy": energy}
 
 
+def dash_acts(denoiser) -> bool:
+    """Whether training adds the alignment term at all: only a denoiser with a video path (the MLD baseline, fusion
+    "none", has none) and a DASH loss of positive weight."""
+    cfg = denoiser.cfg
+    return denoiser.has_video and cfg.dash_loss != "none" and cfg.dash_weight > 0
+
+
 def denoiser_training_step(denoiser, diffusion, batch: dict, generator: torch.Generator | None = None) -> dict:
     """One denoiser loss (Eq. 18) from a batch; call .backward() on out["loss"].
 
@@ -169,9 +176,7 @@ def denoiser_training_step(denoiser, diffusion, batch: dict, generator: torch.Ge
     use = has_video.to(z0.device)
     if reading != "paper":
         use = use & ~dropped.to(z0.device)                                    # nothing to align when all dropped
-    # the MLD baseline (fusion "none") has no video path, hence no DASH
-    if (video is not None and denoiser.has_video and cfg.dash_loss != "none" and cfg.dash_weight > 0
-            and int(use.sum()) >= 2):
+    if video is not None and dash_acts(denoiser) and int(use.sum()) >= 2:
         z = denoiser.dash_head(hidden[use])                                   # (N, Dv) projected layer-d states
         view = batch.get("video_view")
         view = torch.as_tensor(view)[use.cpu()] if view is not None else None

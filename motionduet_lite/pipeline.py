@@ -33,6 +33,7 @@ from . import weights as W
 from .diffusion import Diffusion
 from .guidance import MODES, make_prediction_fn
 from .io import atomic_write_bytes, atomic_write_text, save_json
+from .losses import dash_acts
 from .models import Denoiser, MotionVAE
 
 FORMAT_VERSION = 1
@@ -330,9 +331,7 @@ def model_card(pipe: MotionDuetPipeline) -> str:
     card, den, vae = pipe.card, pipe.denoiser.cfg, pipe.vae.cfg
     n_params = sum(p.numel() for m in (pipe.vae, pipe.denoiser) for p in m.parameters())
     g = pipe.guidance_cfg
-    # the alignment term acts only on a model with video (losses.denoiser_loss): a text-only model had none,
-    # whatever its config's dash_loss says
-    if pipe.denoiser.has_video and den.dash_loss != "none" and den.dash_weight > 0:
+    if dash_acts(pipe.denoiser):                   # a text-only model had no DASH, whatever its config says
         align = f"DASH loss `{den.dash_loss}` with weight {den.dash_weight}"
     else:
         align = "no DASH loss" + ("" if pipe.denoiser.has_video else ": text only, no video")

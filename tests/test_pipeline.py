@@ -178,7 +178,7 @@ def test_progress_bar(capsys):
 
 
 def test_model_card_of_a_text_only_model_names_no_dash(tmp_path):
-    """DASH acts only where there is video (losses.denoiser_loss): a fusion-none model's card must not claim it, even
+    """DASH acts only where there is video (losses.dash_acts): a fusion-none model's card must not claim it, even
     though its config keeps the profile's dash_loss; a model with video names its loss and weight."""
     pipe, cfg = _pipe(fusion="none")
     assert cfg.denoiser.dash_loss != "none" and cfg.denoiser.dash_weight > 0

@@ -76,7 +76,8 @@ def _script(name):
     return mod
 
 
-THREE_CYCLE = "[vae.finetune_steps=6000][vae.finetune_decay=1600][vae.finetune_cycles=2]"
+TWO_CYCLE = "[vae.finetune_steps=6000][vae.finetune_decay=1600]"
+THREE_CYCLE = TWO_CYCLE + "[vae.finetune_cycles=2]"
 
 
 def test_convergence_sentence_is_the_committed_studys():
@@ -88,7 +89,7 @@ def test_convergence_sentence_is_the_committed_studys():
             say = conv.sweep_sentence if key.startswith("sweep:") else conv.row_sentence
             assert say(data, key) in " ".join(README.read_text().split()), key
     # the full model against the baseline, paired by training seed, on the two-cycle VAE
-    pairs = conv.seed_sentence(data, "[vae.finetune_steps=6000][vae.finetune_decay=1600]", 12000)
+    pairs = conv.seed_sentence(data, TWO_CYCLE, 12000)
     assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
     # and on the three-cycle VAE, where the shipped models were trained
     pairs = conv.seed_sentence(data, THREE_CYCLE, 12000)
