@@ -152,6 +152,16 @@ def seed_sentence(data: dict, tag: str, steps: int,
     return "; ".join(parts)
 
 
+DASH_ITEMS = (("fusion:duet", None, "DUET without DASH (text + video)"),
+              ("ours_filtered", None, "DUET + DASH (text + video)"))        # both on the filtered split, with video
+
+
+def dash_sentence(data: dict, tag: str, steps: int) -> str:
+    """DASH's effect at the full length, paired by training seed: the full model against the same model trained
+    without the DASH loss (the grid's `fusion:duet`, λ = 0), both on the cleaning-filtered split."""
+    return seed_sentence(data, tag, steps, DASH_ITEMS)
+
+
 def main_row(v: dict) -> str:
     """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
     own row (a video run samples with auto-guidance, with video). A seed replica <run>@seed<k> has the same rows,

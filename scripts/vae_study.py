@@ -228,8 +228,8 @@ def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] 
 
 def readme_sentence(d: dict) -> str:
     """The README's account of the second VAE cycle, from results/lite/vae_study.json: the rows named in its
-    "readme" entry (the shipped first cycle, rescored, the second cycles and any third cycle, started from the
-    last second cycle)."""
+    "readme" entry (the shipped first cycle, rescored, the second cycles and any third, fourth or fifth cycle, each
+    started from the last cycle before it)."""
     spec = d["readme"]
     first = d["rows"][spec["first_cycle"]]
 
@@ -240,9 +240,13 @@ def readme_sentence(d: dict) -> str:
     for name in spec["second_cycles"]:
         r = d["rows"][name]
         out.append(f"a second cycle of {r['steps']:,} steps from it (`{name}`): {part(r)}")
-    for name in spec.get("third_cycles", []):
-        r = d["rows"][name]
-        out.append(f"a third cycle of {r['steps']:,} steps from `{spec['second_cycles'][-1]}` (`{name}`): {part(r)}")
+    before = spec["second_cycles"][-1]
+    for ordinal in ("third", "fourth", "fifth"):             # each later restart starts from the last of the one before
+        names = spec.get(f"{ordinal}_cycles", [])
+        for name in names:
+            r = d["rows"][name]
+            out.append(f"a {ordinal} cycle of {r['steps']:,} steps from `{before}` (`{name}`): {part(r)}")
+        before = names[-1] if names else before
     early = [(n, d["rows"][n]) for n in spec.get("early", [])]
     if early:
         out.append("runs from scratch stopped early score side gain "

@@ -82,6 +82,15 @@ def test_run_folders_name_every_length_and_prediction_of_one_run(tmp_path, monke
     assert set(found) == {"baseline[x0, 2000 steps]_text_only", "baseline[eps, 12000 steps]_text_only",
                           "fusion:duet_text_only"}
     assert found["fusion:duet_text_only"].parent.name == "fusion__duet-ccc"
+    # one folder of a run selected by its folder name keeps the plain name; the same settings twice (another VAE)
+    # are told apart by folder name
+    assert set(quality.run_folders("lite", ["baseline-bbb", "fusion:duet"])) == {"baseline_text_only",
+                                                                                "fusion:duet_text_only"}
+    (root / "baseline-ddd" / "pipeline").mkdir(parents=True)
+    (root / "baseline-ddd" / "pipeline" / "config.json").write_text(json.dumps(
+        {"denoiser": {"steps": 12000}, "diffusion": {"prediction": "epsilon"}}))
+    assert set(quality.run_folders("lite", ["baseline-bbb", "baseline-ddd"])) == {
+        "baseline[eps, 12000 steps]_text_only", "baseline-ddd_text_only"}
 
 
 def test_the_reconstruction_row_must_come_from_the_configs_vae(tmp_path, monkeypatch):

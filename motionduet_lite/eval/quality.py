@@ -230,14 +230,19 @@ def run_folders(profile: str, runs: list[str] | None = None) -> dict[str, Path]:
     """{row name: pipeline folder} of every trained denoiser in <cache>/<profile>/runs/denoisers (or of those
     whose run name or whole <name>-<hash> folder name is in `runs`).
 
-    The row is "<run>_text_only"; where several folders hold one run (other lengths or predictions), each row
-    names them: "<run>[<prediction>, <steps> steps]_text_only" (prediction: x0 or eps)."""
+    The row is "<run>_text_only"; where several of the selected folders hold one run (other lengths or
+    predictions), each row names them: "<run>[<prediction>, <steps> steps]_text_only" (prediction: x0 or eps), and
+    where even that is the same (e.g. the same run on another VAE), "<name>-<hash>_text_only". Select one folder of
+    a run by its whole folder name to keep the plain row name."""
     from .. import io as mio
     from .. import paths
     root = paths.cache_root() / profile / "runs" / "denoisers"
     by_run: dict[str, list[Path]] = {}
     for cfg_file in sorted(root.glob("*/pipeline/config.json")):
-        name = cfg_file.parent.parent.name.rsplit("-", 1)[0].replace("__", ":")
+        folder = cfg_file.parent.parent.name
+        name = folder.rsplit("-", 1)[0].replace("__", ":")
+        if runs and not {folder, name, folder.rsplit("-", 1)[0]} & set(runs):
+            continue
         by_run.setdefault(name, []).append(cfg_file.parent)
     found = {}
     for name, folders in by_run.items():
@@ -249,8 +254,6 @@ def run_folders(profile: str, runs: list[str] | None = None) -> dict[str, Path]:
             pred = "eps" if c["diffusion"]["prediction"] == "epsilon" else "x0"
             label = f"{name}[{pred}, {c['denoiser']['steps']} steps]_text_only"
             found[label if label not in found else f"{folder.parent.name}_text_only"] = folder
-    if runs:                                      # named among all of them, so a row keeps its name when selected
-        found = {k: f for k, f in found.items() if f.parent.name in runs or f.parent.name.rsplit("-", 1)[0] in runs}
     return found
 
 
