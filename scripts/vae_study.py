@@ -4,6 +4,7 @@
                                            [--init weights/lite/ours_filtered]   # start from a saved VAE
     python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
+    python scripts/vae_study.py measures NAME [--checks punch_hand lean]   # what those checks see, source vs recon
     python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
     python scripts/vae_study.py export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
         vae.finetune_decay=1600 --first-cycle weights/lite/vae/ckpt   # a second cycle, shipped beside
@@ -193,6 +194,72 @@ def evaluate(names: list[str]) -> None:
         print(name, json.dumps({k: row[k] for k in ("steps", "rec_mse", "mpjpe_mm", "root_travel_ratio")}))
 
 
+@torch.no_grad()
+def measures(name: str, checks: list[str]) -> None:
+    """What the attribute checks (eval/attributes.py) measure on the source and on the reconstruction of every
+    whole-clip test item whose first caption states one of `checks`: the stated side's value and the other side's
+    (e.g. how far each wrist reaches forward for punch_hand). Written to the study JSON's "measures"[name]."""
+    from motionduet_lite.dataset import HumanML3D
+    from motionduet_lite.eval import attributes as AT
+    from motionduet_lite.features import features_to_joints
+    from motionduet_lite.models import MotionVAE
+    from motionduet_lite.train import load_checkpoint
+    torch.set_num_threads(1)
+    cfg, _ = _cfg_for(name, None)
+    vae = MotionVAE(cfg.vae)
+    load_checkpoint(study_dir(name) / "ckpt", vae)
+    vae.eval()
+    test = HumanML3D(X.data_root(cfg), "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length,
+                     random_crop=False)
+    u = cfg.data.unit_length
+    out: dict = {k: {"items": []} for k in checks}
+    for cid, motion, caps in test.items:
+        stated = AT.parse_caption(caps[0].text)
+        keys = [k for k in checks if k in stated]
+        if "#" in cid or not keys:
+            continue
+        m = motion[:len(motion) // u * u]
+        x = torch.from_numpy(((m - test.mean) / test.std).astype(np.float32))[None]
+        lengths = torch.tensor([len(m)])
+        rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=len(m))[0].numpy()
+        joints = {"source": features_to_joints(m.astype(np.float32)),
+                  "reconstruction": features_to_joints((rec * test.std + test.mean).astype(np.float32))}
+        for k in keys:
+            side = stated[k]
+            item = {"id": cid, "caption": caps[0].text, "stated": side}
+            for which, j in joints.items():
+                got, raw = AT.measure(j, k, side)
+                item[which] = {"shows": got, "stated_side": float(raw[side]), "other_side": float(raw[AT.OTHER[side]])}
+            out[k]["items"].append(item)
+    train = HumanML3D(X.data_root(cfg), "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length)
+    firsts = [AT.parse_caption(caps[0].text) for cid, _, caps in train.items if "#" not in cid]
+    for k, v in out.items():
+        v["train_share"] = sum(k in st for st in firsts) / len(firsts)     # training clips whose caption states it
+        for which in ("source", "reconstruction"):
+            v[which] = {f: float(np.mean([it[which][f] for it in v["items"]])) for f in ("stated_side", "other_side")}
+            v[which]["passed"] = sum(it[which]["shows"] == it["stated"] for it in v["items"])
+        v["n"] = len(v["items"])
+    data = mio.load_json(RESULTS)
+    data.setdefault("measures", {})[name] = out
+    mio.save_json(RESULTS, data)
+    for k, v in out.items():
+        print(k, v["n"], {w: v[w] for w in ("source", "reconstruction")})
+
+
+def measures_sentence(d: dict, name: str) -> str:
+    """The README's account of the checks the VAE fails, from the study JSON's "measures"[name]."""
+    what = {"punch_hand": "the furthest forward reach of each wrist", "lean": "the largest lean of the head to each side"}
+    parts = []
+    for k, v in d["measures"][name].items():
+        s, r = v["source"], v["reconstruction"]
+        parts.append(f"`{k}` on {v['n']} clips, {what.get(k, 'its measure')} in metres: the named side "
+                     f"{s['stated_side']:.2f} and the other {s['other_side']:.2f} in the source, "
+                     f"{r['stated_side']:.2f} and {r['other_side']:.2f} in the reconstruction "
+                     f"({s['passed']} and {r['passed']} of {v['n']} pass; {100 * v['train_share']:.1f}% of the "
+                     f"training clips' captions state it)")
+    return f"On `{name}`: " + "; ".join(parts)
+
+
 def evaluate_weights(name: str, folder: str) -> None:
     from safetensors.torch import load_file
     from motionduet_lite.models import MotionVAE
@@ -266,6 +333,9 @@ def main(argv=None) -> int:
     t.add_argument("--init", default=None, help="a saved pipeline folder whose vae.safetensors starts the run")
     e = sub.add_parser("eval")
     e.add_argument("names", nargs="+")
+    ms = sub.add_parser("measures")
+    ms.add_argument("name")
+    ms.add_argument("--checks", nargs="+", default=["punch_hand", "lean"])
     w = sub.add_parser("eval-weights")
     w.add_argument("name")
     w.add_argument("folder")
@@ -280,6 +350,8 @@ def main(argv=None) -> int:
         train(a.name, a.set, a.until, a.max_steps, a.chunk, a.init)
     elif a.cmd == "eval":
         evaluate(a.names)
+    elif a.cmd == "measures":
+        measures(a.name, a.checks)
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder)
     else:

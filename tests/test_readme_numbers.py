@@ -148,7 +148,16 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert three["config"]["overrides"] == ["vae.finetune_steps=6000", "vae.finetune_decay=1600", "vae.finetune_cycles=2"]
     assert quality.summary_sentence(three, "baseline_text_only", "ours_filtered_text_only") in text
     assert quality.rows_sentence(three, ["baseline@seed1_text_only", "ours_text_only", "ours@seed1_text_only"]) in text
-    rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
+    four = mio.load_json(REPO / "results" / "lite" / "quality_12k_four_cycle.json")      # after a fourth cycle
+    assert four["config"]["overrides"] == ["vae.finetune_steps=6000", "vae.finetune_decay=1600", "vae.finetune_cycles=3"]
+    assert quality.summary_sentence(four, "baseline_text_only", "ours_filtered_text_only") in text
+    assert quality.change_sentence(three, four, ["vae_reconstruction", "baseline_text_only",
+                                                 "ours_filtered_text_only"]) in text
+    assert (three["rows"]["vae_reconstruction"]["attribute_by_check"]
+            == four["rows"]["vae_reconstruction"]["attribute_by_check"])         # "the same on both VAEs"
+    study = mio.load_json(REPO / "results" / "lite" / "vae_study.json")
+    assert _script("vae_study").measures_sentence(study, "s4_6000") in text
+    rows = study["rows"]
     a, b = rows["mld_2400"], rows["final"]
     assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "
             f"global MPJPE {a['global_mpjpe_mm']:.0f} → {b['global_mpjpe_mm']:.0f} mm") in text
@@ -193,7 +202,7 @@ def test_figure_script_sentences_are_their_committed_results(name, result):
 def test_the_later_shipped_vaes_are_selected_by_their_overrides_and_carry_the_studys_scores():
     from motionduet_lite import config
     rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
-    for folder in ("vae-two-cycle", "vae-three-cycle"):
+    for folder in ("vae-two-cycle", "vae-three-cycle", "vae-four-cycle"):
         meta = mio.load_json(REPO / "weights" / "lite" / folder / "config.json")
         assert meta["config_hash"] == mio.config_hash(config.load("lite", meta["overrides"]).vae), folder
         if "study_run" in meta:

@@ -496,6 +496,19 @@ def checks_sentence(before: dict, after: dict, row: str = "vae_reconstruction", 
     return ", ".join(f"{k} {b[k]:.2f} → {a[k]:.2f}" for k in names)
 
 
+def change_sentence(before: dict, after: dict, rows) -> str:
+    """Each row's headline metrics in two ladders (e.g. the same runs on two VAEs), "metric a → b (± ci)"; the
+    interval is the second ladder's (the README quotes it)."""
+    keys = (("R@3", "r3", 3), ("FID", "fid", 2), ("MPJPE", "mpjpe_mm", 1), ("attributes", "attribute_accuracy", 3))
+    out = []
+    for row in rows:
+        b, a = before["rows"][row], after["rows"][row]
+        parts = [f"{label} {b[k]:.{n}f} → {a[k]:.{n}f} (± {a[f'{k}_ci']:.{n}f})" for label, k, n in keys
+                 if b.get(k) is not None and a.get(k) is not None]
+        out.append(f"`{row}` " + ", ".join(parts))
+    return "; ".join(out)
+
+
 # ---------------------------------------------------------------------------------------------- CLI
 def add_arguments(p) -> None:
     from ..config import PROFILE_NAMES
