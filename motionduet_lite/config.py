@@ -198,8 +198,10 @@ class VAEConfig:
         # That VAE keeps 3% of a motion's left/right difference (side_gain, scripts/vae_study.py): which hand,
         # which foot. A second cycle from it (--set vae.finetune_steps=6000 vae.finetune_decay=1600, shipped in
         # weights/lite/vae-two-cycle/) keeps 53%, MSE 0.676 -> 0.518, MPJPE 60.0 -> 49.3 mm (4,000 steps of it:
-        # 46%, 0.569, 52.7 mm). The lite profile moves to it when the grid is retrained on it, so that the
-        # committed tables and the profile keep describing the same VAE.
+        # 46%, 0.569, 52.7 mm). Later restarts (vae.finetune_cycles=2 and 3, each from the one before) ship in
+        # weights/lite/vae-three-cycle/ and vae-four-cycle/; each gains less than the one before (MPJPE 45.4, then
+        # 43.7 mm). The lite profile moves to one of them when the grid is retrained on it, so that the committed
+        # tables and the profile keep describing the same VAE.
         # A decoder whose latent token joins the self-attention (decoder_arch=all_encoder, MLD's default) and a
         # learning rate of 1e-3 both had a higher training loss than the shipped run at the same step, over their
         # first 700-800 steps (vae_study.json rows allenc, lr1e3; weights/lite/vae/ckpt/losses.csv).

@@ -162,6 +162,25 @@ def dash_sentence(data: dict, tag: str, steps: int) -> str:
     return seed_sentence(data, tag, steps, DASH_ITEMS)
 
 
+def vae_sentence(data: dict, before: str, after: str, steps: int,
+                 items=(("baseline", None, "baseline (text)"), ("ours_filtered", None, "ours_filtered (text + video)"),
+                        ("ours_filtered", "ours_filtered_text_only", "ours_filtered (text)"))) -> str:
+    """The same runs on two VAEs (tags `before`, `after`), paired by training seed: FID and R@3 on each, and the
+    FID difference after minus before."""
+    parts = []
+    for run, row, label in items:
+        a, b = seed_rows(data, run, before, steps, row), seed_rows(data, run, after, steps, row)
+        common = [k for k in b if k in a]
+        if not common:
+            continue
+        fid = lambda res: ", ".join(f"{res[k]['FID']['mean']:.2f}" for k in common)
+        r3 = lambda res: ", ".join(f"{res[k]['R_precision_top3']['mean']:.3f}" for k in common)
+        diff = ", ".join(f"{b[k]['FID']['mean'] - a[k]['FID']['mean']:+.2f}" for k in common)
+        parts.append(f"{label}, seeds {', '.join(map(str, common))}: FID {fid(a)} → {fid(b)}, R@3 {r3(a)} → {r3(b)} "
+                     f"(FID difference, same seed: {diff})")
+    return "; ".join(parts)
+
+
 def main_row(v: dict) -> str:
     """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
     own row (a video run samples with auto-guidance, with video). A seed replica <run>@seed<k> has the same rows,

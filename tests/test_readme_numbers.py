@@ -94,6 +94,9 @@ def test_convergence_sentence_is_the_committed_studys():
     # and on the three-cycle VAE, where the shipped models were trained
     pairs = conv.seed_sentence(data, THREE_CYCLE, 12000)
     assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
+    # the same runs on the four-cycle VAE, paired by seed with the three-cycle ones
+    pairs = conv.vae_sentence(data, THREE_CYCLE, TWO_CYCLE + "[vae.finetune_cycles=3]", 12000)
+    assert pairs.count("seeds 0, 1") == 3 and pairs in " ".join(README.read_text().split())
     # DASH at that length: the full model against the same model without the DASH loss, paired by seed
     dash = conv.dash_sentence(data, THREE_CYCLE, 12000)
     assert "seeds 0, 1" in dash and dash in " ".join(README.read_text().split())
