@@ -162,6 +162,19 @@ def dash_sentence(data: dict, tag: str, steps: int) -> str:
     return seed_sentence(data, tag, steps, DASH_ITEMS)
 
 
+def dash_detail_sentence(data: dict, tag: str, steps: int) -> str:
+    """The DASH comparison's R@3 differences (with DASH minus without, same seed) and the full model's FID from its
+    text alone against with its video, by seed."""
+    off, on = seed_rows(data, "fusion:duet", tag, steps), seed_rows(data, "ours_filtered", tag, steps)
+    text = seed_rows(data, "ours_filtered", tag, steps, "ours_filtered_text_only")
+    fid = lambda res, ks: ", ".join(f"{res[k]['FID']['mean']:.2f}" for k in ks)
+    common = [k for k in on if k in off]
+    r3 = ", ".join(f"{on[k]['R_precision_top3']['mean'] - off[k]['R_precision_top3']['mean']:+.3f}" for k in common)
+    seeds = [k for k in on if k in text]
+    return (f"R@3 with DASH minus without, same seed: {r3}; `ours_filtered` from its text alone, seeds "
+            f"{', '.join(map(str, seeds))}: FID {fid(text, seeds)}, against {fid(on, seeds)} with its video")
+
+
 def vae_sentence(data: dict, before: str, after: str, steps: int,
                  items=(("baseline", None, "baseline (text)"), ("ours_filtered", None, "ours_filtered (text + video)"),
                         ("ours_filtered", "ours_filtered_text_only", "ours_filtered (text)"))) -> str:

@@ -100,16 +100,7 @@ def test_convergence_sentence_is_the_committed_studys():
     # DASH at that length: the full model against the same model without the DASH loss, paired by seed
     dash = conv.dash_sentence(data, THREE_CYCLE, 12000)
     assert "seeds 0, 1" in dash and dash in " ".join(README.read_text().split())
-    rows = [data["rows"][f"{run}{THREE_CYCLE}@12000"]["rows"] for run in
-            ("ours_filtered", "ours_filtered@seed1", "fusion:duet", "fusion:duet@seed1")]
-    fid = lambda r, k: r[k]["FID"]["mean"]
-    r3 = lambda r, k: r[k]["R_precision_top3"]["mean"]
-    text = " ".join(README.read_text().split())
-    assert (f"by {r3(rows[0], 'ours_filtered') - r3(rows[2], 'fusion:duet'):.3f} and "
-            f"{r3(rows[1], 'ours_filtered@seed1') - r3(rows[3], 'fusion:duet@seed1'):.3f}") in text
-    assert (f"FID {fid(rows[0], 'ours_filtered_text_only'):.2f} at seed 0 and "
-            f"{fid(rows[1], 'ours_filtered_text_only@seed1'):.2f} at seed 1 (`ours_filtered_text_only`), against "
-            f"{fid(rows[0], 'ours_filtered'):.2f} and {fid(rows[1], 'ours_filtered@seed1'):.2f} with its video") in text
+    assert conv.dash_detail_sentence(data, THREE_CYCLE, 12000) in " ".join(README.read_text().split())
     card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
     row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
     assert card["quality"] == row["rows"]["baseline_auto"]
