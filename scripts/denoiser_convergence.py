@@ -131,6 +131,16 @@ def seed_rows(data: dict, run: str, tag: str, steps: int, row: str | None = None
     return dict(sorted(out.items()))
 
 
+def _by_seed(res: dict, seeds, metric: str = "FID", fmt: str = ".2f") -> str:
+    """One metric of seed_rows' result for each of `seeds`, comma-separated."""
+    return ", ".join(format(res[k][metric]["mean"], fmt) for k in seeds)
+
+
+def _paired(after: dict, before: dict, seeds, metric: str = "FID", fmt: str = "+.2f") -> str:
+    """after minus before for each of `seeds` (the same training seed on both sides), comma-separated."""
+    return ", ".join(format(after[k][metric]["mean"] - before[k][metric]["mean"], fmt) for k in seeds)
+
+
 def seed_sentence(data: dict, tag: str, steps: int,
                   items=(("baseline", None, "baseline (text)"), ("ours", None, "ours (text + video)"),
                          ("ours", "ours_text_only", "ours (text)"))) -> str:
@@ -142,12 +152,10 @@ def seed_sentence(data: dict, tag: str, steps: int,
         res = seed_rows(data, run, tag, steps, row)
         if not res:
             continue
-        fid = ", ".join(f"{m['FID']['mean']:.2f}" for m in res.values())
-        r3 = ", ".join(f"{m['R_precision_top3']['mean']:.3f}" for m in res.values())
-        text = f"{label}, seeds {', '.join(map(str, res))}: FID {fid}, R@3 {r3}"
+        text = (f"{label}, seeds {', '.join(map(str, res))}: FID {_by_seed(res, res)}, "
+                f"R@3 {_by_seed(res, res, 'R_precision_top3', '.3f')}")
         if i and (common := [k for k in res if k in first]):
-            diff = ", ".join(f"{res[k]['FID']['mean'] - first[k]['FID']['mean']:+.2f}" for k in common)
-            text += f" (FID minus {items[0][2]}'s, same seed: {diff})"
+            text += f" (FID minus {items[0][2]}'s, same seed: {_paired(res, first, common)})"
         parts.append(text)
     return "; ".join(parts)
 
@@ -167,12 +175,10 @@ def dash_detail_sentence(data: dict, tag: str, steps: int) -> str:
     text alone against with its video, by seed."""
     off, on = seed_rows(data, "fusion:duet", tag, steps), seed_rows(data, "ours_filtered", tag, steps)
     text = seed_rows(data, "ours_filtered", tag, steps, "ours_filtered_text_only")
-    fid = lambda res, ks: ", ".join(f"{res[k]['FID']['mean']:.2f}" for k in ks)
     common = [k for k in on if k in off]
-    r3 = ", ".join(f"{on[k]['R_precision_top3']['mean'] - off[k]['R_precision_top3']['mean']:+.3f}" for k in common)
-    seeds = [k for k in on if k in text]
-    return (f"R@3 with DASH minus without, same seed: {r3}; `ours_filtered` from its text alone, seeds "
-            f"{', '.join(map(str, seeds))}: FID {fid(text, seeds)}, against {fid(on, seeds)} with its video")
+    return (f"R@3 with DASH minus without, same seed: {_paired(on, off, common, 'R_precision_top3', '+.3f')}; "
+            f"`ours_filtered` from its text alone, seeds {', '.join(map(str, text))}: FID {_by_seed(text, text)}, "
+            f"against {_by_seed(on, text)} with its video")
 
 
 def vae_sentence(data: dict, before: str, after: str, steps: int,
@@ -186,11 +192,10 @@ def vae_sentence(data: dict, before: str, after: str, steps: int,
         common = [k for k in b if k in a]
         if not common:
             continue
-        fid = lambda res: ", ".join(f"{res[k]['FID']['mean']:.2f}" for k in common)
-        r3 = lambda res: ", ".join(f"{res[k]['R_precision_top3']['mean']:.3f}" for k in common)
-        diff = ", ".join(f"{b[k]['FID']['mean'] - a[k]['FID']['mean']:+.2f}" for k in common)
-        parts.append(f"{label}, seeds {', '.join(map(str, common))}: FID {fid(a)} → {fid(b)}, R@3 {r3(a)} → {r3(b)} "
-                     f"(FID difference, same seed: {diff})")
+        r3 = lambda res: _by_seed(res, common, "R_precision_top3", ".3f")
+        parts.append(f"{label}, seeds {', '.join(map(str, common))}: FID {_by_seed(a, common)} → "
+                     f"{_by_seed(b, common)}, R@3 {r3(a)} → {r3(b)} "
+                     f"(FID difference, same seed: {_paired(b, a, common)})")
     return "; ".join(parts)
 
 
