@@ -184,6 +184,9 @@ class VAEConfig:
                                   # it replays the first cycle's batch order (experiments.training.train_vae)
     finetune_decay: int = 0
     finetune_cycles: int = 1      # how many such warm restarts run one after another, each from the one before
+    finetune_balance: float = 0.0  # the last restart draws a clip with weight n_a ** -finetune_balance, n_a the
+                                  # number of training clips of its action (experiments.training.action_weights):
+                                  # 0 draws every clip once an epoch, 1 every action equally often
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
         # lite (measured, 1 CPU thread): 5 layers at batch 64 x 196 frames cost 6.5 s a step, attention dropout
@@ -212,7 +215,7 @@ class VAEConfig:
     # fields added after caches and shipped weights were keyed by the config hash: at these values they are left
     # out of the hash (io.config_hash), so the weights trained before the field existed keep their keys
     HASH_NEUTRAL: ClassVar[dict] = {"decoder_arch": "cross_attention", "posterior_noise": 1.0, "finetune_steps": 0,
-                                    "finetune_decay": 0, "finetune_cycles": 1}
+                                    "finetune_decay": 0, "finetune_cycles": 1, "finetune_balance": 0.0}
 
 
 @dataclass
@@ -726,6 +729,9 @@ def _check_vae(c):
     c.ints("finetune_steps", lo=0)
     c.range("finetune_decay", 0, c.val("finetune_steps"))
     c.ints("finetune_cycles")
+    c.range("finetune_balance", 0, 2)
+    if c.val("finetune_balance") and not c.val("finetune_steps"):
+        c.fail("finetune_balance", "0 when vae.finetune_steps is 0 (it weights the draws of a warm restart)")
     c.odd("n_layers")
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)

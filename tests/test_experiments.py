@@ -110,6 +110,54 @@ def test_length_buckets_draw_every_item_about_equally():
     assert np.array_equal(X.LengthBuckets(lengths, 32, seed=0).sample(5 * b.n_batches + 3), b.sample(5 * b.n_batches + 3))
 
 
+def test_weighted_length_buckets_draw_by_weight_and_stay_deterministic():
+    rng = np.random.default_rng(2)
+    lengths = rng.integers(40, 197, 600).tolist()
+    w = np.ones(600)
+    w[:30] = 10.0                                                     # 30 rare items, each 10 times as likely
+    b = X.LengthBuckets(lengths, 32, seed=0, weights=w)
+    draws = np.concatenate([b.sample(s) for s in range(20 * b.n_batches)])
+    counts = np.bincount(draws, minlength=600)
+    assert len(draws) == 20 * 600                                     # an epoch is still len(lengths) draws
+    ratio = counts[:30].mean() / counts[30:].mean()
+    assert 8.0 < ratio < 12.0
+    assert np.array_equal(X.LengthBuckets(lengths, 32, seed=0, weights=w).sample(77), b.sample(77))
+    spreads = [np.ptp(np.asarray(lengths)[b.sample(s)]) for s in range(50)]
+    assert np.median(spreads) < 0.1 * np.ptp(lengths)                 # batches still of similar lengths
+    # no weights: the unweighted epochs, unchanged
+    assert np.array_equal(X.LengthBuckets(lengths, 32, seed=0).sample(5), X.LengthBuckets(lengths, 32, seed=0).sample(5))
+    for bad in (np.ones(5), -w, np.zeros(600), np.full(600, np.nan)):
+        with pytest.raises(ValueError, match="weights"):
+            X.LengthBuckets(lengths, 32, weights=bad)
+
+
+def test_action_weights_count_actions_and_follow_sub_segments(tmp_path):
+    from motionduet_lite.dataset import Caption
+    clips = {"000001": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
+             "000002": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
+             "000003": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
+             "000004": {"segments": [{"action": "walk", "start": 0.0, "end": 2.0},
+                                     {"action": "punch", "start": 2.05, "end": 4.0}]}}
+    mio.save_json(tmp_path / "metadata.json", {"clips": clips})
+    cap = lambda a, b: Caption("x", [], a, b)                          # noqa: E731
+    items = [("000001", None, [cap(0, 0)]), ("000002", None, [cap(0, 0)]), ("000003", None, [cap(0, 0)]),
+             ("000004", None, [cap(0, 0)]), ("000004#0", None, [cap(0.0, 2.0)]), ("000004#1", None, [cap(2.05, 4.0)])]
+    w = X.action_weights(tmp_path, items, 1.0)
+    # walk: 5 items (4 whole clips hold it, and 000004#0); punch: 2 (000004, its rarest, and 000004#1)
+    assert np.allclose(w, [1 / 5, 1 / 5, 1 / 5, 1 / 2, 1 / 5, 1 / 2])
+    assert np.allclose(X.action_weights(tmp_path, items, 0.5), np.sqrt(w))
+    with pytest.raises(FileNotFoundError, match="metadata.json"):
+        X.action_weights(tmp_path / "none", items, 1.0)
+    with pytest.raises(ValueError, match="000009"):
+        X.action_weights(tmp_path, [("000009", None, [cap(0, 0)])], 1.0)
+    with pytest.raises(ValueError, match="finetune_balance"):
+        C.load("smoke", ["vae.finetune_balance=0.5"])                   # only a restart is weighted
+    cfg = C.load("smoke", ["vae.finetune_steps=10", "vae.finetune_cycles=2", "vae.finetune_balance=0.5"])
+    from motionduet_lite.experiments import training
+    assert training.previous_cycle_config(cfg).vae.finetune_balance == 0.0
+    assert mio.config_hash(C.load("smoke").vae) == mio.config_hash(C.load("smoke", ["vae.finetune_balance=0"]).vae)
+
+
 def test_view_of_is_fixed_and_covers_the_cameras():
     views = [X.view_of(f"{i:06d}", 4) for i in range(200)]
     assert set(views) == {0, 1, 2, 3} and X.view_of("000123", 4) == X.view_of("000123", 4)

@@ -54,7 +54,8 @@ def test_decoder_arch_is_checked_and_hash_neutral_at_its_former_value():
     assert lite.decoder_arch == "cross_attention"
     # the field was added after the lite VAE was shipped: at its former value it leaves the hash unchanged
     later = type(lite).HASH_NEUTRAL
-    assert set(later) == {"decoder_arch", "posterior_noise", "finetune_steps", "finetune_decay", "finetune_cycles"}
+    assert set(later) == {"decoder_arch", "posterior_noise", "finetune_steps", "finetune_decay", "finetune_cycles",
+                          "finetune_balance"}
     view = {k: v for k, v in config.dataclasses.asdict(lite).items() if k not in later}
     assert mio.config_hash(lite) == mio.config_hash(view)
     other = config.load("lite", ["vae.decoder_arch=all_encoder"]).vae

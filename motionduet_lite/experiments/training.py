@@ -37,20 +37,29 @@ class LengthBuckets:
     and visit the runs in a shuffled order. Batch sizes differ by at most one item.
     """
 
-    def __init__(self, lengths: list[int], batch_size: int, seed: int = 0):
+    def __init__(self, lengths: list[int], batch_size: int, seed: int = 0, weights=None):
         if not len(lengths):
             raise ValueError("LengthBuckets: no items")
         self.lengths = np.asarray(lengths)
         self.batch_size = min(batch_size, len(lengths))
         self.n_batches = max(1, len(lengths) // self.batch_size)         # batches per epoch
         self.seed = seed
+        self.p = None
+        if weights is not None:          # an epoch of len(lengths) draws with replacement, item i with p[i]
+            w = np.asarray(weights, dtype=np.float64)
+            if w.shape != self.lengths.shape or not np.all(np.isfinite(w)) or w.min() < 0 or w.sum() <= 0:
+                raise ValueError(f"LengthBuckets: weights must be {len(lengths)} finite values >= 0, not all 0")
+            self.p = w / w.sum()
         self._epoch: tuple[int, list[np.ndarray]] | None = None
 
     def epoch(self, e: int) -> list[np.ndarray]:
         """The batches of epoch e (a function of (seed, e))."""
         if self._epoch is None or self._epoch[0] != e:
             rng = np.random.default_rng([self.seed, e])
-            perm = rng.permutation(len(self.lengths))
+            if self.p is None:
+                perm = rng.permutation(len(self.lengths))
+            else:
+                perm = rng.choice(len(self.lengths), size=len(self.lengths), p=self.p)
             order = perm[np.argsort(self.lengths[perm], kind="stable")]
             order = np.roll(order, -int(rng.integers(0, self.batch_size)))
             runs = np.array_split(order, self.n_batches)
@@ -60,6 +69,36 @@ class LengthBuckets:
     def sample(self, step: int) -> np.ndarray:
         """Indices of the batch of `step` (a function of (seed, step), so a resumed run draws the same batches)."""
         return self.epoch(step // self.n_batches)[step % self.n_batches]
+
+
+def action_weights(root: Path, items, balance: float) -> np.ndarray:
+    """Sampling weights of the dataset items [(id, motion, captions)] that draw rare actions more often:
+    n_a ** -balance, with n_a the number of items whose action is a (balance 0: all 1; 1: every action drawn
+    equally often). A whole clip counts as its rarest segment's action, a sub-segment item ("ID#k") as the
+    action of the generator segment its caption's span falls in. Needs the generator's metadata.json."""
+    meta_path = Path(root) / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: vae.finetune_balance > 0 needs the generator's metadata (a dataset "
+                                "built by `motionduet-lite data build`); set vae.finetune_balance=0 for other data")
+    clips = mio.load_json(meta_path).get("clips", {})
+    per_item = []
+    for iid, _, caps in items:
+        cid = iid.split("#")[0]
+        if cid not in clips:
+            raise ValueError(f"{meta_path}: clips: no entry for {cid!r} (a training item)")
+        segs = clips[cid]["segments"]
+        if "#" in iid:
+            mid = 0.5 * (caps[0].start + caps[0].end)
+            inside = [s["action"] for s in segs if s["start"] <= mid <= s["end"]]
+            per_item.append(inside[:1] or [segs[0]["action"]])
+        else:
+            per_item.append([s["action"] for s in segs])
+    counts: dict[str, int] = {}
+    for acts in per_item:
+        for a in set(acts):
+            counts[a] = counts.get(a, 0) + 1
+    return np.array([min(counts[a] for a in acts) ** -float(balance)
+                     for acts in per_item])
 
 
 # ---- the VAE ----
@@ -159,14 +198,15 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
 def first_cycle_config(cfg: C.Config) -> C.Config:
     """The config of a two-cycle VAE's first cycle (vae.finetune_steps set to 0)."""
     return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_steps=0, finetune_decay=0,
-                                                            finetune_cycles=1))
+                                                            finetune_cycles=1, finetune_balance=0.0))
 
 
 def previous_cycle_config(cfg: C.Config) -> C.Config:
     """The config of the cycle a warm restart starts from: one restart fewer (vae.finetune_cycles - 1), or the
     first cycle when this is the only restart."""
-    if cfg.vae.finetune_cycles > 1:
-        return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_cycles=cfg.vae.finetune_cycles - 1))
+    if cfg.vae.finetune_cycles > 1:                  # finetune_balance weights the last restart only
+        return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_cycles=cfg.vae.finetune_cycles - 1,
+                                                                finetune_balance=0.0))
     return first_cycle_config(cfg)
 
 
@@ -196,7 +236,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     if v.finetune_steps and not (folder / "ckpt" / "state.json").is_file():
         _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
-    buckets = LengthBuckets([len(m) for _, m, _ in ds.items], v.batch_size, seed=cfg.data.seed)
+    weights = action_weights(root, ds.items, v.finetune_balance) if v.finetune_balance else None
+    buckets = LengthBuckets([len(m) for _, m, _ in ds.items], v.batch_size, seed=cfg.data.seed, weights=weights)
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
     vae = MotionVAE(v)
     if first is not None:                                             # a fresh second cycle: the first's weights
