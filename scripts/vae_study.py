@@ -2,6 +2,7 @@
 
     python scripts/vae_study.py train NAME [--until 07:30] [--max-steps 20000] [--set vae.kl_reduction=sum ...]
                                            [--init weights/lite/ours_filtered]   # start from a saved VAE
+                                           [--init weights/lite/vae-four-cycle/ckpt]   # or a VAE checkpoint
     python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
     python scripts/vae_study.py measures NAME [--checks punch_hand lean]   # what those checks see, source vs recon
@@ -88,7 +89,10 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
     ckpt = folder / "ckpt"
     if init and not (ckpt / "state.json").is_file():                 # warm start (the step count restarts at 0)
         from safetensors.torch import load_file
-        vae.load_state_dict(load_file(str(REPO / init / "vae.safetensors")))
+        src = REPO / init
+        # a saved pipeline (vae.safetensors) or a training checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt
+        vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
+                                          else src / "model.safetensors")))
         mio.save_json(folder / "init.json", {"init": init})
     vae.set_feature_stats(ds.mean, ds.std)
 
@@ -324,6 +328,50 @@ def readme_sentence(d: dict) -> str:
     return "; ".join(out) + " (`results/lite/vae_study.json`)."
 
 
+def tokens_sentence(d: dict) -> str:
+    """The README's account of the latent-token runs, from the study JSON's "readme"["tokens"]: rows trained from
+    scratch on one schedule that differ only in vae.latent_tokens (the first the shipped one-token VAE, its
+    number of steps and training loss in the row named by "readme"["tokens_time"])."""
+    spec = d["readme"]
+    rows = d["rows"]
+
+    def part(name):
+        r = rows[name]
+        n = r["vae_config"]["latent_tokens"]
+        train = r.get("train_rec_last10pct") or rows[spec["tokens_time"]]["train_rec_last10pct"]
+        return (f"{n} token{'s' if n > 1 else ''} (`{name}`): MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, "
+                f"global MPJPE {r['global_mpjpe_mm']:.0f} mm, side gain {r['side_gain']:.2f}, training "
+                f"reconstruction loss {train:.3f} over the last 10% of steps")
+    steps = rows[spec["tokens_time"]]["steps"]
+    timed = [n for n in spec["tokens"] if rows[n].get("seconds_per_step")]
+    return (f"From scratch on the same {steps:,}-step schedule, a latent of "
+            + "; ".join(part(n) for n in spec["tokens"]) + " (`results/lite/vae_study.json`; "
+            + " and ".join(f"{rows[n]['seconds_per_step']:.2f}" for n in timed) + " s a step for "
+            + " and ".join(f"`{n}`" for n in timed) + ", trained side by side on two cores).")
+
+
+def balance_sentence(d: dict) -> str:
+    """The README's account of the action-balanced restart, from "readme"["balance"] = [control, balanced]: two
+    restarts of one length from the same VAE that differ only in vae.finetune_balance, with what the side-named
+    checks that the VAE fails measure on each ("measures")."""
+    control, balanced = d["readme"]["balance"]
+    rows, meas = d["rows"], d["measures"]
+    r0, r1 = rows[control], rows[balanced]
+    a1 = r1["vae_config"]["finetune_balance"]
+
+    def scores(r):
+        return f"MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, side gain {r['side_gain']:.2f}"
+
+    def checks(name):
+        return ", ".join(f"`{k}` named side {v['reconstruction']['stated_side']:.2f} m against the other's "
+                         f"{v['reconstruction']['other_side']:.2f} ({v['reconstruction']['passed']} of {v['n']} pass)"
+                         for k, v in meas[name].items())
+    return (f"A further restart of {r0['steps']:,} steps from `{r0['init']}` drawing every clip once an epoch "
+            f"(`{control}`): {scores(r0)}; {checks(control)}. The same restart drawing clips with weight "
+            f"n_a^-{a1:g} by their action's count n_a (`vae.finetune_balance={a1:g}`, `{balanced}`): {scores(r1)}; "
+            f"{checks(balanced)} (`results/lite/vae_study.json`).")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -333,7 +381,7 @@ def main(argv=None) -> int:
     t.add_argument("--until", default=None, help="UTC HH:MM after which no new chunk starts")
     t.add_argument("--max-steps", type=int, default=20000)
     t.add_argument("--chunk", type=int, default=100)
-    t.add_argument("--init", default=None, help="a saved pipeline folder whose vae.safetensors starts the run")
+    t.add_argument("--init", default=None, help="a saved pipeline folder (its vae.safetensors) or a VAE checkpoint folder (its model.safetensors) that starts the run")
     e = sub.add_parser("eval")
     e.add_argument("names", nargs="+")
     ms = sub.add_parser("measures")
