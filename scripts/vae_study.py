@@ -328,26 +328,38 @@ def readme_sentence(d: dict) -> str:
     return "; ".join(out) + " (`results/lite/vae_study.json`)."
 
 
+def _token_part(rows: dict, name: str, fallback: str) -> str:
+    r = rows[name]
+    n = r["vae_config"]["latent_tokens"]
+    train = r.get("train_rec_last10pct") or rows[fallback]["train_rec_last10pct"]
+    return (f"{n} token{'s' if n > 1 else ''} (`{name}`): MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, "
+            f"global MPJPE {r['global_mpjpe_mm']:.0f} mm, side gain {r['side_gain']:.2f}, training "
+            f"reconstruction loss {train:.3f} over the last 10% of steps")
+
+
 def tokens_sentence(d: dict) -> str:
     """The README's account of the latent-token runs, from the study JSON's "readme"["tokens"]: rows trained from
     scratch on one schedule that differ only in vae.latent_tokens (the first the shipped one-token VAE, its
     number of steps and training loss in the row named by "readme"["tokens_time"])."""
-    spec = d["readme"]
-    rows = d["rows"]
-
-    def part(name):
-        r = rows[name]
-        n = r["vae_config"]["latent_tokens"]
-        train = r.get("train_rec_last10pct") or rows[spec["tokens_time"]]["train_rec_last10pct"]
-        return (f"{n} token{'s' if n > 1 else ''} (`{name}`): MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, "
-                f"global MPJPE {r['global_mpjpe_mm']:.0f} mm, side gain {r['side_gain']:.2f}, training "
-                f"reconstruction loss {train:.3f} over the last 10% of steps")
+    spec, rows = d["readme"], d["rows"]
     steps = rows[spec["tokens_time"]]["steps"]
     timed = [n for n in spec["tokens"] if rows[n].get("seconds_per_step")]
     return (f"From scratch on the same {steps:,}-step schedule, a latent of "
-            + "; ".join(part(n) for n in spec["tokens"]) + " (`results/lite/vae_study.json`; "
+            + "; ".join(_token_part(rows, n, spec["tokens_time"]) for n in spec["tokens"])
+            + " (`results/lite/vae_study.json`; "
             + " and ".join(f"{rows[n]['seconds_per_step']:.2f}" for n in timed) + " s a step for "
             + " and ".join(f"`{n}`" for n in timed) + ", trained side by side on two cores).")
+
+
+def tokens_second_sentence(d: dict) -> str:
+    """The same for "readme"["tokens_second"]: a second cycle (warm restart) of one length from each of the
+    "tokens" runs, in the same order."""
+    spec, rows = d["readme"], d["rows"]
+    names = spec["tokens_second"]
+    steps = {rows[n]["steps"] for n in names}
+    assert len(steps) == 1, f"tokens_second: the restarts differ in length ({sorted(steps)})"
+    return (f"A second cycle of {steps.pop():,} steps from each of them (a warm restart, as above): "
+            + "; ".join(_token_part(rows, n, n) for n in names) + " (`results/lite/vae_study.json`).")
 
 
 def balance_sentence(d: dict) -> str:

@@ -153,6 +153,7 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert _script("vae_study").measures_sentence(study, "s4_6000") in text
     assert _script("vae_study").measures_sentence(study, "tok8_4000") in text
     assert _script("vae_study").tokens_sentence(study) in text
+    assert _script("vae_study").tokens_second_sentence(study) in text
     assert _script("vae_study").balance_sentence(study) in text
     rows = study["rows"]
     a, b = rows["mld_2400"], rows["final"]
