@@ -61,6 +61,12 @@ def test_evaluate_returns_json_with_real_row_and_intervals(model):
     assert protocol.format_row(real)["FID"].startswith("0.000 ±")
 
 
+def test_format_row_prints_values_that_round_to_zero_without_a_sign():
+    row = {"FID": {"mean": -3e-9, "interval": 1e-12}, "MM_Dist": {"mean": -0.0126, "interval": 0.0049}}
+    assert protocol.format_row(row) == {"FID": "0.000 ± 0.000", "MM_Dist": "-0.013 ± 0.005"}
+    assert protocol.format_row({"FID": {"mean": -0.04, "interval": 0.01}}, digits=1)["FID"] == "0.0 ± 0.0"
+
+
 def test_replications_are_reproducible(model):
     a = protocol.evaluate({"Noisy": noisy_generator}, make_loader(), model, CFG, replications=2)
     b = protocol.evaluate({"Noisy": noisy_generator}, make_loader(), model, CFG, replications=2)

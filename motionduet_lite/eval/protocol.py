@@ -176,5 +176,8 @@ def evaluate(generators: Mapping[str, Generator], loader: Iterable, evaluator: T
 
 
 def format_row(row: dict, digits: int = 3) -> dict[str, str]:
-    """{metric: "mean ± interval"} strings for one row of `evaluate`'s result."""
-    return {m: f"{v['mean']:.{digits}f} ± {v['interval']:.{digits}f}" for m, v in row.items()}
+    """{metric: "mean ± interval"} strings for one row of `evaluate`'s result. A value that rounds to zero prints
+    without a sign (the FID of two identical sets can come out as -1e-9 from the matrix square root's round-off)."""
+    def num(x):
+        return f"{round(float(x), digits) + 0.0:.{digits}f}"
+    return {m: f"{num(v['mean'])} ± {num(v['interval'])}" for m, v in row.items()}
