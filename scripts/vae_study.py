@@ -80,10 +80,7 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
     mio.save_json(folder / "overrides.json", overrides)
     root = X.data_root(cfg)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
-    balance = cfg.vae.finetune_balance
-    weights = X.action_weights(root, ds.items, balance) if balance else None
-    buckets = X.LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed,
-                              weights=weights)
+    buckets = X.vae_buckets(cfg, root, ds)
     torch.manual_seed(cfg.data.seed)
     vae = MotionVAE(cfg.vae)
     ckpt = folder / "ckpt"

@@ -40,11 +40,11 @@ from .extras import stage_extras
 from .runs import (ENCODER_KEYS, RANDOM_DROP, Run, claim_runs, find_run, grid, guidance_rows, kept_ids, random_drop_ids,
                    safe_name, seed_replicas, split_hash, train_ids)
 from .training import (LengthBuckets, action_weights, evaluator_dir, make_step_loss, run_config, run_dir, ship_evaluator, stage_evaluator,
-                       stage_vae, train_or_load_evaluator, train_run, train_vae, vae_dir, word_vectorizer)
+                       stage_vae, train_or_load_evaluator, train_run, train_vae, vae_buckets, vae_dir, word_vectorizer)
 
-__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "action_weights", "Run", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
+__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "action_weights", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
            "eval_hash", "evaluator_dir", "find_run", "grid", "guidance_rows", "is_done", "kept_ids",
            "make_generator", "make_step_loss", "random_drop_ids", "result_path", "root_hash", "row_guidance", "run", "run_config",
            "run_dir", "run_task", "safe_name", "seed_replicas", "ship_evaluator", "split_hash", "stage_denoisers", "stage_evaluator", "stage_extras",
            "stage_vae", "test_loader", "train_ids", "train_one", "train_or_load_evaluator", "train_run", "train_vae",
-           "vae_dir", "video_features", "video_rows", "view_of", "word_vectorizer"]
+           "vae_buckets", "vae_dir", "video_features", "video_rows", "view_of", "word_vectorizer"]

@@ -101,6 +101,13 @@ def action_weights(root: Path, items, balance: float) -> np.ndarray:
                      for acts in per_item])
 
 
+def vae_buckets(cfg: C.Config, root: Path, ds) -> LengthBuckets:
+    """The VAE's batches over the training items of `ds`: by length, and by action when vae.finetune_balance is set
+    (action_weights). Shared by the reproduce stage and scripts/vae_study.py."""
+    weights = action_weights(root, ds.items, cfg.vae.finetune_balance) if cfg.vae.finetune_balance else None
+    return LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed, weights=weights)
+
+
 # ---- the VAE ----
 def vae_dir(cfg: C.Config, root: Path) -> Path:
     key = mio.config_hash({"vae": cfg.vae, "data": root_hash(root)})
@@ -236,8 +243,7 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     if v.finetune_steps and not (folder / "ckpt" / "state.json").is_file():
         _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
-    weights = action_weights(root, ds.items, v.finetune_balance) if v.finetune_balance else None
-    buckets = LengthBuckets([len(m) for _, m, _ in ds.items], v.batch_size, seed=cfg.data.seed, weights=weights)
+    buckets = vae_buckets(cfg, root, ds)
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
     vae = MotionVAE(v)
     if first is not None:                                             # a fresh second cycle: the first's weights
