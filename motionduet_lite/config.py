@@ -172,6 +172,8 @@ class VAEConfig:
     precision: str = "fp32"       # fp32 | bf16 (autocast of the forward pass; benchmarks/bench_vae_flops.py)
     decoder_arch: str = "cross_attention"   # cross_attention: frame queries cross-attend to the latent tokens |
                                   # all_encoder: the latent tokens join the frames in self-attention (MLD's default)
+                                  # | film: as cross_attention, the queries' positional encoding first scaled and
+                                  # shifted by the latent (FiLM; not MLD's: a lite study of how steps are decoded)
     posterior_noise: float = 1.0  # scale of the reparameterisation noise in training (1: a VAE; 0: the posterior
                                   # mean, a plain autoencoder; the KL term still shapes mu and logvar)
     scale_latents: bool = True    # the denoiser sees mu / std(mu) (latent diffusion's scale_factor); MLD: no
@@ -594,7 +596,7 @@ CHOICES = {
     "denoiser.dash_reading": ("paper", "centred", "view_centred", "whitened"),
     "vae.kl_reduction": ("mean", "sum"),
     "vae.precision": ("fp32", "bf16"),
-    "vae.decoder_arch": ("cross_attention", "all_encoder"),
+    "vae.decoder_arch": ("cross_attention", "all_encoder", "film"),
     "guidance.perturb_at": ("H", "tokens"),
     "diffusion.beta_schedule": ("scaled_linear", "linear"),
     "diffusion.prediction": ("epsilon", "sample"),

@@ -6,6 +6,10 @@
     python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
     python scripts/vae_study.py measures NAME [--checks punch_hand lean]   # what those checks see, source vs recon
+    python scripts/vae_study.py breakdown NAME [--ckpt weights/lite/vae-four-cycle/ckpt]   # error by action, length
+    python scripts/vae_study.py fit-walks NAME [--set vae.n_layers=5]   # can it fit 64 walks' steps at all?
+    python scripts/vae_study.py stride-figure                 # -> figures/vae_stride.png (walk steps, source vs VAE)
+    python scripts/vae_study.py generated-strides NAME weights/lite/baseline   # do its generated walks step?
     python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
     python scripts/vae_study.py export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
         vae.finetune_decay=1600 --first-cycle weights/lite/vae/ckpt   # a second cycle, shipped beside
@@ -88,8 +92,12 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
         from safetensors.torch import load_file
         src = REPO / init
         # a saved pipeline (vae.safetensors) or a training checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt
-        vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
-                                          else src / "model.safetensors")))
+        got = vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
+                                                else src / "model.safetensors")), strict=False)
+        # a film decoder from a cross-attention VAE: its zero-initialised film map is new, nothing else may be
+        new = [k for k in got.missing_keys if not (cfg.vae.decoder_arch == "film" and k.startswith("film."))]
+        if new or got.unexpected_keys:
+            raise ValueError(f"{src}: does not fit vae {overrides}: missing {new}, unexpected {got.unexpected_keys}")
         mio.save_json(folder / "init.json", {"init": init})
     vae.set_feature_stats(ds.mean, ds.std)
 
@@ -264,6 +272,373 @@ def measures_sentence(d: dict, name: str) -> str:
     return f"On `{name}`: " + "; ".join(parts)
 
 
+LOCOMOTION = ("walk", "walk_backward", "jog", "run", "march", "sneak")    # generator actions that step
+ANKLES = (7, 8)                                    # left, right ankle (skeleton.JOINT_NAMES)
+LENGTH_BINS = ((0, 100), (100, 150), (150, 10_000))       # frames at 20 fps: under 5 s, 5-7.5 s, 7.5 s and over
+
+
+def _bin_names() -> list[str]:
+    return [f"{lo}-{hi - 1}" if hi < 10_000 else f"{lo}+" for lo, hi in LENGTH_BINS]
+
+
+@torch.no_grad()
+def breakdown_scores(vae, clips, mean: np.ndarray, std: np.ndarray, meta: dict) -> dict:
+    """Where the reconstruction error lies (posterior mean, encode -> decode): the root-aligned MPJPE of `clips`
+    [(id, features (T, 263))] as in `score`, frame-weighted, by generator action (a clip counts for each action
+    it contains, from `meta`, the generator's metadata.json "clips"), by number of segments and by length
+    (LENGTH_BINS); and the same error when the reconstruction keeps the source's heading (its root rotation
+    velocity, feature 0, replaced by the source's: what is left is pose and timing, not the turn).
+    stride_ratio: over the single-action locomotion clips (LOCOMOTION), the median ratio, reconstruction over
+    source, of the spread over the clip of the left ankle's lead over the right along the facing direction (the
+    root-relative positions of features 4:67, joint j at 4 + 3 (j - 1), z forward): 1 keeps the steps, 0 is a
+    glide (the feet side by side while the root travels)."""
+    from motionduet_lite.features import features_to_joints
+    m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
+    groups: dict = {}
+
+    def add(group, key, err, err_h, n):
+        g = groups.setdefault(group, {}).setdefault(key, {"err": 0.0, "err_heading": 0.0, "joint_frames": 0,
+                                                          "clips": 0})
+        g["err"] += err
+        g["err_heading"] += err_h
+        g["joint_frames"] += n
+        g["clips"] += 1
+
+    per_clip, strides = [], []
+    z = [4 + 3 * (j - 1) + 2 for j in ANKLES]
+    for cid, m in clips:
+        if cid not in meta:
+            raise ValueError(f"metadata.json: clips: no entry for {cid!r} (a test clip)")
+        x = torch.from_numpy(((m - mean) / std).astype(np.float32))[None]
+        lengths = torch.tensor([len(m)])
+        rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=len(m)) * s_t + m_t
+        src = x * s_t + m_t
+        kept = rec.clone()
+        kept[..., 0] = src[..., 0]                                 # the source's heading (root rotation velocity)
+        j_src = features_to_joints(src, check=False)[0]
+        j_src = j_src - j_src[:, :1]
+        errs = []
+        for r in (rec, kept):
+            j = features_to_joints(r, check=False)[0]
+            errs.append(float((j - j[:, :1] - j_src).norm(dim=-1).sum()))
+        n = len(m) * j_src.shape[1]
+        segs = meta[cid]["segments"]
+        add("all", "all", errs[0], errs[1], n)
+        for act in sorted({sg["action"] for sg in segs}):
+            add("action", act, errs[0], errs[1], n)
+        add("segments", str(len(segs)), errs[0], errs[1], n)
+        add("frames", next(k for k, (lo, hi) in zip(_bin_names(), LENGTH_BINS) if lo <= len(m) < hi),
+            errs[0], errs[1], n)
+        per_clip.append((errs[0], n))
+        if len(segs) == 1 and segs[0]["action"] in LOCOMOTION:
+            swing = [float((f[0, :, z[0]] - f[0, :, z[1]]).std()) for f in (src, rec)]
+            if swing[0] > 0:
+                strides.append(swing[1] / swing[0])
+    out: dict = {}
+    groups["frames"] = {k: groups["frames"][k] for k in _bin_names() if k in groups.get("frames", {})}
+    for group, keys in groups.items():
+        out[group] = {k: {"mpjpe_mm": 1000 * g["err"] / g["joint_frames"],
+                          "mpjpe_source_heading_mm": 1000 * g["err_heading"] / g["joint_frames"],
+                          "clips": g["clips"], "frames": g["joint_frames"] // 22} for k, g in keys.items()}
+    total = sum(e for e, _ in per_clip)
+    worst = sorted(per_clip, key=lambda en: -en[0] / en[1])[:max(1, len(per_clip) // 10)]
+    out["worst_tenth_error_share"] = sum(e for e, _ in worst) / total if total > 0 else 0.0
+    out["worst_tenth_frame_share"] = sum(n for _, n in worst) / sum(n for _, n in per_clip)
+    out["stride_ratio"] = float(np.median(strides)) if strides else None
+    out["stride_clips"] = len(strides)
+    return out
+
+
+def breakdown(name: str, ckpt: str | None = None) -> dict:
+    """breakdown_scores of a VAE on every whole-clip lite test item, written to the study JSON's
+    "breakdown"[name]. `ckpt`: a checkpoint folder (model.safetensors and the VAE's config.json), e.g.
+    weights/lite/vae-four-cycle/ckpt; else the study run NAME."""
+    from motionduet_lite.models import MotionVAE
+    from motionduet_lite.train import load_checkpoint
+    torch.set_num_threads(1)
+    if ckpt:
+        folder = REPO / ckpt
+        cfg = C.load("lite")
+        vcfg = C._build_section(C.VAEConfig, "lite", mio.load_json(folder / "config.json"))
+    else:
+        cfg, _ = _cfg_for(name, None)
+        folder, vcfg = study_dir(name) / "ckpt", cfg.vae
+    vae = MotionVAE(vcfg)
+    load_checkpoint(folder, vae)
+    vae.eval()
+    meta_path = X.data_root(cfg) / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: the breakdown needs the generator's metadata (the lite data)")
+    clips, mean, std = _test_clips(cfg)
+    out = breakdown_scores(vae, clips, mean, std, mio.load_json(meta_path)["clips"])
+    out["source"] = ckpt or f"study run {name}"
+    data = mio.load_json(RESULTS)
+    data.setdefault("breakdown", {})[name] = out
+    mio.save_json(RESULTS, data)
+    a = out["all"]["all"]
+    print(name, f"MPJPE {a['mpjpe_mm']:.1f} mm, with the source's heading {a['mpjpe_source_heading_mm']:.1f} mm, "
+                f"stride ratio {out['stride_ratio']:.3f} over {out['stride_clips']} clips")
+    for k, v in sorted(out["action"].items(), key=lambda kv: -kv[1]["mpjpe_mm"])[:6]:
+        print(f"  {k}: {v['mpjpe_mm']:.1f} mm ({v['mpjpe_source_heading_mm']:.1f}), {v['clips']} clips")
+    return out
+
+
+def breakdown_sentence(d: dict, name: str, top: int = 4) -> str:
+    """The README's account of where the VAE's error lies, from the study JSON's "breakdown"[name]."""
+    b = d["breakdown"][name]
+    a = b["all"]["all"]
+    acts = sorted(b["action"].items(), key=lambda kv: -kv[1]["mpjpe_mm"])
+    low = sorted(b["action"].items(), key=lambda kv: kv[1]["mpjpe_mm"])[:2]
+    frames = b["frames"]
+    segs = b["segments"]
+
+    def mm(v):
+        return f"{v['mpjpe_mm']:.1f}"
+    return (f"On `{name}` ({b['source']}) the frame-weighted MPJPE of the test clips is {mm(a)} mm; the clips "
+            f"containing " + ", ".join(f"{k} ({mm(v)})" for k, v in acts[:top])
+            + " lie highest, " + " and ".join(f"{k} ({mm(v)})" for k, v in low) + " lowest; by length "
+            + ", ".join(f"{k} frames {mm(frames[k])}" for k in _bin_names() if k in frames) + "; by segments "
+            + ", ".join(f"{k}: {mm(v)}" for k, v in sorted(segs.items())) + ". Given the source's heading the error "
+            f"falls to {a['mpjpe_source_heading_mm']:.1f} mm (" + ", ".join(
+                f"{k} {v['mpjpe_source_heading_mm']:.1f}" for k, v in acts[:2])
+            + "): the rest is pose and timing. The worst tenth of the clips carries "
+            f"{100 * b['worst_tenth_error_share']:.0f}% of the error on {100 * b['worst_tenth_frame_share']:.0f}% of "
+            f"the frames. {stride_sentence(b)} (`results/lite/vae_study.json`).")
+
+
+def stride_sentence(b: dict) -> str:
+    """What the breakdown's stride_ratio says, in words."""
+    r = b["stride_ratio"]
+    verdict = ("the root travels but the feet hardly step (a glide)" if r < 0.2 else
+               "the steps are there but short" if r < 0.8 else "the steps are kept")
+    return (f"Over the {b['stride_clips']} single-action locomotion clips the reconstruction keeps {100 * r:.0f}% of "
+            f"the stride (the spread of one ankle's lead over the other along the facing direction): {verdict}")
+
+
+def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 800, batch: int = 16,
+              every: int = 200) -> dict:
+    """Can a VAE architecture fit walking steps at all? A fresh VAE (the lite profile plus `overrides`) trained on
+    the first `n_clips` single-action walk clips of the training split only (AdamW at vae.lr, batches of `batch`
+    drawn without replacement by a generator seeded from data.seed), scored every `every` steps on those same
+    clips: the training losses and the stride ratio (breakdown_scores). A fit test, not a benchmark: the walks
+    are few and seen many times. Written to the study JSON's "fit_walks"[name]."""
+    from motionduet_lite.dataset import HumanML3D
+    from motionduet_lite.models import MotionVAE, vae_training_step
+    torch.set_num_threads(1)
+    cfg = C.load("lite", overrides)
+    root = X.data_root(cfg)
+    meta_path = root / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: fit-walks needs the generator's metadata (the lite data)")
+    meta = mio.load_json(meta_path)["clips"]
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in ds.items
+             if "#" not in cid and [sg["action"] for sg in meta[cid]["segments"]] == ["walk"]][:n_clips]
+    if len(clips) < batch:
+        raise ValueError(f"{meta_path}: {len(clips)} single-action walk clips in the training split; "
+                         f"fit-walks needs at least --batch {batch}")
+    torch.manual_seed(cfg.data.seed)
+    vae = MotionVAE(cfg.vae)
+    vae.set_feature_stats(ds.mean, ds.std)
+    opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae.lr)
+    rng = np.random.default_rng(cfg.data.seed)
+    normed = [torch.from_numpy(((m - ds.mean) / ds.std).astype(np.float32)) for _, m in clips]
+    curve, t0 = [], time.perf_counter()
+    for step in range(1, steps + 1):
+        idx = rng.choice(len(clips), batch, replace=False)
+        T = max(len(normed[i]) for i in idx)
+        x = torch.zeros(batch, T, normed[0].shape[1])
+        for k, i in enumerate(idx):
+            x[k, :len(normed[i])] = normed[i]
+        out = vae_training_step(vae, {"motion": x, "lengths": torch.tensor([len(normed[i]) for i in idx])})
+        opt.zero_grad()
+        out["loss"].backward()
+        opt.step()
+        if step % every == 0 or step == steps:
+            vae.eval()
+            with torch.no_grad():
+                b = breakdown_scores(vae, clips, ds.mean, ds.std, meta)
+            vae.train()
+            curve.append({"step": step, "rec": float(out["rec"]), "joint": float(out["joint"]),
+                          "stride_ratio": b["stride_ratio"], "mpjpe_mm": b["all"]["all"]["mpjpe_mm"]})
+            print(f"{name}: step {step}, rec {curve[-1]['rec']:.4f}, stride ratio {b['stride_ratio']:.3f}, "
+                  f"MPJPE {curve[-1]['mpjpe_mm']:.1f} mm", flush=True)
+    res = {"overrides": list(overrides), "clips": len(clips), "steps": steps, "batch": batch,
+           "seconds": round(time.perf_counter() - t0, 1), "curve": curve}
+    data = mio.load_json(RESULTS)
+    data.setdefault("fit_walks", {})[name] = res
+    mio.save_json(RESULTS, data)
+    return res
+
+
+@torch.no_grad()
+def generated_strides(name: str, folder: str, seed: int = 0, batch: int = 32) -> dict:
+    """Do generated walks step? For the single-action locomotion clips of the lite test split (LOCOMOTION),
+    the stride (eval.attributes.stride, m) of the real motion, of the pipeline's VAE reconstruction of it and of
+    the motion the pipeline in `folder` generates from the clip's first caption at its length (text only, the
+    pipeline's saved guidance, `seed`). Written to the study JSON's "generated_strides"[name]."""
+    from motionduet_lite.eval import attributes as AT
+    from motionduet_lite.features import features_to_joints
+    from motionduet_lite.pipeline import MotionDuetPipeline
+    torch.set_num_threads(1)
+    cfg = C.load("lite")
+    root = X.data_root(cfg)
+    meta = mio.load_json(root / "metadata.json")["clips"]
+    from motionduet_lite.dataset import HumanML3D
+    test = HumanML3D(root, "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    items = [(cid, m[:len(m) // u * u], caps[0].text) for cid, m, caps in test.items if "#" not in cid
+             and len(meta[cid]["segments"]) == 1 and meta[cid]["segments"][0]["action"] in LOCOMOTION]
+    pipe = MotionDuetPipeline.load(REPO / folder)
+    pm, ps = torch.as_tensor(pipe.mean).float(), torch.as_tensor(pipe.std).float()
+    rows = {"real": [], "reconstruction": [], "generated": []}
+    for s0 in range(0, len(items), batch):
+        chunk = items[s0:s0 + batch]
+        lengths = [len(m) for _, m, _ in chunk]
+        out = pipe([t for _, _, t in chunk], lengths, seed=seed + s0, progress=False)
+        for k, (cid, m, _) in enumerate(chunk):
+            x = ((torch.from_numpy(m.astype(np.float32)) - pm) / ps)[None]
+            L = torch.tensor([len(m)])
+            rec = pipe.vae.decode(pipe.vae.encode(x, L, sample=False)[1], L, max_len=len(m))[0] * ps + pm
+            rows["real"].append(AT.stride(features_to_joints(m.astype(np.float32))))
+            rows["reconstruction"].append(AT.stride(features_to_joints(rec, check=False).numpy()))
+            rows["generated"].append(AT.stride(out["joints"][k, :len(m)].numpy()))
+    res = {"folder": folder, "seed": seed, "clips": len(items),
+           **{f"{k}_median_m": float(np.median(v)) for k, v in rows.items()},
+           "actions": sorted({meta[c]["segments"][0]["action"] for c, _, _ in items})}
+    data = mio.load_json(RESULTS)
+    data.setdefault("generated_strides", {})[name] = res
+    mio.save_json(RESULTS, data)
+    print(name, json.dumps(res))
+    return res
+
+
+def restart_sentence(d: dict, control: str, other: str) -> str:
+    """Two restarts of one length from the same VAE that differ in one setting: scores and stride ratios."""
+    rows, bd = d["rows"], d["breakdown"]
+    diff = [o for o in rows[other]["overrides"] if o not in rows[control]["overrides"]]
+
+    def scores(n):
+        r = rows[n]
+        return (f"MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, side gain {r['side_gain']:.2f}, stride ratio "
+                f"{bd[n]['stride_ratio']:.3f}")
+    return (f"A {rows[control]['steps']:,}-step restart from `{rows[control]['init']}` (`{control}`): {scores(control)}; "
+            f"the same restart with `{', '.join(diff)}` (`{other}`, its new map starting at zero, so at step 0 it is "
+            f"the same VAE): {scores(other)} (`results/lite/vae_study.json`).")
+
+
+def _window_mean(losses_csv: Path, first: int, last: int, key: str = "rec") -> float:
+    """Mean of a losses.csv column over the steps first..last-1 (train.train writes one row a step from 0)."""
+    import csv
+    with open(losses_csv, newline="") as f:
+        vals = [float(r[key]) for r in csv.DictReader(f) if first <= int(r["step"]) < last]
+    if len(vals) != last - first:
+        raise ValueError(f"{losses_csv}: steps {first}..{last - 1} not all there ({len(vals)} rows)")
+    return float(np.mean(vals))
+
+
+def network_sentence(d: dict, names: list[str], reference: str = "weights/lite/vae/ckpt") -> str:
+    """The README's account of larger networks trained from scratch on the shipped VAE's schedule and batches,
+    stopped early: each one's training reconstruction loss over its last 10% of steps against the shipped
+    run's (`reference`'s committed losses.csv) over the same steps, and its time a step."""
+    rows = d["rows"]
+    ref = mio.load_json(REPO / reference / "config.json")
+    parts = []
+    for n in names:
+        r = rows[n]
+        steps = r["steps"]
+        first = steps - max(1, steps // 10)
+        shipped = _window_mean(REPO / reference / "losses.csv", first, steps)
+        changed = ", ".join(f"{k} {r['vae_config'][k]}" for k in ("n_layers", "d_model", "ff_dim")
+                            if r["vae_config"][k] != ref[k])
+        parts.append(f"{changed} (`{n}`, stopped at step {steps:,}): training reconstruction loss "
+                     f"{r['train_rec_last10pct']:.3f} over steps {first:,}-{steps:,} against the shipped run's "
+                     f"{shipped:.3f}, {r['seconds_per_step']:.2f} s a step")
+    return ("Larger networks from scratch, on the shipped VAE's schedule and batches (its "
+            f"{ref['n_layers']} layers, width {ref['d_model']}, feed-forward {ref['ff_dim']}): " + "; ".join(parts)
+            + " (`results/lite/vae_study.json`, the shipped run's `" + reference + "/losses.csv`; trained beside "
+            "other jobs on two cores).")
+
+
+def generated_strides_sentence(d: dict, names: list[str]) -> str:
+    """The README's account of the "generated_strides" rows `names`."""
+    rows = d["generated_strides"]
+    r0 = rows[names[0]]
+    parts = [f"`{r['folder']}` reconstructs them with a median stride of {r['reconstruction_median_m']:.3f} m and "
+             f"generates {r['generated_median_m']:.3f} m from their captions" for r in (rows[n] for n in names)]
+    return (f"On the {r0['clips']} single-action locomotion test clips ({', '.join(r0['actions'])}) the real "
+            f"motions have a median stride of {r0['real_median_m']:.2f} m (the spread of one ankle's lead over the "
+            "other along the facing, `eval.attributes.stride`); " + "; ".join(parts)
+            + " (`results/lite/vae_study.json`, `scripts/vae_study.py generated-strides`).")
+
+
+def fit_walks_sentence(d: dict, names: list[str]) -> str:
+    """The README's account of the fit-walks runs `names` (the study JSON's "fit_walks"), the first the lite
+    architecture: each one's stride ratio and MPJPE on its own training walks at its last step."""
+    runs = d["fit_walks"]
+    first = runs[names[0]]
+
+    def part(n):
+        r = runs[n]
+        c = r["curve"]
+        what = ", ".join(o.removeprefix("vae.") for o in r["overrides"]) or "the lite VAE"
+        mid = next((p for p in c if p["step"] == 800), c[len(c) // 2])
+        over = next((p["step"] for p in c if p["stride_ratio"] > 0.5), None)
+        return (f"{what} (`{n}`): stride ratio {mid['stride_ratio']:.2f} at step {mid['step']:,}, "
+                + (f"first above 0.5 at step {over:,}, " if over else "never above 0.5, ")
+                + f"{c[-1]['stride_ratio']:.2f} at step {c[-1]['step']:,} (MPJPE {c[-1]['mpjpe_mm']:.1f} mm)")
+    return (f"Trained only on {first['clips']} walk clips of the training split for {first['steps']:,} steps "
+            f"(batches of {first['batch']}, each clip seen about {first['steps'] * first['batch'] // first['clips']} "
+            "times; `scripts/vae_study.py fit-walks`) and scored on those same clips: "
+            + "; ".join(part(n) for n in names) + " (`results/lite/vae_study.json`).")
+
+
+def _load_vae(ckpt: str):
+    """A VAE from a checkpoint folder (model.safetensors and the VAE's config.json) under the repository."""
+    from motionduet_lite.models import MotionVAE
+    from motionduet_lite.train import load_checkpoint
+    folder = REPO / ckpt
+    vae = MotionVAE(C._build_section(C.VAEConfig, "lite", mio.load_json(folder / "config.json")))
+    load_checkpoint(folder, vae)
+    return vae.eval()
+
+
+@torch.no_grad()
+def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3) -> Path:
+    """figures/vae_stride.png: for the first `n_clips` single-action walk clips of the lite test split, the left
+    ankle's lead over the right along the facing direction (metres, the stride of breakdown_scores) over time, in
+    the source and in each VAE's reconstruction (ckpts: label -> checkpoint folder)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from motionduet_lite.viz import save_figure
+    torch.set_num_threads(1)
+    cfg = C.load("lite")
+    meta = mio.load_json(X.data_root(cfg) / "metadata.json")["clips"]
+    clips, mean, std = _test_clips(cfg)
+    walks = [(c, m) for c, m in clips if [sg["action"] for sg in meta[c]["segments"]] == ["walk"]][:n_clips]
+    vaes = {label: _load_vae(ck) for label, ck in ckpts.items()}
+    z = [4 + 3 * (j - 1) + 2 for j in ANKLES]
+    fig, axes = plt.subplots(len(walks), 1, figsize=(7.5, 1.9 * len(walks)), dpi=100, sharex=True)
+    for ax, (cid, m) in zip(np.atleast_1d(axes), walks):
+        t = np.arange(len(m)) / 20.0
+        ax.plot(t, m[:, z[0]] - m[:, z[1]], color="k", lw=1.6, label="source")
+        x = torch.from_numpy(((m - mean) / std).astype(np.float32))[None]
+        lengths = torch.tensor([len(m)])
+        for label, vae in vaes.items():
+            rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=len(m))[0].numpy() * std + mean
+            ax.plot(t, rec[:, z[0]] - rec[:, z[1]], lw=1.2, label=label)
+        ax.set_ylabel("left ankle ahead\nof right (m)", fontsize=7)
+        ax.set_title(f"test clip {cid}: walk", fontsize=8)
+        ax.tick_params(labelsize=7)
+    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=len(vaes) + 1, loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("time (s)", fontsize=8)
+    fig.suptitle("Walking steps in the source and in the VAE's reconstruction", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
 def evaluate_weights(name: str, folder: str) -> None:
     from safetensors.torch import load_file
     from motionduet_lite.models import MotionVAE
@@ -396,6 +771,23 @@ def main(argv=None) -> int:
     ms = sub.add_parser("measures")
     ms.add_argument("name")
     ms.add_argument("--checks", nargs="+", default=["punch_hand", "lean"])
+    bd = sub.add_parser("breakdown")
+    bd.add_argument("name")
+    bd.add_argument("--ckpt", default=None, help="a VAE checkpoint folder (model.safetensors, config.json) instead "
+                                                 "of the study run NAME, e.g. weights/lite/vae-four-cycle/ckpt")
+    fw = sub.add_parser("fit-walks")
+    fw.add_argument("name")
+    fw.add_argument("--set", nargs="*", default=[], help="config overrides of the architecture under test")
+    fw.add_argument("--clips", type=int, default=64)
+    fw.add_argument("--steps", type=int, default=800)
+    sf = sub.add_parser("stride-figure")
+    sf.add_argument("--ckpt", nargs="+", default=["one cycle=weights/lite/vae/ckpt",
+                                                  "four cycles=weights/lite/vae-four-cycle/ckpt"],
+                    help="LABEL=FOLDER of each VAE checkpoint to draw")
+    sf.add_argument("--out", default=str(REPO / "figures" / "vae_stride.png"))
+    gs = sub.add_parser("generated-strides")
+    gs.add_argument("name")
+    gs.add_argument("folder", help="a saved pipeline, e.g. weights/lite/baseline")
     w = sub.add_parser("eval-weights")
     w.add_argument("name")
     w.add_argument("folder")
@@ -412,6 +804,14 @@ def main(argv=None) -> int:
         evaluate(a.names)
     elif a.cmd == "measures":
         measures(a.name, a.checks)
+    elif a.cmd == "breakdown":
+        breakdown(a.name, a.ckpt)
+    elif a.cmd == "fit-walks":
+        fit_walks(a.name, a.set, a.clips, a.steps)
+    elif a.cmd == "stride-figure":
+        print(stride_figure(dict(c.split("=", 1) for c in a.ckpt), Path(a.out)))
+    elif a.cmd == "generated-strides":
+        generated_strides(a.name, a.folder)
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder)
     else:

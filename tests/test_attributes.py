@@ -81,6 +81,20 @@ def test_checks_see_a_motion_that_does_not_move():
     assert AT.check(still, "in_place", True)
 
 
+def test_stride_of_a_walk_and_of_the_same_walk_gliding():
+    """stride: a generated walk swings its feet; the same root path with the legs of frame 0 does not."""
+    j, _ = clip("walk")
+    assert 0.15 < AT.stride(j) < 0.8
+    assert AT.stride(mirrored(j)) == pytest.approx(AT.stride(j), rel=0.05)
+    glide = j.copy()
+    legs = [sk.JOINT_NAMES.index(n) for n in sk.JOINT_NAMES if "hip" in n or "knee" in n or "ankle" in n
+            or "foot" in n]
+    glide[:, legs] = j[:1, legs] - j[:1, :1] + j[:, :1]        # frame 0's legs carried along with the pelvis
+    assert AT.stride(glide) < 0.05
+    with pytest.raises(ValueError, match="joints"):
+        AT.stride(np.zeros((5, 21, 3)))
+
+
 @pytest.mark.parametrize("text,expected", [
     ("a person leaps forward once.", {"travel": "forward", "jump_count": 1}),
     ("the woman is putting her right hand up.", {"wrist_up": "right"}),

@@ -132,3 +132,50 @@ def test_vae_study_side_gain_is_one_for_a_copy_and_zero_for_a_mirror_average():
     assert abs(sym["side_gain"]) < 0.02
     half = vs.score(Fake(norm((3 * feats + mirrored) / 4)), clip, mean, std)
     assert half["side_gain"] == pytest.approx(0.5, abs=0.02)
+
+
+def test_vae_study_breakdown_finds_a_glide_and_a_lost_turn():
+    """breakdown_scores: a copy has no error and keeps the stride; a reconstruction with the ankles side by side
+    keeps none of it; one that drops the turn has error that the source's heading takes away again."""
+    from motionduet_lite import features as F
+    from motionduet_lite.synth import action_example
+    vs = script("vae_study")
+    walk = F.joints_to_features(action_example("walk", seed=1)[0], uniform=False)
+    turn = F.joints_to_features(action_example("turn", seed=2)[0], uniform=False)
+    both = np.concatenate([walk, turn])
+    mean, std = both.mean(0), both.std(0) + 1e-2
+    meta = {"w": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
+            "t": {"segments": [{"action": "turn", "start": 0.0, "end": 3.0}]}}
+    z_left, z_right = 4 + 3 * 6 + 2, 4 + 3 * 7 + 2                # ankles 7 and 8, forward axis
+
+    class Fake(torch.nn.Module):           # decode returns f(the source), in normalised features
+        def __init__(self, f):
+            super().__init__()
+            self.f = f
+
+        def encode(self, x, lengths, sample=False):
+            return x, x, x
+
+        def decode(self, z, lengths, max_len=None):
+            raw = z * torch.from_numpy(std) + torch.from_numpy(mean)
+            return (self.f(raw.clone()) - torch.from_numpy(mean)) / torch.from_numpy(std)
+
+    def glide(raw):
+        mid = (raw[..., z_left] + raw[..., z_right]) / 2
+        raw[..., z_left], raw[..., z_right] = mid, mid
+        return raw
+
+    def no_turn(raw):
+        raw[..., 0] = 0.0
+        return raw
+
+    clips = [("w", walk), ("t", turn)]
+    copy = vs.breakdown_scores(Fake(lambda r: r), clips, mean, std, meta)
+    assert copy["all"]["all"]["mpjpe_mm"] == pytest.approx(0.0, abs=0.5)
+    assert copy["stride_ratio"] == pytest.approx(1.0, abs=1e-4) and copy["stride_clips"] == 1
+    assert set(copy["action"]) == {"walk", "turn"} and copy["segments"]["1"]["clips"] == 2
+    assert vs.breakdown_scores(Fake(glide), clips, mean, std, meta)["stride_ratio"] < 0.01
+    lost = vs.breakdown_scores(Fake(no_turn), clips, mean, std, meta)["action"]["turn"]
+    assert lost["mpjpe_mm"] > 20 and lost["mpjpe_source_heading_mm"] == pytest.approx(0.0, abs=0.5)
+    with pytest.raises(ValueError, match="no entry for 'x'"):
+        vs.breakdown_scores(Fake(lambda r: r), [("x", walk)], mean, std, meta)

@@ -155,6 +155,18 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert _script("vae_study").tokens_sentence(study) in text
     assert _script("vae_study").tokens_second_sentence(study) in text
     assert _script("vae_study").balance_sentence(study) in text
+    vs = _script("vae_study")                                    # where the error lies: walks that glide
+    assert vs.breakdown_sentence(study, "four_cycle") in text
+    assert study["breakdown"]["four_cycle"]["source"] == "weights/lite/vae-four-cycle/ckpt"
+    assert vs.generated_strides_sentence(study, ["baseline", "ours_filtered"]) in text
+    assert vs.fit_walks_sentence(study, ["base_2000", "film_2000"]) in text
+    assert vs.restart_sentence(study, "bal0_3000", "film_r3000") in text
+    assert vs.network_sentence(study, ["l5_4000", "w256_4000"]) in text
+    q4 = four["rows"]
+    assert (f"{q4['vae_reconstruction']['attribute_by_check']['travel']:.2f} of the four-cycle VAE's reconstructions "
+            f"and {q4['baseline_text_only']['attribute_by_check']['travel']:.2f} of the text-only baseline's") in text
+    assert (f"foot-skate ratio is where it shows (that reconstruction {q4['vae_reconstruction']['skate_ratio']:.3f} "
+            f"against the real motions' {q4['real']['skate_ratio']:.3f})") in text
     rows = study["rows"]
     a, b = rows["mld_2400"], rows["final"]
     assert (f"MSE {a['rec_mse']:.3f} → {b['rec_mse']:.3f}, MPJPE {a['mpjpe_mm']:.1f} → {b['mpjpe_mm']:.1f} mm, "

@@ -11,7 +11,7 @@ def _vae(**over):
     return MotionVAE(config.load("smoke", {"vae": {"dropout": 0.0, **over}}).vae)
 
 
-@pytest.mark.parametrize("arch", ["cross_attention", "all_encoder"])
+@pytest.mark.parametrize("arch", ["cross_attention", "all_encoder", "film"])
 def test_overfits_one_batch(arch):
     torch.set_num_threads(1)
     vae = _vae(decoder_arch=arch)
@@ -30,7 +30,7 @@ def test_overfits_one_batch(arch):
     assert float(out["rec"]) < 0.1 * first, (first, float(out["rec"]))
 
 
-@pytest.mark.parametrize("arch", ["cross_attention", "all_encoder"])
+@pytest.mark.parametrize("arch", ["cross_attention", "all_encoder", "film"])
 def test_padding_is_masked(arch):
     vae = _vae(decoder_arch=arch).eval()
     x = torch.randn(2, 12, 263)
@@ -207,3 +207,19 @@ def test_posterior_noise_zero_trains_on_the_posterior_mean():
     assert not torch.allclose(z, mu)
     with pytest.raises(ValueError, match="posterior_noise"):
         config.load("smoke", ["vae.posterior_noise=2"])
+
+
+def test_film_decoder_starts_as_cross_attention_and_then_modulates_the_queries():
+    """film: a zero-initialised map, so a fresh film VAE with the cross-attention VAE's weights decodes alike."""
+    torch.manual_seed(0)
+    cfg = config.load("smoke", {"vae": {"dropout": 0.0}}).vae
+    plain = MotionVAE(cfg).eval()
+    film = MotionVAE(config.load("smoke", {"vae": {"dropout": 0.0, "decoder_arch": "film"}}).vae).eval()
+    missing = film.load_state_dict(plain.state_dict(), strict=False).missing_keys
+    assert sorted(missing) == ["film.bias", "film.weight"]
+    z = torch.randn(2, *plain.latent_shape)
+    lengths = torch.tensor([10, 6])
+    assert torch.allclose(plain.decode(z, lengths), film.decode(z, lengths), atol=1e-6)
+    with torch.no_grad():
+        film.film.weight.normal_()
+    assert not torch.allclose(plain.decode(z, lengths), film.decode(z, lengths), atol=1e-3)

@@ -137,6 +137,15 @@ def net_displacement(j: np.ndarray) -> float:
     return float(np.linalg.norm(j[-1, PELVIS, [0, 2]] - j[0, PELVIS, [0, 2]]))
 
 
+def stride(j: np.ndarray) -> float:
+    """Spread (standard deviation over the clip, m) of the left ankle's lead over the right along each frame's
+    facing: about 0.2-0.5 m for a walk or run, near 0 when the feet stay side by side (a glide). A measure, not
+    one of the caption checks."""
+    j = _joints(j)
+    lead = np.einsum("tk,tk->t", (j[:, L_ANKLE] - j[:, R_ANKLE])[:, [0, 2]], facing(j))
+    return float(lead.std())
+
+
 def wrist_rise(j: np.ndarray) -> dict[str, float]:
     """Highest rise of each wrist above its first-frame height, relative to the pelvis (m)."""
     rel = j[:, [L_WRIST, R_WRIST], 1] - j[:, [PELVIS], 1]

@@ -5,7 +5,10 @@ read out after a skip transformer. Decoder (`decoder_arch`): one positional quer
   - "cross_attention": the queries cross-attend to the latent tokens in every layer (with one token the
     attention weight is 1, so each layer adds the same latent-dependent vector to every frame), or
   - "all_encoder": the latent tokens are prepended to the queries and take part in self-attention, so they
-    are updated layer by layer with the frames (MLD's default `arch`).
+    are updated layer by layer with the frames (MLD's default `arch`), or
+  - "film" (not MLD's): as "cross_attention", but each query's positional encoding is first scaled and shifted
+    by the latent, PE(t) (1 + g(z)) + b(z), with g and b one linear map of z that starts at zero. A step's phase
+    is then a product of the latent and sin/cos of t, which the other two must build from attention and ReLUs.
 
 Loss (MLD's `losses/mld.py` with its `base.yaml` weights; docs/paper_notes.md#mld):
     L = SmoothL1(recon, x) + kl_weight KL + joint_weight SmoothL1(joints(recon), joints(x))
@@ -32,7 +35,7 @@ from .skip_transformer import SkipTransformer, sinusoidal_embedding
 
 N_FEATS = 263  # HumanML3D feature width
 KL_REDUCTIONS = ("mean", "sum")
-DECODER_ARCHS = ("cross_attention", "all_encoder")
+DECODER_ARCHS = ("cross_attention", "all_encoder", "film")
 PRECISIONS = ("fp32", "bf16")
 # buffers (not trained) and the values they take in weights saved before they existed
 _BUFFER_DEFAULTS = {"feature_mean": 0.0, "feature_std": 1.0, "latent_scale": 1.0, "has_feature_stats": False}
@@ -59,7 +62,11 @@ class MotionVAE(nn.Module):
         if self.decoder_arch not in DECODER_ARCHS:
             raise ValueError(f"vae.decoder_arch must be one of {DECODER_ARCHS}, got {self.decoder_arch!r}")
         self.decoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout,
-                                       cross_attention=self.decoder_arch == "cross_attention")
+                                       cross_attention=self.decoder_arch in ("cross_attention", "film"))
+        if self.decoder_arch == "film":       # the latent scales and shifts every positional channel of the queries
+            self.film = nn.Linear(n * cfg.latent_dim, 2 * D)
+            nn.init.zeros_(self.film.weight)  # starts as cross_attention: queries = PE(t)
+            nn.init.zeros_(self.film.bias)
         self.out = nn.Linear(D, n_feats)
         self.register_buffer("feature_mean", torch.zeros(n_feats))        # de-normalisation for the joint loss
         self.register_buffer("feature_std", torch.ones(n_feats))
@@ -132,8 +139,11 @@ class MotionVAE(nn.Module):
         valid = lengths_to_mask(lengths, T)                                        # (B, T)
         pos = sinusoidal_embedding(torch.arange(T, device=z.device), self.cfg.d_model).to(z.dtype)
         queries = pos[None].expand(z.shape[0], -1, -1)                             # (B, T, D)
+        if self.decoder_arch == "film":                    # PE(t) (1 + g(z)) + b(z): phase shifts are products
+            g, b = self.film(z.flatten(1)).chunk(2, dim=-1)                        # (B, D) each
+            queries = queries * (1 + g[:, None]) + b[:, None]
         memory = self.from_latent(z)                                               # (B, n, D)
-        if self.decoder_arch == "cross_attention":
+        if self.decoder_arch in ("cross_attention", "film"):
             h = self.decoder(queries, padding_mask=~valid, memory=memory)
         else:                                                                       # all_encoder
             n = memory.shape[1]
