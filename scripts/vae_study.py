@@ -528,6 +528,26 @@ def restart_sentence(d: dict, control: str, other: str) -> str:
             f"the same VAE): {scores(other)} (`results/lite/vae_study.json`).")
 
 
+def scratch_sentence(d: dict, other: str, control: str = "final_rescored", control_breakdown: str = "one_cycle",
+                     reference: str = "weights/lite/vae/ckpt") -> str:
+    """A VAE trained from scratch on the shipped first cycle's schedule and batches with one setting changed,
+    against the shipped first cycle (`control`, its test row; `control_breakdown`, its breakdown; `reference`, its
+    committed losses.csv): test scores, stride ratios and the training reconstruction loss over the last 10% of
+    steps."""
+    rows, bd = d["rows"], d["breakdown"]
+    r, c = rows[other], rows[control]
+    steps = r["steps"]
+    first = steps - max(1, steps // 10)
+    shipped = _window_mean(REPO / reference / "losses.csv", first, steps)
+    return (f"The lite VAE trained from scratch with `{', '.join(r['overrides'])}` (`{other}`, {steps:,} steps, the "
+            f"shipped first cycle's schedule and batches): MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, side "
+            f"gain {r['side_gain']:.2f}, stride ratio {bd[other]['stride_ratio']:.3f}, training reconstruction loss "
+            f"{r['train_rec_last10pct']:.3f} over steps {first:,}-{steps:,}; the shipped first cycle (`{reference}`): "
+            f"MSE {c['rec_mse']:.3f}, MPJPE {c['mpjpe_mm']:.1f} mm, side gain {c['side_gain']:.2f}, stride ratio "
+            f"{bd[control_breakdown]['stride_ratio']:.3f}, training reconstruction loss {shipped:.3f} "
+            "(`results/lite/vae_study.json`).")
+
+
 def _window_mean(losses_csv: Path, first: int, last: int, key: str = "rec") -> float:
     """Mean of a losses.csv column over the steps first..last-1 (train.train writes one row a step from 0)."""
     import csv

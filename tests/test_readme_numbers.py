@@ -162,6 +162,7 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert vs.fit_walks_sentence(study, ["base_2000", "film_2000"]) in text
     assert vs.restart_sentence(study, "bal0_3000", "film_r3000") in text
     assert vs.network_sentence(study, ["l5_4000", "w256_4000"]) in text
+    assert vs.scratch_sentence(study, "film_4000") in text
     q4 = four["rows"]
     assert (f"{q4['vae_reconstruction']['attribute_by_check']['travel']:.2f} of the four-cycle VAE's reconstructions "
             f"and {q4['baseline_text_only']['attribute_by_check']['travel']:.2f} of the text-only baseline's") in text
