@@ -134,6 +134,12 @@ def _test_clips(cfg: C.Config):
 
 
 @torch.no_grad()
+def _reconstruct(vae, x: torch.Tensor) -> torch.Tensor:
+    """The posterior-mean reconstruction (encode -> mu -> decode) of one whole normalised clip x (1, T, F)."""
+    lengths = torch.tensor([x.shape[1]])
+    return vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=x.shape[1])
+
+
 def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dict:
     """rec_mse (normalised), mpjpe_mm (root-aligned), global_mpjpe_mm, root_travel_ratio; posterior mean."""
     from motionduet_lite.features import features_to_joints
@@ -232,8 +238,7 @@ def measures(name: str, checks: list[str]) -> None:
             continue
         m = motion[:len(motion) // u * u]
         x = torch.from_numpy(((m - test.mean) / test.std).astype(np.float32))[None]
-        lengths = torch.tensor([len(m)])
-        rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=len(m))[0].numpy()
+        rec = _reconstruct(vae, x)[0].numpy()
         joints = {"source": features_to_joints(m.astype(np.float32)),
                   "reconstruction": features_to_joints((rec * test.std + test.mean).astype(np.float32))}
         for k in keys:
@@ -274,6 +279,7 @@ def measures_sentence(d: dict, name: str) -> str:
 
 LOCOMOTION = ("walk", "walk_backward", "jog", "run", "march", "sneak")    # generator actions that step
 ANKLES = (7, 8)                                    # left, right ankle (skeleton.JOINT_NAMES)
+ANKLE_Z = [4 + 3 * (j - 1) + 2 for j in ANKLES]    # their forward (z) root-relative position features (4:67)
 LENGTH_BINS = ((0, 100), (100, 150), (150, 10_000))       # frames at 20 fps: under 5 s, 5-7.5 s, 7.5 s and over
 
 
@@ -305,13 +311,12 @@ def breakdown_scores(vae, clips, mean: np.ndarray, std: np.ndarray, meta: dict) 
         g["clips"] += 1
 
     per_clip, strides = [], []
-    z = [4 + 3 * (j - 1) + 2 for j in ANKLES]
+    z = ANKLE_Z
     for cid, m in clips:
         if cid not in meta:
             raise ValueError(f"metadata.json: clips: no entry for {cid!r} (a test clip)")
         x = torch.from_numpy(((m - mean) / std).astype(np.float32))[None]
-        lengths = torch.tensor([len(m)])
-        rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=len(m)) * s_t + m_t
+        rec = _reconstruct(vae, x) * s_t + m_t
         src = x * s_t + m_t
         kept = rec.clone()
         kept[..., 0] = src[..., 0]                                 # the source's heading (root rotation velocity)
@@ -353,19 +358,12 @@ def breakdown(name: str, ckpt: str | None = None) -> dict:
     """breakdown_scores of a VAE on every whole-clip lite test item, written to the study JSON's
     "breakdown"[name]. `ckpt`: a checkpoint folder (model.safetensors and the VAE's config.json), e.g.
     weights/lite/vae-four-cycle/ckpt; else the study run NAME."""
-    from motionduet_lite.models import MotionVAE
-    from motionduet_lite.train import load_checkpoint
     torch.set_num_threads(1)
     if ckpt:
-        folder = REPO / ckpt
-        cfg = C.load("lite")
-        vcfg = C._build_section(C.VAEConfig, "lite", mio.load_json(folder / "config.json"))
+        cfg, vae = C.load("lite"), _load_vae(ckpt)
     else:
         cfg, _ = _cfg_for(name, None)
-        folder, vcfg = study_dir(name) / "ckpt", cfg.vae
-    vae = MotionVAE(vcfg)
-    load_checkpoint(folder, vae)
-    vae.eval()
+        vae = _load_vae(study_dir(name) / "ckpt", cfg.vae)      # REPO / an absolute path is that path
     meta_path = X.data_root(cfg) / "metadata.json"
     if not meta_path.is_file():
         raise FileNotFoundError(f"{meta_path}: the breakdown needs the generator's metadata (the lite data)")
@@ -499,8 +497,7 @@ def generated_strides(name: str, folder: str, seed: int = 0, batch: int = 32) ->
         out = pipe([t for _, _, t in chunk], lengths, seed=seed + s0, progress=False)
         for k, (cid, m, _) in enumerate(chunk):
             x = ((torch.from_numpy(m.astype(np.float32)) - pm) / ps)[None]
-            L = torch.tensor([len(m)])
-            rec = pipe.vae.decode(pipe.vae.encode(x, L, sample=False)[1], L, max_len=len(m))[0] * ps + pm
+            rec = _reconstruct(pipe.vae, x)[0] * ps + pm
             rows["real"].append(AT.stride(features_to_joints(m.astype(np.float32))))
             rows["reconstruction"].append(AT.stride(features_to_joints(rec, check=False).numpy()))
             rows["generated"].append(AT.stride(out["joints"][k, :len(m)].numpy()))
@@ -537,8 +534,7 @@ def scratch_sentence(d: dict, other: str, control: str = "final_rescored", contr
     rows, bd = d["rows"], d["breakdown"]
     r, c = rows[other], rows[control]
     steps = r["steps"]
-    first = steps - max(1, steps // 10)
-    shipped = _window_mean(REPO / reference / "losses.csv", first, steps)
+    first, shipped = _last_tenth(steps, reference)
     return (f"The lite VAE trained from scratch with `{', '.join(r['overrides'])}` (`{other}`, {steps:,} steps, the "
             f"shipped first cycle's schedule and batches): MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, side "
             f"gain {r['side_gain']:.2f}, stride ratio {bd[other]['stride_ratio']:.3f}, training reconstruction loss "
@@ -546,6 +542,13 @@ def scratch_sentence(d: dict, other: str, control: str = "final_rescored", contr
             f"MSE {c['rec_mse']:.3f}, MPJPE {c['mpjpe_mm']:.1f} mm, side gain {c['side_gain']:.2f}, stride ratio "
             f"{bd[control_breakdown]['stride_ratio']:.3f}, training reconstruction loss {shipped:.3f} "
             "(`results/lite/vae_study.json`).")
+
+
+def _last_tenth(steps: int, reference: str) -> tuple[int, float]:
+    """The first step of the last 10% of `steps`, and the committed run `reference`'s (losses.csv) mean
+    reconstruction loss over those steps."""
+    first = steps - max(1, steps // 10)
+    return first, _window_mean(REPO / reference / "losses.csv", first, steps)
 
 
 def _window_mean(losses_csv: Path, first: int, last: int, key: str = "rec") -> float:
@@ -568,8 +571,7 @@ def network_sentence(d: dict, names: list[str], reference: str = "weights/lite/v
     for n in names:
         r = rows[n]
         steps = r["steps"]
-        first = steps - max(1, steps // 10)
-        shipped = _window_mean(REPO / reference / "losses.csv", first, steps)
+        first, shipped = _last_tenth(steps, reference)
         changed = ", ".join(f"{k} {r['vae_config'][k]}" for k in ("n_layers", "d_model", "ff_dim")
                             if r["vae_config"][k] != ref[k])
         parts.append(f"{changed} (`{n}`, stopped at step {steps:,}): training reconstruction loss "
@@ -614,12 +616,13 @@ def fit_walks_sentence(d: dict, names: list[str]) -> str:
             + "; ".join(part(n) for n in names) + " (`results/lite/vae_study.json`).")
 
 
-def _load_vae(ckpt: str):
-    """A VAE from a checkpoint folder (model.safetensors and the VAE's config.json) under the repository."""
+def _load_vae(ckpt, vcfg=None):
+    """A VAE from a checkpoint folder (model.safetensors; its VAE config `vcfg`, else the folder's config.json),
+    relative to the repository or absolute, in eval mode."""
     from motionduet_lite.models import MotionVAE
     from motionduet_lite.train import load_checkpoint
     folder = REPO / ckpt
-    vae = MotionVAE(C._build_section(C.VAEConfig, "lite", mio.load_json(folder / "config.json")))
+    vae = MotionVAE(vcfg or C._build_section(C.VAEConfig, "lite", mio.load_json(folder / "config.json")))
     load_checkpoint(folder, vae)
     return vae.eval()
 
@@ -639,15 +642,14 @@ def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3) -> Path:
     clips, mean, std = _test_clips(cfg)
     walks = [(c, m) for c, m in clips if [sg["action"] for sg in meta[c]["segments"]] == ["walk"]][:n_clips]
     vaes = {label: _load_vae(ck) for label, ck in ckpts.items()}
-    z = [4 + 3 * (j - 1) + 2 for j in ANKLES]
+    z = ANKLE_Z
     fig, axes = plt.subplots(len(walks), 1, figsize=(7.5, 1.9 * len(walks)), dpi=100, sharex=True)
     for ax, (cid, m) in zip(np.atleast_1d(axes), walks):
         t = np.arange(len(m)) / 20.0
         ax.plot(t, m[:, z[0]] - m[:, z[1]], color="k", lw=1.6, label="source")
         x = torch.from_numpy(((m - mean) / std).astype(np.float32))[None]
-        lengths = torch.tensor([len(m)])
         for label, vae in vaes.items():
-            rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=len(m))[0].numpy() * std + mean
+            rec = _reconstruct(vae, x)[0].numpy() * std + mean
             ax.plot(t, rec[:, z[0]] - rec[:, z[1]], lw=1.2, label=label)
         ax.set_ylabel("left ankle ahead\nof right (m)", fontsize=7)
         ax.set_title(f"test clip {cid}: walk", fontsize=8)

@@ -101,6 +101,19 @@ def test_gallery_categories_each_pick_a_single_action_caption():
     assert not re.search(pats["jump"], "the man did four jumping jacks.")
 
 
+class _EchoVAE(torch.nn.Module):
+    """A stand-in VAE for the study's scores: the latent is the normalised input, decode returns f(latent)."""
+    def __init__(self, f):
+        super().__init__()
+        self.f = f
+
+    def encode(self, x, lengths, sample=False):
+        return x, x, x
+
+    def decode(self, z, lengths, max_len=None):
+        return self.f(z)
+
+
 def test_vae_study_side_gain_is_one_for_a_copy_and_zero_for_a_mirror_average():
     """side_gain: the share of the left/right height differences a reconstruction keeps (scripts/vae_study.py)."""
     from motionduet_lite import features as F
@@ -114,16 +127,8 @@ def test_vae_study_side_gain_is_one_for_a_copy_and_zero_for_a_mirror_average():
     mean, std = feats.mean(0), feats.std(0) + 1e-2
     norm = lambda f: torch.from_numpy(((f - mean) / std).astype(np.float32))[None]   # noqa: E731
 
-    class Fake(torch.nn.Module):            # decode returns a fixed motion: the clip, or the clip/mirror average
-        def __init__(self, out):
-            super().__init__()
-            self.out = out
-
-        def encode(self, x, lengths, sample=False):
-            return x, x, x
-
-        def decode(self, z, lengths, max_len=None):
-            return self.out
+    def Fake(out):                          # decode returns a fixed motion: the clip, or the clip/mirror average
+        return _EchoVAE(lambda z: out)
 
     clip = [("a", feats)]
     copy = vs.score(Fake(norm(feats)), clip, mean, std)
@@ -147,18 +152,10 @@ def test_vae_study_breakdown_finds_a_glide_and_a_lost_turn():
     meta = {"w": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
             "t": {"segments": [{"action": "turn", "start": 0.0, "end": 3.0}]}}
     z_left, z_right = 4 + 3 * 6 + 2, 4 + 3 * 7 + 2                # ankles 7 and 8, forward axis
+    m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
 
-    class Fake(torch.nn.Module):           # decode returns f(the source), in normalised features
-        def __init__(self, f):
-            super().__init__()
-            self.f = f
-
-        def encode(self, x, lengths, sample=False):
-            return x, x, x
-
-        def decode(self, z, lengths, max_len=None):
-            raw = z * torch.from_numpy(std) + torch.from_numpy(mean)
-            return (self.f(raw.clone()) - torch.from_numpy(mean)) / torch.from_numpy(std)
+    def Fake(f):                           # decode returns f(the source), in normalised features
+        return _EchoVAE(lambda z: (f((z * s_t + m_t).clone()) - m_t) / s_t)
 
     def glide(raw):
         mid = (raw[..., z_left] + raw[..., z_right]) / 2
