@@ -14,16 +14,16 @@ import sys
 
 # (command, module, one-line help). Modules are imported only when their command runs.
 COMMANDS: list[tuple[str, str, str]] = [
-    ("reproduce", "motionduet_lite.reproduce", "run every stage in order, skipping what is cached"),
+    ("reproduce", "motionduet_lite.repro.reproduce", "run every stage in order, skipping what is cached"),
     ("encoders", "motionduet_lite.encoders.cli", "train the lite video encoders, build the video feature cache"),
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
     ("render", "motionduet_lite.render.job", "render every clip x 4 views (skinned body, headless pyvista)"),
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
-    ("clean-study", "motionduet_lite.clean.study", "score the cleaning rules on targeted anomalies: counts, lift over chance, ceilings"),
+    ("clean-study", "motionduet_lite.studies.clean_rules", "score the cleaning rules on targeted anomalies: counts, lift over chance, ceilings"),
     ("show", "motionduet_lite.viz", "export a dataset clip or a generated file as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
-    ("quality", "motionduet_lite.eval.quality", "the quality ladder: real, VAE reconstruction and models, one table"),
-    ("tables", "motionduet_lite.eval.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
-    ("train", "motionduet_lite.experiments", "train the VAE and one denoiser run of the grid (works under torchrun)"),
+    ("quality", "motionduet_lite.studies.quality", "the quality ladder: real, VAE reconstruction and models, one table"),
+    ("tables", "motionduet_lite.repro.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
+    ("train", "motionduet_lite.repro", "train the VAE and one denoiser run of the grid (works under torchrun)"),
     ("generate", "motionduet_lite.generate", "generate motions from a saved pipeline folder as .npy, .bvh, .gif, .mp4 or .npz"),
 ]
 

@@ -12,7 +12,7 @@ kept inside each dataclass (`PROFILES`):
     config.save(cfg, "runs/x/config.json"); cfg2 = config.from_json("runs/x/config.json")
 
 The Config is made once (here, at the CLI or in a notebook) and passed as an object to every stage
-(`render.job.run_job(cfg)`, `experiments.stage_vae(cfg)`, ...); `resolve(cfg_or_profile, overrides)` lets a stage
+(`render.job.run_job(cfg)`, `repro.stage_vae(cfg)`, ...); `resolve(cfg_or_profile, overrides)` lets a stage
 also take a profile name. Every field is checked when a Config is made, by `load`, `from_json` and
 `section_from_dict` alike (`check_section`: types, ranges, choices, rules between fields such as heads dividing
 d_model): a bad value is one ValueError line naming each bad field, before any work starts.
@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
-from .eval.paper import OMEGAS as PAPER_OMEGAS     # plain data, no torch
 
 PROFILE_NAMES = ("smoke", "lite", "paper")
 
@@ -183,11 +182,11 @@ class VAEConfig:
     decay_steps: int = 0          # the last decay_steps fall linearly to lr 0 (train.lr_at); 0: constant throughout
     finetune_steps: int = 0       # a second cycle after `steps` (a warm restart): from the first cycle's weights, a
                                   # fresh AdamW, warm-up, constant lr, the last finetune_decay steps annealed to 0;
-                                  # it replays the first cycle's batch order (experiments.training.train_vae)
+                                  # it replays the first cycle's batch order (repro.training.train_vae)
     finetune_decay: int = 0
     finetune_cycles: int = 1      # how many such warm restarts run one after another, each from the one before
     finetune_balance: float = 0.0  # the last restart draws a clip with weight n_a ** -finetune_balance, n_a the
-                                  # number of training clips of its action (experiments.training.action_weights):
+                                  # number of training clips of its action (repro.training.action_weights):
                                   # 0 draws every clip once an epoch, 1 every action equally often
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
@@ -335,7 +334,7 @@ class EvalConfig:
 
 @dataclass
 class ExperimentConfig:
-    """The experiment grid of the tables (experiments/runs.py): which runs, how they are evaluated, on how many cores.
+    """The experiment grid of the tables (repro/runs.py): which runs, how they are evaluated, on how many cores.
 
     Lite sizing (2 CPU cores, measured; README "Stage times"): the test set is cut to `test_items` captioned
     items, DDIM uses `sample_steps` at evaluation, and every denoiser trains `denoiser.steps`; together the
@@ -346,7 +345,7 @@ class ExperimentConfig:
     sample_steps: int = 20        # DDIM steps at evaluation (the pipeline's own default stays diffusion.sample_steps)
     lambdas: tuple[float, ...] = (0.5, 1.0, 10.0, 100.0)   # lambda_DASH sweep beside the default 0.1 (paper: 0.1..300)
     sweep: tuple[str, ...] = ("dropout:0.05", "dropout:0.1", "noise:0.05", "noise:0.1")   # auto-guidance weak models
-    omegas: tuple[float, ...] = PAPER_OMEGAS                  # paper App. D.2 (eval/paper.py, written once)
+    omegas: tuple[float, ...] = (0.75, 1.0, 1.25, 1.5, 1.75)   # paper App. D.2's omega grid (repro/paper.py checks it)
     baseline_guidance: str = "cfg"  # how text-only MLD baselines sample: cfg (MLD's recipe, cfg_scale) | auto | none
     runs: str = ""                # comma-separated run names to restrict the grid to ("" = every run)
     seeds: tuple[int, ...] = (1, 2)  # extra training seeds (replicas <run>@seed<k>) of the runs in seed_runs

@@ -78,9 +78,10 @@ def render_digest(profile: str, out: Path) -> int:
 
 def ship_encoders(profile: str) -> int:
     """The video encoders trained in this cache go to weights/<profile>/encoders/ with the inputs they were trained
-    on (encoders/shipped.py), so a fresh machine reuses them; copies of shipped weights are left alone."""
+    on (repro/shipped.py), so a fresh machine reuses them; copies of shipped weights are left alone."""
     from motionduet_lite import config as C
-    from motionduet_lite.encoders import shipped, store
+    from motionduet_lite.repro import shipped
+    from motionduet_lite.encoders import store
     from motionduet_lite.render.job import dataset_root
     out = paths.stage_dir(profile, "encoders")
     if not all(store.is_done(out / s) for s in store.STAGES):
@@ -96,10 +97,10 @@ def ship_encoders(profile: str) -> int:
 
 
 def ship_evaluator(profile: str) -> int:
-    """The evaluator trained in this cache goes to weights/<profile>/evaluator/<key>/ (experiments.ship_evaluator),
+    """The evaluator trained in this cache goes to weights/<profile>/evaluator/<key>/ (repro.ship_evaluator),
     so a fresh machine scores with the same bytes; a copy of the shipped one is left alone."""
     from motionduet_lite import config as C
-    from motionduet_lite import experiments as X
+    from motionduet_lite import repro as X
     cfg = C.load(profile)
     folder = X.evaluator_dir(cfg, X.data_root(cfg))
     if not (folder / "evaluator.json").is_file():
@@ -126,7 +127,7 @@ def collect_runs(profile: str, out: Path) -> int:
     from safetensors.torch import save_file
 
     from motionduet_lite import config as C
-    from motionduet_lite import experiments as X
+    from motionduet_lite import repro as X
 
     runs = paths.cache_root() / profile / "runs"
     n = 0

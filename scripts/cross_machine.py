@@ -52,7 +52,7 @@ def _row(path: Path) -> dict:
 
 def compare(runs: list[str], profile: str = "lite") -> dict:
     from motionduet_lite import config as C
-    from motionduet_lite import experiments as X
+    from motionduet_lite import repro as X
     from motionduet_lite import paths
     from motionduet_lite.eval.protocol import evaluate
     from motionduet_lite.render.job import videos_digest
@@ -60,11 +60,11 @@ def compare(runs: list[str], profile: str = "lite") -> dict:
     committed = REPO / "results" / profile
     cache = paths.cache_root() / profile
     cfg = C.load(profile)
-    from motionduet_lite.reproduce import machine
+    from motionduet_lite.repro.reproduce import machine
     here = machine()
     out = {"machine": {"cpu": here["cpu"], "torch": here["torch"]},
            "committed_machine": "not recorded by the committed runs' logs"}
-    from motionduet_lite.experiments.common import root_hash
+    from motionduet_lite.repro.common import root_hash
     data_hash = root_hash(X.data_root(cfg))
     shipped_vae = json.loads((REPO / "weights" / profile / "vae" / "config.json").read_text())
     out["data"] = {"hash": data_hash, "identical": data_hash == shipped_vae["data"],

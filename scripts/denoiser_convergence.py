@@ -5,7 +5,7 @@ evaluated with the T2M protocol, the loss slope of its last 20% of steps recorde
     python scripts/denoiser_convergence.py baseline --steps 2000 4000 8000 16000 --set diffusion.prediction=epsilon
     python scripts/denoiser_convergence.py --report     # rewrite the JSON's summary from the rows it holds
 
-Each stage is the grid's own run (experiments.run_task, the lite profile with denoiser.steps = the stage's
+Each stage is the grid's own run (repro.run_task, the lite profile with denoiser.steps = the stage's
 length) in its own cache folder. A stage starts from the previous stage's checkpoint: the learning rate is
 constant (no warm-up) and every batch, noise draw and timestep is a function of (seed, step), so a run grown
 in stages takes the same batches as one run of the final length. Stop the script any time and rerun it: a
@@ -28,11 +28,11 @@ import torch  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 from motionduet_lite import config as C  # noqa: E402
-from motionduet_lite import experiments as X  # noqa: E402
+from motionduet_lite import repro as X  # noqa: E402
 from motionduet_lite import io as mio  # noqa: E402
-from motionduet_lite.experiments.evaluation import training_summary  # noqa: E402
-from motionduet_lite.experiments.runs import find_run  # noqa: E402
-from motionduet_lite.experiments.training import copy_checkpoint, plan_run  # noqa: E402
+from motionduet_lite.repro.evaluation import training_summary  # noqa: E402
+from motionduet_lite.repro.runs import find_run  # noqa: E402
+from motionduet_lite.repro.training import copy_checkpoint, plan_run  # noqa: E402
 
 RESULTS = REPO / "results" / "lite" / "convergence.json"
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")

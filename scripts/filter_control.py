@@ -5,13 +5,13 @@ drop of as many clips, several training seeds) and write results/lite/filter_con
     python scripts/filter_control.py --seeds 1,2,3,4       # five seeds per arm (the committed run: 15 denoisers
                                                            # in 2,061 s on 2 cores, the shipped VAE reused)
     python scripts/filter_control.py --report-only         # the report from the committed result files
-See motionduet_lite/clean/control.py.
+See motionduet_lite/studies/filter_control.py.
 """
 import argparse
 
 from motionduet_lite import io as mio
 from motionduet_lite import paths
-from motionduet_lite.clean import control
+from motionduet_lite.studies import filter_control as control
 
 
 def main(argv=None) -> int:

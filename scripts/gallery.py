@@ -48,7 +48,7 @@ COLUMNS = ("real", "baseline (text)", "ours (text)", "ours (text + video)")
 def pick(root: Path, checks: list[str]) -> list[dict]:
     """One test clip per category: {label, id, caption, attributes}."""
     from motionduet_lite.dataset import load_joints
-    from motionduet_lite.eval import attributes as A
+    from motionduet_lite.repro import attributes as A
     ids = (root / "test.txt").read_text().split()
     out = []
     for label, pattern in CATEGORIES:
@@ -90,8 +90,8 @@ def main(argv=None) -> int:
     from motionduet_lite import io as mio
     from motionduet_lite import paths, viz
     from motionduet_lite.dataset import load_joints
-    from motionduet_lite.eval import attributes as A
-    from motionduet_lite.experiments.bank import video_features, video_rows, view_of
+    from motionduet_lite.repro import attributes as A
+    from motionduet_lite.repro.bank import video_features, video_rows, view_of
     from motionduet_lite.pipeline import MotionDuetPipeline
 
     cfg = C.load(a.profile)

@@ -33,7 +33,7 @@ def report(grid_log: dict, stage_logs: list[dict]) -> dict:
         names += runs
     logged = [grid_log[n] for n in names if n in grid_log]
     rows = sorted({n.split("@")[0] for n in names if "@seed" in n})
-    from motionduet_lite.reproduce import machine
+    from motionduet_lite.repro.reproduce import machine
     cpu = next((p["machine"]["cpu"] for p in parts if p.get("machine")), None) or machine()["cpu"]
     return {"command": "motionduet-lite reproduce --profile lite --only denoisers tables --set exp.seeds=1,2,3,4 "
                        "exp.seed_runs=claims",

@@ -32,7 +32,7 @@ SOURCE = "results/lite/convergence.json"         # the card's quality_source for
 def data_text(run_name: str) -> str:
     """What the run trained on, in the model card's words."""
     from motionduet_lite import config as C
-    from motionduet_lite.experiments.runs import find_run
+    from motionduet_lite.repro.runs import find_run
     cfg = C.load("lite")
     n_clips = cfg.data.n_base * (2 if cfg.data.mirror else 1)
     _, run = find_run(cfg, run_name)

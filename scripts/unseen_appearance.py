@@ -108,9 +108,9 @@ def main(argv=None) -> int:
     from motionduet_lite.dataset import load_joints
     from motionduet_lite.encoders import store
     from motionduet_lite.encoders.cache import clip_features
-    from motionduet_lite.eval import attributes as A
-    from motionduet_lite.experiments.bank import video_features, video_rows, view_of
-    from motionduet_lite.experiments.training import train_or_load_evaluator
+    from motionduet_lite.repro import attributes as A
+    from motionduet_lite.repro.bank import video_features, video_rows, view_of
+    from motionduet_lite.repro.training import train_or_load_evaluator
     from motionduet_lite.pipeline import MotionDuetPipeline
     from motionduet_lite.render import job
 

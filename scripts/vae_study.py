@@ -46,7 +46,7 @@ import torch  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 from motionduet_lite import config as C  # noqa: E402
-from motionduet_lite import experiments as X  # noqa: E402
+from motionduet_lite import repro as X  # noqa: E402
 from motionduet_lite import io as mio  # noqa: E402
 from motionduet_lite import paths  # noqa: E402
 
@@ -214,11 +214,11 @@ def evaluate(names: list[str]) -> None:
 
 @torch.no_grad()
 def measures(name: str, checks: list[str]) -> None:
-    """What the attribute checks (eval/attributes.py) measure on the source and on the reconstruction of every
+    """What the attribute checks (repro/attributes.py) measure on the source and on the reconstruction of every
     whole-clip test item whose first caption states one of `checks`: the stated side's value and the other side's
     (e.g. how far each wrist reaches forward for punch_hand). Written to the study JSON's "measures"[name]."""
     from motionduet_lite.dataset import HumanML3D
-    from motionduet_lite.eval import attributes as AT
+    from motionduet_lite.repro import attributes as AT
     from motionduet_lite.features import features_to_joints
     from motionduet_lite.models import MotionVAE
     from motionduet_lite.train import load_checkpoint
@@ -473,10 +473,10 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
 @torch.no_grad()
 def generated_strides(name: str, folder: str, seed: int = 0, batch: int = 32) -> dict:
     """Do generated walks step? For the single-action locomotion clips of the lite test split (LOCOMOTION),
-    the stride (eval.attributes.stride, m) of the real motion, of the pipeline's VAE reconstruction of it and of
+    the stride (repro.attributes.stride, m) of the real motion, of the pipeline's VAE reconstruction of it and of
     the motion the pipeline in `folder` generates from the clip's first caption at its length (text only, the
     pipeline's saved guidance, `seed`). Written to the study JSON's "generated_strides"[name]."""
-    from motionduet_lite.eval import attributes as AT
+    from motionduet_lite.repro import attributes as AT
     from motionduet_lite.features import features_to_joints
     from motionduet_lite.pipeline import MotionDuetPipeline
     torch.set_num_threads(1)
@@ -591,7 +591,7 @@ def generated_strides_sentence(d: dict, names: list[str]) -> str:
              f"generates {r['generated_median_m']:.3f} m from their captions" for r in (rows[n] for n in names)]
     return (f"On the {r0['clips']} single-action locomotion test clips ({', '.join(r0['actions'])}) the real "
             f"motions have a median stride of {r0['real_median_m']:.2f} m (the spread of one ankle's lead over the "
-            "other along the facing, `eval.attributes.stride`); " + "; ".join(parts)
+            "other along the facing, `repro.attributes.stride`); " + "; ".join(parts)
             + " (`results/lite/vae_study.json`, `scripts/vae_study.py generated-strides`).")
 
 
@@ -678,13 +678,13 @@ def evaluate_weights(name: str, folder: str) -> None:
 
 
 def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] | None) -> None:
-    """The study run's VAE as weights/lite/<folder>/ (experiments.training.ship_vae: the checkpoint, losses.csv
+    """The study run's VAE as weights/lite/<folder>/ (repro.training.ship_vae: the checkpoint, losses.csv
     and config.json with the hashes and this run's scores), which `reproduce --profile lite` (with `overrides`,
     for a folder other than "vae") then reuses. The lite profile plus `overrides` must be this run's config
     (vae.steps, or vae.finetune_steps for a second cycle, = the steps it reached). A second cycle (a run started
     with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside);
     a later restart (vae.finetune_cycles > 1) every earlier cycle's, first cycle first."""
-    from motionduet_lite.experiments import training
+    from motionduet_lite.repro import training
     cfg = C.load("lite", overrides)
     row = mio.load_json(RESULTS)["rows"][name]
     scores = {k: row.get(k) for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm", "root_travel_ratio", "side_gain")}

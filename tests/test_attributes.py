@@ -1,11 +1,11 @@
-"""Attribute checks on joints (eval/attributes.py): each check on generated clips of known parameters, their
+"""Attribute checks on joints (repro/attributes.py): each check on generated clips of known parameters, their
 mirrors, the caption parser on known captions and on the grammar, and the >= 95% ground-truth filter."""
 import numpy as np
 import pytest
 
 from motionduet_lite import features as F
 from motionduet_lite import skeleton as sk
-from motionduet_lite.eval import attributes as AT
+from motionduet_lite.repro import attributes as AT
 from motionduet_lite.synth import actions as A
 from motionduet_lite.synth import captions as CAP
 from motionduet_lite.synth import compose as C

@@ -4,7 +4,7 @@ import math
 import pytest
 from scipy import stats as st
 
-from motionduet_lite.eval import claims, paper, tables
+from motionduet_lite.repro import claims, paper, tables
 
 
 def row(name, fid, r3=0.7, mm=3.0, div=9.0, mmod=2.0, spread=0.01, aliases=()):
@@ -117,7 +117,7 @@ def test_headline_counts():
 def test_basis_kind_reads_every_seed_basis():
     """The README headline's count: a claim is judged "on training seeds" when every comparison is over seeds
     (paired, unpaired, or a per-seed gap such as the stability claim's), "partly" when one row has one seed."""
-    from motionduet_lite.eval.report import basis_kind
+    from motionduet_lite.repro.report import basis_kind
 
     def v(*bases):
         return {"comparisons": [{"basis": b} for b in bases]}

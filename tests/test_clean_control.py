@@ -4,13 +4,13 @@ import json
 
 import pytest
 
-from motionduet_lite import config, experiments, paths
-from motionduet_lite.clean import control
+from motionduet_lite import config, repro as experiments, paths
+from motionduet_lite.studies import filter_control as control
 
 
 def test_overrides_select_exactly_the_arms_and_seeds():
     cfg = config.load("lite", control.overrides((1, 2)))
-    runs = experiments.grid(cfg)
+    runs = repro.grid(cfg)
     assert sorted(r.name for r in runs) == sorted(control.run_names((1, 2)))
     drops = sorted(r.split for r in runs if r.name.startswith("baseline_random_drop"))
     assert drops == ["random_drop:0", "random_drop:1", "random_drop:2"]           # one drop per training seed

@@ -1,4 +1,4 @@
-"""Targeted anomalies (synth/anomalies.targeted) and the cleaning study's scores (clean/study.py)."""
+"""Targeted anomalies (synth/anomalies.targeted) and the cleaning study's scores (studies/clean_rules.py)."""
 import json
 
 import numpy as np
@@ -8,7 +8,7 @@ from motionduet_lite import config
 from motionduet_lite import skeleton as sk
 from motionduet_lite.clean import geometry as G
 from motionduet_lite.clean import landmarks as LM
-from motionduet_lite.clean import study as S
+from motionduet_lite.studies import clean_rules as S
 from motionduet_lite.render import cameras as C
 from motionduet_lite.render.body import build_body
 from motionduet_lite.synth import anomalies as AN

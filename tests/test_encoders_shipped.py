@@ -8,7 +8,8 @@ import pytest
 
 from motionduet_lite import config, paths
 from motionduet_lite import io as mio
-from motionduet_lite.encoders import shipped, store
+from motionduet_lite.repro import shipped
+from motionduet_lite.encoders import store
 from motionduet_lite.encoders.video import VideoViT
 from motionduet_lite.render.job import videos_digest
 
@@ -119,7 +120,7 @@ def test_committed_lite_evaluator_is_found_for_the_lite_key():
     """weights/lite/evaluator/<key>: the evaluator the seed grid was scored with, under the key of the lite eval
     section and data, loadable, with the loss history beside it."""
     from motionduet_lite.eval import evaluator as E
-    from motionduet_lite.experiments.training import SHIPPED
+    from motionduet_lite.repro.training import SHIPPED
     cfg = config.load("lite")
     folders = sorted((SHIPPED / "lite" / "evaluator").iterdir())
     assert len(folders) == 1

@@ -1,4 +1,4 @@
-"""The experiment grid behind the tables (experiments/): coverage of every table row, buckets, one run end to end."""
+"""The experiment grid behind the tables (repro/): coverage of every table row, buckets, one run end to end."""
 import json
 from pathlib import Path
 
@@ -8,8 +8,8 @@ import torch
 
 from motionduet_lite import config as C
 from motionduet_lite import io as mio
-from motionduet_lite import experiments as X
-from motionduet_lite.eval import paper
+from motionduet_lite import repro as X
+from motionduet_lite.repro import paper
 
 
 def _keys(runs):
@@ -46,7 +46,7 @@ def test_grid_names_are_unique_and_restriction_is_checked():
 
 
 def test_seed_replicas_cover_every_claim_row():
-    from motionduet_lite.eval import claims
+    from motionduet_lite.repro import claims
     cfg = C.load("lite", ["exp.seeds=1,2,3,4", "exp.seed_runs=claims"])
     runs = {r.name: r for r in X.grid(cfg)}
     base = {r.name: r for r in X.grid(C.load("lite", ["exp.seeds="]))}
@@ -153,7 +153,7 @@ def test_action_weights_count_actions_and_follow_sub_segments(tmp_path):
     with pytest.raises(ValueError, match="finetune_balance"):
         C.load("smoke", ["vae.finetune_balance=0.5"])                   # only a restart is weighted
     cfg = C.load("smoke", ["vae.finetune_steps=10", "vae.finetune_cycles=2", "vae.finetune_balance=0.5"])
-    from motionduet_lite.experiments import training
+    from motionduet_lite.repro import training
     assert training.previous_cycle_config(cfg).vae.finetune_balance == 0.0
     assert mio.config_hash(C.load("smoke").vae) == mio.config_hash(C.load("smoke", ["vae.finetune_balance=0"]).vae)
 
@@ -303,8 +303,8 @@ def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
 
 def test_shipped_vae_is_reused_only_for_its_config_and_data(tmp_path, monkeypatch):
     """reproduce reuses weights/<profile>/vae when its config and data hashes match; --retrain vae trains anew."""
-    from motionduet_lite.experiments import training
-    from motionduet_lite import reproduce
+    from motionduet_lite.repro import training
+    from motionduet_lite.repro import reproduce
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "first"))
     monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
     cfg = C.load("smoke")
@@ -334,7 +334,7 @@ def test_shipped_vae_is_reused_only_for_its_config_and_data(tmp_path, monkeypatc
 
 def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path, monkeypatch):
     """vae.finetune_steps: a warm restart from the first cycle's weights (its own folder, reused), shipped whole."""
-    from motionduet_lite.experiments import training
+    from motionduet_lite.repro import training
     from motionduet_lite.train import load_checkpoint
     from motionduet_lite.models import MotionVAE
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "cache"))
@@ -362,7 +362,7 @@ def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path
     assert meta["steps"] == cfg.vae.steps + 10 and (dst / "first_cycle_losses.csv").is_file()
     assert meta["config_hash"] == mio.config_hash(cfg.vae) != mio.config_hash(first_cfg.vae)
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "fresh"))       # a fresh cache reuses the shipped cycle
-    from motionduet_lite import reproduce
+    from motionduet_lite.repro import reproduce
     reproduce.run_stages("smoke", only=["data"])
     again, again_folder, _ = X.train_vae(cfg, progress=False)
     assert not (again_folder.parent / first.name).exists()                 # the first cycle was not retrained

@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from motionduet_lite import config as C
-from motionduet_lite.eval import claims, paper, tables
-from motionduet_lite.eval.keys import ResultKey
+from motionduet_lite.repro import claims, paper, tables
+from motionduet_lite.repro.keys import ResultKey
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS = REPO / "results" / "lite" / "runs" / "results"

@@ -1,12 +1,12 @@
 import json
-"""The quality ladder (eval/quality.py) end to end in the smoke profile: real, VAE reconstruction, the shipped
+"""The quality ladder (studies/quality.py) end to end in the smoke profile: real, VAE reconstruction, the shipped
 model and a run folder found in the cache; its JSON shape and its markdown table."""
 import numpy as np
 import pytest
 
 from motionduet_lite import config as C
 from motionduet_lite import io as mio
-from motionduet_lite.eval import quality as Q
+from motionduet_lite.studies import quality as Q
 from motionduet_lite.pipeline import MotionDuetPipeline
 
 
@@ -70,7 +70,7 @@ def test_test_clip_rows_of_a_text_only_model_have_no_video_row(tmp_path):
 
 
 def test_run_folders_name_every_length_and_prediction_of_one_run(tmp_path, monkeypatch):
-    from motionduet_lite.eval import quality
+    from motionduet_lite.studies import quality
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     root = tmp_path / "lite" / "runs" / "denoisers"
     for folder, steps, pred in (("baseline-aaa", 2000, "sample"), ("baseline-bbb", 12000, "epsilon"),
@@ -96,7 +96,7 @@ def test_run_folders_name_every_length_and_prediction_of_one_run(tmp_path, monke
 def test_the_reconstruction_row_must_come_from_the_configs_vae(tmp_path, monkeypatch):
     """The shipped lite model was trained on the three-cycle VAE: the lite profile's ladder (single-cycle VAE) may
     not take its VAE row from it unless told so, and the error names the settings that select that VAE."""
-    from motionduet_lite.eval import quality
+    from motionduet_lite.studies import quality
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     with pytest.raises(ValueError, match=r"ours_filtered/config\.json: its VAE is not this config's "
                                          r"\(vae\.finetune_steps=6000, vae\.finetune_decay=1600, "

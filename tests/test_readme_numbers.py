@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from motionduet_lite import io as mio
-from motionduet_lite.eval import claims, report, tables
+from motionduet_lite.repro import claims, report, tables
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS = REPO / "results" / "lite" / "runs" / "results"
@@ -122,7 +122,7 @@ def test_shipped_vae_is_the_lite_profiles_and_its_scores_are_the_studys():
 
 
 def test_quality_ladder_sentences_are_the_committed_ladders():
-    from motionduet_lite.eval import quality
+    from motionduet_lite.studies import quality
     text = " ".join(README.read_text().split())
     after = mio.load_json(REPO / "results" / "lite" / "quality.json")
     first = mio.load_json(REPO / "results" / "lite" / "quality_first_denoisers.json")

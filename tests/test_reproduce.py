@@ -49,7 +49,8 @@ def test_shipped_encoders_are_reused_on_the_same_inputs(smoke_reproduction, tmp_
     import shutil
 
     from motionduet_lite import config
-    from motionduet_lite.encoders import shipped, store
+    from motionduet_lite.repro import shipped
+    from motionduet_lite.encoders import store
     from motionduet_lite.render.job import dataset_root
     cache, _ = smoke_reproduction
     work = tmp_path / "cache"
@@ -84,8 +85,8 @@ def test_shipped_evaluator_is_reused_for_its_key(smoke_reproduction, tmp_path, m
     import shutil
 
     from motionduet_lite import config
-    from motionduet_lite import experiments as X
-    from motionduet_lite.experiments import training
+    from motionduet_lite import repro as X
+    from motionduet_lite.repro import training
     cache, _ = smoke_reproduction
     work = tmp_path / "cache"
     shutil.copytree(cache, work, ignore=shutil.ignore_patterns("denoisers", "results", "figures", "renders"))

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionduet_lite.eval import claims, paper, tables
+from motionduet_lite.repro import claims, paper, tables
 
 SOURCE = Path(__file__).resolve().parents[2] / "shared" / "seed" / "000_065bc7d488140574.txt"
 NUM = re.compile(r"(\d*\.\d+)\^\{\\pm\s*(\d*\.\d+)\}")

@@ -25,7 +25,7 @@ so a frame fails when the face looks away from the chest: landmarks whose left a
 pose estimator does on a back view) give 180 deg, and a head turned about the neck. The turn is seen only in
 part: the nose is placed from the head bone, and a turn about the neck moves that bone only through its ~17 deg
 forward lean, so on the generator's skeleton a 30 / 45 / 60 / 90 deg turn measures about 9 / 14-17 / 20 / 29 deg
-and the rule needs a turn of about 60-90 deg to fail (measured by clean/study.py, notebook 03).
+and the rule needs a turn of about 60-90 deg to fail (measured by studies/clean_rules.py, notebook 03).
 
 A third reading, "camera": the paper's appendix introduces the rules as "body orientation consistency", which can
 also mean the body faces the camera: theta_bf = angle(n_body levelled, e_z), e_z pointing from the subject to

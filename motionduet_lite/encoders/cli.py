@@ -67,13 +67,13 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
     """Run one step (or all) for a Config (or a profile name); returns the output folder.
 
     shipped=True: the training steps reuse the encoders shipped in weights/<profile>/encoders/ when they were
-    trained on exactly these inputs (encoders/shipped.py; not with `limit`). shipped=False trains them here and
+    trained on exactly these inputs (repro/shipped.py; not with `limit`). shipped=False trains them here and
     first removes any stage this output folder holds as a shipped copy."""
     import torch
 
     from .. import config, io as mio, paths
     from . import data, jobs
-    from . import shipped as ship_mod
+    from ..repro import shipped as ship_mod
 
     cfg = config.resolve(cfg)
     if step not in STEPS + ("all",):

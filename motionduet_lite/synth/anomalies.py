@@ -12,7 +12,7 @@ data_quality and mild_deviation edit the PoseTrack (so bones keep their lengths 
 inside a window with smooth edges; params record the joints, the window (frames of the stored motion and
 seconds) and the magnitude. Several of these kinds move no landmark that the paper's rules read (arm skinning
 errors, exaggerated / jittering arms, a bent-back elbow): no magnitude makes the rules catch them, and the
-cleaning study (clean/study.py, its VISIBILITY table) scores them as "not visible by construction".
+cleaning study (studies/clean_rules.py, its VISIBILITY table) scores them as "not visible by construction".
 
 Targeted anomalies (`targeted`), for the cleaning study only (the generated dataset never draws them, so its
 bytes do not change), are aimed at one rule each, with a magnitude given by the caller, over the whole clip

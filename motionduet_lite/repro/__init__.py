@@ -11,7 +11,7 @@ whose result file exists with the same config hash is skipped):
     denoisers   the bank (latent mu of every training item, its captions' text features, the three encoders'
                 video features), then every run of `grid(cfg)`: train, then evaluate its rows with
                 eval/protocol.py on the test set (or the cleaning-filtered test set) and write one result JSON
-                per row to <cache>/<profile>/runs/results (the format of eval/tables.py). Runs go to
+                per row to <cache>/<profile>/runs/results (the format of repro/tables.py). Runs go to
                 `exp.workers` processes with one torch thread each.
     extras      the parameter table and the inference-time measurement (kind "params" / "inference")
 
@@ -39,8 +39,9 @@ from .evaluation import (eval_hash, is_done, make_generator, result_path, row_gu
 from .extras import stage_extras
 from .runs import (ENCODER_KEYS, RANDOM_DROP, Run, claim_runs, find_run, grid, guidance_rows, kept_ids, random_drop_ids,
                    safe_name, seed_replicas, split_hash, train_ids)
-from .training import (LengthBuckets, action_weights, evaluator_dir, make_step_loss, run_config, run_dir, ship_evaluator, stage_evaluator,
-                       stage_vae, train_or_load_evaluator, train_run, train_vae, vae_buckets, vae_dir, word_vectorizer)
+from .training import (LengthBuckets, action_weights, evaluator_dir, make_step_loss, run_config, run_dir, ship_evaluator,
+                       stage_evaluator, stage_vae, train_or_load_evaluator, train_run, train_vae, vae_buckets, vae_dir,
+                       word_vectorizer)
 
 __all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "action_weights", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
            "eval_hash", "evaluator_dir", "find_run", "grid", "guidance_rows", "is_done", "kept_ids",

@@ -4,7 +4,7 @@
     update_readme("README.md", blocks)      # rewrites the text between <!-- generated:NAME --> markers
     stale_blocks("README.md", blocks)       # [] when the README is current (tests/test_readme_numbers.py)
 
-Every number in these blocks comes from the results (through eval/claims.py and eval/stats.py) or from the
+Every number in these blocks comes from the results (through repro/claims.py and eval/stats.py) or from the
 config profiles; the tables stage writes them to figures/ and, for the lite profile, into the README.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import io as mio
 from . import claims as C
-from . import stats
+from ..eval import stats
 from .results import Result
 
 PROFILES = ("paper", "lite", "smoke")
@@ -71,7 +71,7 @@ def protocol_table(profiles=PROFILES) -> str:
     lines.append("The paper reports one trained model per row and prints T2M's ± (1.96 · population std / √n over "
                  "its 20 replications). Every profile here prints the Student-t 95% interval of the replications, "
                  "t(0.975, n-1) · s / √n (for n = 3 about 2.7 times wider than T2M's formula), and the claims use "
-                 "the interval over training seeds where a row has several (`eval/claims.py`).")
+                 "the interval over training seeds where a row has several (`repro/claims.py`).")
     return "\n".join(lines) + "\n"
 
 

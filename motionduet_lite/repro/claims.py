@@ -1,6 +1,6 @@
 """The paper's claims, each with its metric(s), direction and test, judged on intervals of the difference.
 
-    verdicts = evaluate_claims(load_results("runs/results"))   # eval/tables.py load_results
+    verdicts = evaluate_claims(load_results("runs/results"))   # repro/tables.py load_results
     [{"claim", "where", "metrics", "direction", "test", "paper_says", "paper_verdict", "paper_why",
       "ours", "verdict", "why", "basis", "comparisons": [...]}, ...]
 
@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import paper, stats
+from . import paper
+from ..eval import stats
 from .keys import ResultKey
 from .tables import LABELS, Result
 

@@ -19,36 +19,37 @@ import dataclasses
 import time
 from typing import Callable
 
-from . import config as C
-from . import io as mio
-from . import paths
+from .. import config as C
+from .. import io as mio
+from .. import paths
 
 
 
 def stage_data(cfg: C.Config) -> dict:
-    from . import synth
+    from .. import synth
     root = synth.ensure_dataset(cfg, progress=True)
     return {"root": str(root), "clips": len(_clip_ids(root))}
 
 
 def _clip_ids(root) -> list[str]:
-    from .render.job import clip_ids
+    from ..render.job import clip_ids
     return clip_ids(root)
 
 
 def stage_render(cfg: C.Config) -> dict:
-    from .render import job
+    from ..render import job
     manifest = job.run_job(cfg)
     return {"clips": len(manifest["clips"]), "root": manifest["config"]["data_root"]}
 
 
 def stage_clean(cfg: C.Config) -> dict:
-    from .clean import score
+    from ..clean import score
     return score.run_clean(cfg)["split"]                         # source, readings, kept, kept_fraction
 
 
 def stage_encoders(cfg: C.Config, retrain: bool = False) -> dict:
-    from .encoders import cli, shipped, store
+    from ..encoders import cli, store
+    from . import shipped
     # one torch thread: a matmul's summation order follows the thread count, so the bytes of a trained encoder
     # do too; the shipped lite encoders were trained with one thread (README, Same seed, same bytes)
     out = cli.run_encoders(cfg, "all", shipped=not retrain, threads=1)
@@ -58,7 +59,7 @@ def stage_encoders(cfg: C.Config, retrain: bool = False) -> dict:
 
 
 def stage_tables(cfg: C.Config) -> dict:
-    from .eval import tables
+    from . import tables
     results = paths.cache_root() / cfg.profile / "runs" / "results"
     if not results.is_dir() or not any(results.glob("*.json")):
         return {"built": [], "note": f"no evaluated runs in {results} yet: tables need the training stages"}
@@ -69,26 +70,26 @@ def stage_tables(cfg: C.Config) -> dict:
 
 
 def stage_vae(cfg: C.Config, retrain: bool = False) -> dict:
-    from . import experiments
-    return experiments.stage_vae(cfg, shipped=not retrain)
+    from .. import repro
+    return repro.stage_vae(cfg, shipped=not retrain)
 
 
 def stage_evaluator(cfg: C.Config, retrain: bool = False) -> dict:
-    from . import experiments
-    return experiments.stage_evaluator(cfg, shipped=not retrain)
+    from .. import repro
+    return repro.stage_evaluator(cfg, shipped=not retrain)
 
 
 def stage_denoisers(cfg: C.Config) -> dict:
-    from . import experiments
-    return experiments.stage_denoisers(cfg)
+    from .. import repro
+    return repro.stage_denoisers(cfg)
 
 
 def stage_extras(cfg: C.Config) -> dict:
-    from . import experiments
-    return experiments.stage_extras(cfg)
+    from .. import repro
+    return repro.stage_extras(cfg)
 
 
-# run in this order (experiments/ owns the training / evaluation stages)
+# run in this order (repro/ owns the training / evaluation stages)
 STAGES: dict[str, Callable[[C.Config], dict]] = {
     "data": stage_data,
     "render": stage_render,

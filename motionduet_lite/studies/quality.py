@@ -14,7 +14,7 @@ unit length, its first caption):
                         > 0.5 m (ci: bootstrap)
     skate_ratio         mean foot-skating ratio (synth/checks.py), ci over items
     attribute_accuracy  share of the stated attributes the motion shows, on single-action captions, with the
-                        checks that pass >= 95% of ground truth (eval/attributes.py); ci: binomial
+                        checks that pass >= 95% of ground truth (repro/attributes.py); ci: binomial
 
 The real row is the VAE's ceiling: no model decoded by that VAE should beat its reconstruction row. Rows:
 real, vae_reconstruction (posterior mean; the VAE of the shipped weights, or of `--vae`), the shipped model
@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import attributes as AT
+from ..repro import attributes as AT
 
 PROTOCOL_KEYS = {"R_precision_top1": "r1", "R_precision_top2": "r2", "R_precision_top3": "r3", "FID": "fid",
                  "MM_Dist": "mm_dist", "Diversity": "diversity", "MultiModality": "multimodality"}
@@ -271,11 +271,11 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     include; None: every trained one.
     """
     from .. import config as C
-    from .. import experiments as X
+    from .. import repro as X
     from .. import io as mio
     from .. import paths
     from ..pipeline import MotionDuetPipeline
-    from .protocol import evaluate
+    from ..eval.protocol import evaluate
 
     t_start = time.perf_counter()
     cfg = C.load(profile, list(overrides))
@@ -388,7 +388,7 @@ def _test_clip_rows(shipped: Path, clips: Path, meta: dict, mean, std, checks, n
 
     from safetensors import safe_open
 
-    from ..experiments import view_of
+    from ..repro import view_of
     from ..pipeline import MotionDuetPipeline
 
     with safe_open(str(clips), "pt") as f:

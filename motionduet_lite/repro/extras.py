@@ -1,5 +1,5 @@
 """Extras: the parameter table (App. D.8) and the inference-time measurement (App. D.7), kinds "params" and
-"inference" of the results folder (eval/tables.py)."""
+"inference" of the results folder (repro/tables.py)."""
 from __future__ import annotations
 
 import dataclasses

@@ -43,7 +43,7 @@ def overrides(seeds: tuple[int, ...]) -> list[str]:
 def train(profile: str = "lite", seeds: tuple[int, ...] = (1, 2), extra: list[str] | None = None) -> dict:
     """Train and evaluate the arms in the profile's cache (resumes; cached runs are skipped). The filtered split is
     the cleaning stage's; for lite, when the cache has none, the committed one (results/lite/clean) is used."""
-    from ..reproduce import run_stages
+    from ..repro.reproduce import run_stages
     clean = paths.stage_dir(profile, "clean")
     committed = paths.REPO_ROOT / "results" / "lite" / "clean"
     if profile == "lite" and not (clean / "train_filtered.txt").is_file():
@@ -73,9 +73,9 @@ def collect(profile: str = "lite", out: Path = FOLDER) -> list[str]:
 def report(results_dir: Path = FOLDER / "results", profile: str = "lite") -> dict:
     """The verdict of "filtering helps" against the random drop (and, beside it, against the unfiltered baseline,
     the paper's reading), with every seed's numbers and what each split removes."""
-    from ..eval import claims
-    from ..eval.results import load_results
-    from .study import filter_composition
+    from ..repro import claims
+    from ..repro.results import load_results
+    from .clean_rules import filter_composition
     res = load_results(results_dir)
     rows = {}
     for key in ARMS:

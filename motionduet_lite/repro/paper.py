@@ -4,13 +4,14 @@ Each table is a PaperTable of PaperRows; a row carries the label the paper print
 of ours that reproduces it (None for rows we do not rerun, e.g. other methods), and {metric: (mean, ±)}
 exactly as printed (a "--" cell is simply absent). Metric names are eval/protocol.py's METRICS.
 Nothing here is corrected: where the paper contradicts itself, the numbers stay as printed and PAPER_NOTES
-says so, under the table's name. eval/tables.py puts our results beside these rows.
+says so, under the table's name. repro/tables.py puts our results beside these rows.
 Walkthrough: notebooks/09_ablation_tables.ipynb.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..config import ExperimentConfig
 from .keys import PERTURBATIONS, ResultKey
 
 # same names and order as eval/protocol.py METRICS (tests/test_tables.py checks it)
@@ -19,8 +20,8 @@ METRICS = ("R_precision_top1", "R_precision_top2", "R_precision_top3", "FID", "M
 SHORT = ("R_precision_top3", "FID", "MM_Dist")     # the main text's three-column tables
 
 
-# ---- keys of our results (the "name" or an "alias" in a result JSON, see eval/tables.py) -------------------
-# the strings are ResultKey(...).key (eval/keys.py), the one typed name of a result everywhere
+# ---- keys of our results (the "name" or an "alias" in a result JSON, see repro/tables.py) -------------------
+# the strings are ResultKey(...).key (repro/keys.py), the one typed name of a result everywhere
 def fusion_key(name: str) -> str:
     """A fusion variant of models/fusion.py FUSIONS, trained on the filtered data without DASH (Tab. 2)."""
     return ResultKey.fusion(name).key
@@ -246,6 +247,7 @@ _SWEEP = {   # (kind, p, label) -> omega -> 7 cells, App. D.2 in print order
 OMEGAS = tuple(next(iter(_SWEEP.values())))          # the printed omega grid (0.75 .. 1.75), read off the sweep
 SWEEP_SETTINGS = tuple((kind, p) for kind, p, _ in _SWEEP)
 assert all(tuple(by_omega) == OMEGAS for by_omega in _SWEEP.values())
+assert OMEGAS == ExperimentConfig.omegas, "config's omega grid must be the paper's"
 
 GUIDANCE_FULL = PaperTable("guidance_full", "tab:Hyperparameters_2", "App. D.2",
                            "Auto-guidance sweep: weak model x omega, and CFG", F, (

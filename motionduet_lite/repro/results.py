@@ -1,4 +1,4 @@
-"""Stored run results: one JSON per evaluated model/setting, parsed and checked (format: eval/tables.py).
+"""Stored run results: one JSON per evaluated model/setting, parsed and checked (format: repro/tables.py).
 
     results = load_results("runs/results")            # {key: Result}, a key per "name" and per "alias"
     save_protocol_results(dir, evaluate(...), names={"Real": "real_filtered"})   # one file per protocol row
@@ -17,7 +17,7 @@ from pathlib import Path
 from .. import io as mio
 from .keys import ResultKey
 from .paper import METRICS
-from .stats import sampling_interval
+from ..eval.stats import sampling_interval
 
 REQUIRED = METRICS[:-1]                    # MultiModality is optional (Real rows have none)
 
@@ -66,7 +66,7 @@ def parse_result(d: Mapping, source: str = "<dict>") -> Result:
         return Result(name, {}, 0, d.get("setting", {}), aliases, kind, dict(d), source)
     if kind != "metrics":
         raise ValueError(f"{source}: unknown kind {kind!r}; expected metrics | params | inference")
-    for key in (name, *aliases):                      # every metrics result is named by a ResultKey (eval/keys.py)
+    for key in (name, *aliases):                      # every metrics result is named by a ResultKey (repro/keys.py)
         try:
             ResultKey.from_key(key)
         except ValueError as e:

@@ -55,8 +55,8 @@ import numpy as np
 from .. import config as config_mod
 from .. import paths
 from ..io import save_json
-from . import geometry as G
-from . import landmarks as LM
+from ..clean import geometry as G
+from ..clean import landmarks as LM
 
 # ------------------------------------------------------------------------------------------ what sees what
 # rule families: backface = the face-vs-body readings (literal, corrected: nose, shoulders, hips); facing = the
@@ -277,7 +277,7 @@ def apply_lr_swap(L: np.ndarray, group: str, frames: np.ndarray) -> np.ndarray:
 
 def entry_landmarks(e: Entry, source: str, ctx) -> np.ndarray:
     """(N, K, 3) camera-space landmarks of an entry's sampled frames (projected / skinned)."""
-    from .score import sampled
+    from ..clean.score import sampled
     sub = sampled(e.joints, ctx.cfg)
     cams = ctx.cameras(sub)
     skin_tag = e.tag if (e.tag or {}).get("type") == "skinning_error" else None
@@ -346,7 +346,7 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
     way along the camera's x from the skeleton's (MediaPipe world axes taken as x right, y down, z away from
     the camera, from_mediapipe), and of those, the frames where its nose is also on the other side of the
     shoulders in depth: it takes the body to face the other way (a front seen as a back, or the reverse)."""
-    from .score import _save_npz, render_for_pose, sampled
+    from ..clean.score import _save_npz, render_for_pose, sampled
     want = {(k, g) for k, g in MP_KINDS}
     sel = [e for e in entries if int(e.cid[:4]) < bases and (e.kind, e.grade) in want and e.scope in ("clean", "clip")]
     sel += [dataclasses.replace(e, cid=f"{e.cid}-skin_invert_leg", kind="skin_invert_leg", scope="clip",
@@ -400,7 +400,7 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
 def run_study(profile: str = "lite", overrides=None, bases: int | None = None, mediapipe_bases: int | None = None,
               out: Path | None = None, extra_clean: int | None = None) -> dict:
     """Build the set, score every source and rule reading, write study.json (see the module docstring)."""
-    from .score import Context
+    from ..clean.score import Context
     cfg = config_mod.load(profile, overrides)
     cc = cfg.clean
     bases = bases if bases is not None else (40 if profile == "lite" else 4)
@@ -618,11 +618,11 @@ def mediapipe_table(study: dict, rule: str = "combined:corrected") -> str:
 
 def filter_composition(profile: str = "lite", filtered_path: Path | None = None) -> dict:
     """What the filtered split removes from train.txt, by anomaly type, and what a seeded random drop of the
-    same size removes (experiments.random_drop_ids, drop seed 0). Types and splits are recomputed from the
+    same size removes (repro.random_drop_ids, drop seed 0). Types and splits are recomputed from the
     generator's seeded assignment (synth/anomalies.assign_types, synth/build.split_ids; a mirror shares its
     clip's type), so the motions need not be built. filtered_path: default results/lite/clean/train_filtered.txt
     for lite, the profile's cleaning stage otherwise."""
-    from ..experiments import random_drop_ids
+    from ..repro import random_drop_ids
     from ..synth import anomalies as AN
     from ..synth.build import base_id, split_ids
     cfg = config_mod.load(profile)

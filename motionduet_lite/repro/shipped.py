@@ -10,7 +10,7 @@ the shipped stages into the encoders cache instead of training them, when the in
     inputs = {"video":   hash of the video section (architecture, steps, learning rates, seed),
               "renders": the digest of every rendered clip (render.job.videos_digest: video bytes + sources),
               "splits":  hash of train.txt + test.txt,
-              "data":    hash of the split lists and Mean/Std (experiments.common.root_hash)}
+              "data":    hash of the split lists and Mean/Std (repro.common.root_hash)}
 
 Any other input (another video setting, other renders, a user's own HumanML3D) trains as before. The features
 and probes are always computed from the renders of this run. `reproduce --retrain encoders` (or removing the
@@ -23,8 +23,8 @@ from pathlib import Path
 
 from .. import io as mio
 from .. import paths
-from ..experiments.training import copy_checkpoint
-from . import store
+from .training import copy_checkpoint
+from ..encoders import store
 
 MARK = "shipped.json"        # <cache stage folder>/shipped.json: {"source": the folder it was copied from}
 
@@ -35,7 +35,7 @@ def shipped_root(profile: str) -> Path:
 
 def inputs_key(cfg, render_root: Path, data_root: Path) -> dict | None:
     """What decides the encoders' bytes (module docstring); None when the renders have no manifest."""
-    from ..experiments.common import root_hash
+    from .common import root_hash
     from ..render.job import videos_digest
     digest = videos_digest(render_root)
     if digest is None:

@@ -17,9 +17,9 @@ from .. import config as C
 from .. import io as mio
 from .. import paths
 from ..dataset import HumanML3D, dataloader
-from ..eval.keys import ResultKey
+from .keys import ResultKey
 from ..eval.protocol import evaluate
-from ..eval.results import save_result
+from .results import save_result
 from ..eval.training import WithWords
 from ..train import loss_slope
 from .bank import Bank, build_bank, video_rows, view_of

@@ -655,7 +655,7 @@ def consistent(parsed: Mapping, truth: Mapping) -> dict[str, bool]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """python -m motionduet_lite.eval.attributes --profile lite --split all --out results/lite/attribute_checks.json
+    """python -m motionduet_lite.repro.attributes --profile lite --split all --out results/lite/attribute_checks.json
 
     Validates every check on a split's ground-truth single-action captions of the profile's dataset."""
     import argparse
@@ -671,7 +671,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="")
     args = p.parse_args(argv)
     cfg = C.load(args.profile, args.set)
-    from ..experiments import data_root, root_hash
+    from . import data_root, root_hash
     root = data_root(cfg)
     v = validate(single_action_items(root, args.split, min_frames=cfg.data.min_frames, max_frames=cfg.data.max_frames))
     v["dataset"] = {"profile": args.profile, "split": args.split, "data": root_hash(Path(root))}

@@ -1,6 +1,6 @@
 """The grid: every denoiser run behind the paper's tables, the result rows each run writes, and their keys.
 
-Each row is named by a ResultKey (eval/keys.py); its string is the "name" of the result JSON and (with ":" as
+Each row is named by a ResultKey (repro/keys.py); its string is the "name" of the result JSON and (with ":" as
 "__") its file name, so the grid, the protocol, the tables and the claims all say the same thing.
 """
 from __future__ import annotations
@@ -10,7 +10,7 @@ import dataclasses
 from .. import config as C
 from .. import io as mio
 from .. import paths
-from ..eval.keys import ResultKey
+from .keys import ResultKey
 from ..models.fusion import FUSIONS
 
 ENCODER_KEYS = {"finetuned": ResultKey.encoder("big_finetuned"), "pretrained": ResultKey.encoder("big_zeroshot"),
@@ -49,7 +49,7 @@ def guidance_rows(cfg: C.Config) -> dict[str, list[tuple[ResultKey, dict]]]:
 
 
 def grid(cfg: C.Config) -> list[Run]:
-    """Every run behind the paper's tables (keys: eval/tables.py). Order = training order (slowest first)."""
+    """Every run behind the paper's tables (keys: repro/tables.py). Order = training order (slowest first)."""
     K = ResultKey
     g, base = cfg.guidance, {"video": True, "mode": cfg.guidance.mode}
     text_only = {"video": False, "mode": g.mode}
@@ -103,9 +103,9 @@ def grid(cfg: C.Config) -> list[Run]:
 
 
 def claim_runs(cfg: C.Config) -> tuple[str, ...]:
-    """The runs whose rows the claims compare (eval/claims.py), for `exp.seed_runs=claims`."""
-    from ..eval.claims import STANDARD_FUSIONS
-    from ..eval.paper import SWEEP_SETTINGS, lambda_key
+    """The runs whose rows the claims compare (repro/claims.py), for `exp.seed_runs=claims`."""
+    from .claims import STANDARD_FUSIONS
+    from .paper import SWEEP_SETTINGS, lambda_key
     lams = [lam for lam in cfg.exp.lambdas if lam != cfg.denoiser.dash_weight]
     paper_sweeps = {f"{kind}:{p:g}" for kind, p in SWEEP_SETTINGS}     # the stability claim reads these
     return tuple(dict.fromkeys((
@@ -117,7 +117,7 @@ def claim_runs(cfg: C.Config) -> tuple[str, ...]:
 
 def seed_replicas(cfg: C.Config, runs: list[Run]) -> list[Run]:
     """Every run of `exp.seed_runs` again for each training seed of `exp.seeds`, as `<run>@seed<k>` with rows
-    `<row>@seed<k>` (eval/claims.py pairs them by seed). Seed k changes the initialisation and the batch order;
+    `<row>@seed<k>` (repro/claims.py pairs them by seed). Seed k changes the initialisation and the batch order;
     two runs with the same k on the same split share both. A replica that evaluates another run's weights
     (the guidance sweep) reads that run's replica of the same seed, which is added when missing.
     exp.seed_runs: run names, "claims" (the runs the claims compare, `claim_runs`) or "all"."""
