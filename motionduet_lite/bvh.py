@@ -41,6 +41,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import skeleton as sk
+from .io import atomic_write_text
 from .quaternion import swing_matrix
 
 FRAME_TIME = 0.05   # HumanML3D: 20 fps
@@ -174,7 +175,6 @@ def to_bvh_text(joints: np.ndarray, scale: float = 1.0, frame_time: float = FRAM
 
 def write_bvh(path: str | os.PathLike, joints: np.ndarray, scale: float = 1.0, frame_time: float = FRAME_TIME) -> Path:
     """Export a motion (T, 22, 3) (metres, Y up) as a BVH file, atomically. Returns the path."""
-    from .io import atomic_write_text
     path = Path(path)
     if path.suffix.lower() != ".bvh":
         raise ValueError(f"write_bvh: expected a path ending in .bvh, got {path}")

@@ -12,17 +12,19 @@ import argparse
 import importlib
 import sys
 
+from .io import WriteError
+
 # (command, module, one-line help). Modules are imported only when their command runs.
 COMMANDS: list[tuple[str, str, str]] = [
     ("reproduce", "motionduet_lite.repro.reproduce", "run every stage in order, skipping what is cached"),
-    ("encoders", "motionduet_lite.encoders.cli", "train the lite video encoders, build the video feature cache"),
+    ("encoders", "motionduet_lite.repro.encoder_stage", "train the lite video encoders, build the video feature cache"),
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
     ("render", "motionduet_lite.render.job", "render every clip x 4 views (skinned body, headless pyvista)"),
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
     ("clean-study", "motionduet_lite.studies.clean_rules", "score the cleaning rules on targeted anomalies: counts, lift over chance, ceilings"),
     ("show", "motionduet_lite.viz", "export a dataset clip or a generated file as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
     ("quality", "motionduet_lite.studies.quality", "the quality ladder: real, VAE reconstruction and models, one table"),
-    ("tables", "motionduet_lite.repro.tables", "rebuild every paper table and claim verdict from stored result JSONs"),
+    ("tables", "motionduet_lite.repro.regenerate", "rebuild every paper table and claim verdict from stored result JSONs"),
     ("train", "motionduet_lite.repro", "train the VAE and one denoiser run of the grid (works under torchrun)"),
     ("generate", "motionduet_lite.generate", "generate motions from a saved pipeline folder as .npy, .bvh, .gif, .mp4 or .npz"),
 ]
@@ -64,7 +66,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def os_error_line(e: OSError) -> str:
     """One line for an OSError: io.WriteError already names the user's path; others get file + reason."""
-    from .io import WriteError
     if isinstance(e, WriteError) or not e.filename:
         return str(e)
     return f"{e.filename}: {e.strerror or e}"

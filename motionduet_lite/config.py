@@ -23,7 +23,6 @@ Numbers taken from the paper or the upstream projects say where they come from.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import re
 import typing
@@ -31,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
+from .io import config_hash, load_json, save_json
 
 PROFILE_NAMES = ("smoke", "lite", "paper")
 
@@ -509,7 +509,6 @@ def with_overrides(cfg: Config, overrides: list[str] | dict | None) -> Config:
 def section_hash(cfg: Config, *sections: str, **extra) -> str:
     """Short hash of some sections of `cfg` (plus extra JSON-able values): the key of a cache that depends
     on exactly those settings (e.g. the data cache on "data", the renders on "data" and "render")."""
-    from .io import config_hash
     unknown = [s for s in sections if s not in _section_types()]
     if unknown:
         raise ValueError(f"section_hash: unknown section(s) {unknown}")
@@ -553,13 +552,11 @@ def from_dict(d: dict, where: str = "") -> Config:
 
 
 def from_json(path: str | Path) -> Config:
-    from .io import load_json
     return from_dict(load_json(path), where=str(path))
 
 
 def save(cfg: Any, path: str | Path) -> Path:
     """Write a Config (or any section) as JSON, atomically."""
-    from .io import save_json
     return save_json(path, cfg)
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 
 # features.N_FEATURES, repeated so that reading a folder never imports torch (render workers read joints here);
 # tests/test_data_check.py checks that the two agree
@@ -271,7 +272,6 @@ class HumanML3D:
 
 def collate(batch: list[dict]) -> dict:
     """Pad motions to the longest in the batch. Returns motion (B, T, 263), length (B,), mask (B, T) bool, lists."""
-    import torch
     if not batch:
         raise ValueError("collate: empty batch")
     T = max(b["length"] for b in batch)
@@ -285,7 +285,6 @@ def collate(batch: list[dict]) -> dict:
 
 
 def dataloader(ds: HumanML3D, batch_size: int, shuffle: bool = True, seed: int = 0, drop_last: bool = False):
-    import torch
     g = torch.Generator().manual_seed(seed)
     return torch.utils.data.DataLoader(ds, batch_size=batch_size, shuffle=shuffle, collate_fn=collate,
                                        generator=g, drop_last=drop_last)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor
-
+from tqdm.auto import tqdm
 
 PREDICTIONS = ("epsilon", "sample")
 
@@ -98,7 +98,6 @@ class Diffusion:
         z = torch.randn(shape, generator=generator) if z_T is None else z_T
         steps = self.timesteps(n_steps)
         if progress:
-            from tqdm.auto import tqdm
             steps = tqdm(steps, desc="DDIM", leave=False)
         for t in steps:
             tt = torch.full((shape[0],), int(t), dtype=torch.long, device=z.device)

@@ -23,48 +23,17 @@ already wrote are removed, and the error names the path you gave. `motionduet-li
 """
 from __future__ import annotations
 
+import argparse
 import io as _io
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from . import bvh, viz
 from . import io as mio
-
-FORMATS = (".npy", ".bvh", ".gif", ".mp4", ".npz")
-
-
-def output_paths(out: str | os.PathLike, n_texts: int) -> list[Path]:
-    """The files written for `n_texts` motions: [out] for one text or a .npz, else out-0.ext, out-1.ext, ..."""
-    out = Path(out)
-    if out.suffix.lower() == ".npz" or n_texts == 1:
-        return [out]
-    return [out.with_name(f"{out.stem}-{k}{out.suffix}") for k in range(n_texts)]
-
-
-def companions(path: Path) -> list[Path]:
-    """Files written beside `path`: the JSON sidecar, and for animations the motion (.npz)."""
-    extra = [Path(f"{path}.npz")] if path.suffix.lower() in (".gif", ".mp4") else []
-    return extra + [Path(f"{path}.json")]
-
-
-def check_writable(path: Path, flag: str = "--out") -> None:
-    """An error now (before any sampling) if `path` cannot be written: its folder is a file, is read-only,
-    or `path` is a folder. A folder that does not exist yet is fine when its nearest existing parent is writable."""
-    if path.is_dir():
-        raise ValueError(f"{flag} {path}: is a folder; expected a file name")
-    parent = path.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise ValueError(f"{flag} {path}: cannot write there ({parent} is a file, not a folder)")
-    try:
-        with tempfile.TemporaryFile(dir=parent, prefix=".write-check-"):
-            pass
-    except OSError as e:
-        raise ValueError(f"{flag} {path}: cannot write in {parent} ({e.strerror or e})") from None
+from .motion_files import FORMATS, check_writable, companions, output_paths
+from .pipeline import MotionDuetPipeline, weights_hash
 
 
 # ---- writers: one motion (or the whole batch for .npz) ------------------------------------------------------
@@ -106,10 +75,8 @@ def write_outputs(paths: list[Path], out, texts: list[str], meta: dict, max_fram
                 if kind == ".npy":
                     put(path, lambda p: mio.save_npy(p, f_k.astype(np.float32)))
                 elif kind == ".bvh":
-                    from . import bvh
                     put(path, lambda p: bvh.write_bvh(p, j_k))
                 else:                                                        # .gif / .mp4 + the motion itself
-                    from . import viz
                     put(path, lambda p: viz.save(viz.animate(j_k, texts[k], max_frames=max_frames), p))
                     put(Path(f"{path}.npz"), lambda p: mio.atomic_write_bytes(p, _npz_bytes(
                         features=f_k[None], joints=j_k[None], lengths=np.asarray([n], np.int64),
@@ -136,7 +103,6 @@ FORMAT_NOTES = {
 
 # ---- CLI -------------------------------------------------------------------------------------------------
 def add_arguments(parser) -> None:
-    import argparse
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parts = __doc__.split("\n\n")
     parser.description = "Generate motions from a saved pipeline folder, in the format --out names."
@@ -156,7 +122,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .pipeline import MotionDuetPipeline, weights_hash
     out = Path(args.out)
     if out.suffix.lower() not in FORMATS:
         raise ValueError(f"--out {out}: unknown extension {out.suffix or '(none)'!r}; expected one of "
@@ -204,46 +169,3 @@ def run(args) -> int:
     written = write_outputs(paths, result, texts, meta)
     print(f"wrote {', '.join(str(p) for p in written)}: {len(texts)} motion(s), {max(lengths)} frames max")
     return 0
-
-
-# ---- reading back (for `show`) ----------------------------------------------------------------------------
-def read_motion(path: str | os.PathLike, index: int = 0) -> tuple[np.ndarray, str]:
-    """(joints (T, 22, 3), caption) of clip `index` from any file `generate` writes (or a dataset .npy)."""
-    from . import features
-    path = Path(path)
-    kind = path.suffix.lower()
-    side = Path(f"{path}.json")
-    meta = mio.load_json(side) if side.is_file() else {}
-    if kind in (".gif", ".mp4"):
-        if not meta.get("motion"):
-            raise ValueError(f"{path}: an animation holds pixels, not a motion, and it has no sidecar {side.name} "
-                             "naming its motion file (generate writes both)")
-        return read_motion(path.parent / meta["motion"], 0)
-    caption = ""
-    if kind == ".npz":
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                joints, lengths = z["joints"], z["lengths"]
-                texts = [str(t) for t in z["texts"]] if "texts" in z else []
-        except (OSError, ValueError, KeyError, EOFError) as e:
-            raise ValueError(f"{path}: not a motion .npz written by generate ({' '.join(str(e).split())})") from None
-        if not 0 <= index < len(joints):
-            raise ValueError(f"--index {index}: {path} holds {len(joints)} clip(s) (0..{len(joints) - 1})")
-        joints, caption = joints[index, :int(lengths[index])], (texts[index] if texts else "")
-    elif kind == ".npy":
-        a = mio.load_npy(path)
-        if a.ndim == 2 and a.shape[1] == features.N_FEATURES:
-            joints = features.features_to_joints(a.astype(np.float32))
-        elif a.ndim == 3 and a.shape[1:] == (22, 3):
-            joints = a
-        else:
-            raise ValueError(f"{path}: expected (T, 263) features or (T, 22, 3) joints, got shape {a.shape}")
-    elif kind == ".bvh":
-        from . import bvh
-        joints = bvh.read_bvh(path)
-    else:
-        raise ValueError(f"{path}: cannot read motion from {kind or 'a file without extension'}; expected "
-                         f"{', '.join(FORMATS)}")
-    if not caption and meta.get("texts"):
-        caption = meta["texts"][0]
-    return np.asarray(joints, np.float64), caption

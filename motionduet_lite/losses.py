@@ -34,10 +34,24 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from .guidance import drop_conditions
-
 DASH_LOSSES = ("dash", "token", "infonce", "none")
 DASH_READINGS = ("paper", "centred", "view_centred", "whitened")
+
+
+def drop_conditions(text: Tensor, video_mask: Tensor, cond_drop: float, video_drop: float,
+                    generator: torch.Generator | None = None, return_dropped: bool = False):
+    """Training-time condition dropout (MLD: p = 0.1): drop everything -> T = 0, V = 0; or the video alone.
+
+    text: (B, Dt); video_mask: (B,) bool, True where the sample has video. Returns text, video_mask after drops
+    (and, with return_dropped, the (B,) bool mask of the samples whose whole condition was dropped).
+    """
+    B = text.shape[0]
+    u = torch.rand(B, generator=generator).to(text.device)
+    w = torch.rand(B, generator=generator).to(text.device)
+    drop_all = u < cond_drop
+    text = text * (~drop_all)[:, None].to(text.dtype)
+    video_mask = video_mask.to(text.device) & ~drop_all & ~(w < video_drop)
+    return (text, video_mask, drop_all) if return_dropped else (text, video_mask)
 
 
 def _check_pair(z: Tensor, v: Tensor) -> None:

@@ -26,13 +26,16 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from safetensors.torch import save
 from torch import Tensor
 
 from . import config as config_mod
 from . import weights as W
 from .diffusion import Diffusion
+from .encoders.text import load_text_encoder
+from .features import features_to_joints
 from .guidance import MODES, make_prediction_fn
-from .io import atomic_write_bytes, atomic_write_text, save_json
+from .io import atomic_write_bytes, atomic_write_text, save_json, sha256_bytes, sha256_file
 from .losses import dash_acts
 from .models import Denoiser, MotionVAE
 
@@ -127,7 +130,6 @@ class MotionDuetPipeline:
     def text_encoder(self):
         """The frozen text encoder named by the saved TextEncoderConfig, loaded on first use."""
         if self._text_encoder is None:
-            from .encoders.text import load_text_encoder       # lazy: heavy, and only needed for strings
             self._text_encoder = load_text_encoder(self.text_cfg)
             if hasattr(self._text_encoder, "model"):
                 self._text_encoder.model.to(self.device)
@@ -212,7 +214,6 @@ class MotionDuetPipeline:
         feats = (feats_norm * std + mean) * valid
         joints = None
         if return_joints:
-            from .features import features_to_joints
             joints = features_to_joints(feats) * valid[..., None]
         return MotionDuetOutput(feats, joints, lengths, texts, feats_norm, z)
 
@@ -233,7 +234,6 @@ class MotionDuetPipeline:
         """Write vae.safetensors, denoiser.safetensors, stats.safetensors (mean, std), config.json (last: it
         marks the folder complete) and README.md, a model card. card: {"data": str, "quality": {metric: value},
         "quality_source": path, "quality_note": str, "notes": str}, merged over the card this pipeline was loaded with."""
-        from safetensors.torch import save
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         self.card.update(card or {})
@@ -316,7 +316,6 @@ def _parse_to(args: tuple, kwargs: dict):
 
 def weights_hash(folder) -> str:
     """SHA-256 over a pipeline folder's weight and config files (README.md excluded), in a fixed order."""
-    from .io import sha256_file, sha256_bytes
     folder = Path(folder)
     return sha256_bytes("".join(f"{name}:{sha256_file(folder / name)}\n" for name in FILES).encode())
 

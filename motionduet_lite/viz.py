@@ -26,9 +26,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from . import bvh, synth
 from . import io as mio
 from . import skeleton as sk
+from .dataset import read_captions
 from .features import FEATURE_GROUPS, N_FEATURES, check_features
+from .io import load_npy
+from .motion_files import FORMATS, check_writable, read_motion
 
 LEFT, RIGHT, SPINE = "#d62728", "#1f5fbf", "#222222"   # as on the rendered body: left red, right blue
 # KINEMATIC_CHAIN order: right leg, left leg, spine + head, right arm, left arm
@@ -342,9 +346,6 @@ SHOW_FORMATS = (".gif", ".mp4", ".png", ".bvh")
 
 
 def run(args) -> int:
-    from .dataset import read_captions
-    from .generate import FORMATS, check_writable, read_motion
-    from .io import load_npy
     out = Path(args.out)
     kind = out.suffix.lower()
     if kind not in SHOW_FORMATS:
@@ -359,14 +360,12 @@ def run(args) -> int:
         if args.root:
             root = Path(args.root)
         else:
-            from . import synth
             root = synth.ensure_dataset(args.profile)
         joints = load_npy(root / "new_joints" / f"{args.clip_id}.npy")             # (T, 22, 3)
         caps = root / "texts" / f"{args.clip_id}.txt"
         caption = read_captions(caps)[0].text if caps.is_file() else args.clip_id
         name = args.clip_id
     if kind == ".bvh":
-        from . import bvh
         bvh.write_bvh(out, joints)
     elif kind == ".png":
         save_figure(keyframes(joints, caption=caption), out)

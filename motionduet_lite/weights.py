@@ -16,9 +16,12 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file
 from torch import Tensor, nn
 
 from . import config as config_mod
+from .io import load_json
 
 
 class WeightsError(ValueError):
@@ -27,8 +30,6 @@ class WeightsError(ValueError):
 
 def read_safetensors(path: str | Path) -> dict[str, Tensor]:
     """All tensors of a .safetensors file (on the CPU), or a WeightsError naming the file."""
-    from safetensors import SafetensorError
-    from safetensors.torch import load_file
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: missing (expected a .safetensors file of weights)")
@@ -88,7 +89,6 @@ def load_module(module: nn.Module, path: str | Path, what: str = "") -> nn.Modul
 
 def read_json(path: str | Path) -> dict:
     """A JSON object from `path`: FileNotFoundError if absent, WeightsError if unreadable or not an object."""
-    from .io import load_json
     path = Path(path)
     try:
         d = load_json(path)

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from motionduet_lite import config, repro as experiments, paths
+from motionduet_lite import config, paths, repro
 from motionduet_lite.studies import filter_control as control
 
 

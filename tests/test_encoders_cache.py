@@ -98,7 +98,7 @@ def test_cli_all_on_a_small_render_folder(tmp_path, capsys):
     import argparse
     import json
 
-    from motionduet_lite.encoders import cli
+    from motionduet_lite.repro import encoder_stage as cli
 
     c = config.load("smoke").video
     vids, _, _ = toy_clips(10, c.num_frames, c.image_size, seed=3)

@@ -8,6 +8,7 @@ import torch
 
 from motionduet_lite import bvh, cli, config, features
 from motionduet_lite import generate as G
+from motionduet_lite import motion_files
 from motionduet_lite.pipeline import MotionDuetPipeline, weights_hash
 
 
@@ -51,7 +52,7 @@ def test_each_format_with_sidecar_and_show(weights, tmp_path, ext, capsys):
     with np.load(tmp_path / "ref.npz") as z:
         ref = z["joints"][0, :12]
         assert z["features"].shape == (1, 12, 263) and list(z["texts"]) == ["a person walks forward"]
-    joints, caption = G.read_motion(out)
+    joints, caption = motion_files.read_motion(out)
     assert caption == "a person walks forward" and joints.shape == (12, 22, 3)
     if ext == ".bvh":       # a BVH has one length per bone: what bvh's own IK + FK make of the motion, to print precision
         offsets, local = bvh.solve(ref)
@@ -80,10 +81,10 @@ def test_several_texts(weights, tmp_path):
     with np.load(tmp_path / "all.npz") as z:
         assert z["joints"].shape == (3, 16, 22, 3) and z["lengths"].tolist() == [12, 8, 16]
         assert list(z["texts"]) == list(texts)
-    joints, caption = G.read_motion(tmp_path / "all.npz", index=1)
+    joints, caption = motion_files.read_motion(tmp_path / "all.npz", index=1)
     assert caption == "a man waves" and joints.shape == (8, 22, 3)
     with pytest.raises(ValueError, match=r"--index 5: .*holds 3 clip"):
-        G.read_motion(tmp_path / "all.npz", index=5)
+        motion_files.read_motion(tmp_path / "all.npz", index=5)
 
 
 @pytest.mark.parametrize("args,message", [

@@ -5,7 +5,8 @@ import pytest
 import torch
 
 from motionduet_lite import config
-from motionduet_lite.guidance import combine, drop_conditions, guided_prediction, make_prediction_fn, perturb
+from motionduet_lite.guidance import combine, guided_prediction, make_prediction_fn, perturb
+from motionduet_lite.losses import drop_conditions
 from motionduet_lite.models import Denoiser
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from motionduet_lite import config as C
-from motionduet_lite.repro import claims, paper, tables
+from motionduet_lite.repro import claims, paper, regenerate, tables
 from motionduet_lite.repro.keys import ResultKey
 
 REPO = Path(__file__).resolve().parent.parent
@@ -51,7 +51,7 @@ def test_every_committed_result_is_named_by_a_key_and_its_file_name():
 
 
 def test_committed_tables_and_claims_regenerate_byte_for_byte(tmp_path):
-    summary = tables.regenerate_all(RESULTS, tmp_path)
+    summary = regenerate.regenerate_all(RESULTS, tmp_path)
     made = sorted(p.name for p in tmp_path.iterdir())
     assert "tables.md" in made and "claims.json" in made and len(summary["built"]) >= 10
     for name in made:

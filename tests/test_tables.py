@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionduet_lite.repro import claims, paper, tables
+from motionduet_lite.repro import claims, paper, regenerate, tables
 
 SOURCE = Path(__file__).resolve().parents[2] / "shared" / "seed" / "000_065bc7d488140574.txt"
 NUM = re.compile(r"(\d*\.\d+)\^\{\\pm\s*(\d*\.\d+)\}")
@@ -138,7 +138,7 @@ def test_regenerate_all_from_stored_results(tmp_path):
     res_dir, out = tmp_path / "results", tmp_path / "figures"
     res_dir.mkdir()
     write_fake_results(res_dir)
-    summary = tables.regenerate_all(res_dir, out)
+    summary = regenerate.regenerate_all(res_dir, out)
     assert {"comparison", "fusion", "fusion_full", "components", "components_full", "video_encoders",
             "lambda_dash", "loss", "params", "inference"} <= set(summary["built"])
     assert {"guidance", "guidance_full"} <= set(summary["skipped"])
@@ -148,7 +148,7 @@ def test_regenerate_all_from_stored_results(tmp_path):
     # totals count a module once, not again through its parts (denoiser.fusion is inside denoiser)
     assert "ours: 1.23 M trainable, 0.055 M frozen" in (out / "table_params.md").read_text()
     (out / "table_guidance.md").write_text("stale")           # from an earlier run that had guidance results
-    tables.regenerate_all(res_dir, out)
+    regenerate.regenerate_all(res_dir, out)
     assert not (out / "table_guidance.md").exists()
     index = (out / "tables.md").read_text()
     assert "**skipped** `guidance`" in index and "DASH lowers FID" in index
@@ -275,9 +275,9 @@ def test_bad_results_give_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="claimed by both"):
         R(result("ours", 0.1), result("other", 0.2, aliases=["ours"]))
     with pytest.raises(FileNotFoundError, match="result JSON"):
-        tables.regenerate_all(tmp_path / "nowhere", tmp_path / "out")
+        regenerate.regenerate_all(tmp_path / "nowhere", tmp_path / "out")
     with pytest.raises(ValueError, match="must not be inside"):
-        tables.regenerate_all(tmp_path, tmp_path / "figures")
+        regenerate.regenerate_all(tmp_path, tmp_path / "figures")
     (tmp_path / "broken.json").write_text("{not json")
     with pytest.raises(ValueError, match="not valid JSON"):
         tables.load_results(tmp_path)

@@ -26,10 +26,16 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from .. import config as config_mod
 from .. import paths
 from ..io import atomic_write_bytes, atomic_write_text, config_hash, load_json, load_npy, save_json, sha256_file
+from ..render.body import build_body
+from ..render.cameras import make_cameras
+from ..render.job import clip_ids, dataset_root, load_metadata
+from ..render.renderer import Renderer
+from ..render.skinning import skin_motion, skinning_weights
 from . import geometry as G
 from . import landmarks as LM
 
@@ -63,21 +69,17 @@ class Context:
     """Everything one cleaning pass reuses across clips: configs, body, weights, mesh anchors, renderer."""
 
     def __init__(self, cfg):
-        from ..render.body import build_body
-        from ..render.skinning import skinning_weights
         self.cfg, self.body = cfg, build_body()
         self.weights = skinning_weights(self.body)
         self.anchors = LM.skin_anchor_ids(self.body)
         self._renderer = None
 
     def cameras(self, sub: np.ndarray):
-        from ..render.cameras import make_cameras
         r = self.cfg.render
         return make_cameras(sub[:, 0], r.views, r.camera_distance, r.camera_height, r.fov_deg, r.track_root)
 
     def renderer(self):
         if self._renderer is None:
-            from ..render.renderer import Renderer
             self._renderer = Renderer(self.body, self.cfg.clean.mediapipe_resolution, self.cfg.render.backend)
         return self._renderer
 
@@ -101,7 +103,6 @@ def landmarks_for(source: str, joints: np.ndarray, anomaly, ctx: Context, view: 
 
 def render_for_pose(joints: np.ndarray, anomaly, ctx: Context, views) -> np.ndarray:
     """The N sampled frames rendered at cfg.clean.mediapipe_resolution in `views`: (len(views), N, H, W, 3)."""
-    from ..render.skinning import skin_motion
     sub = sampled(joints, ctx.cfg)
     cams = ctx.cameras(sub)
     verts, normals = skin_motion(ctx.body, ctx.weights, sub, anomaly, normals=True)
@@ -118,7 +119,6 @@ def mediapipe_landmarks(ids, root: Path, meta: dict, ctx: Context, cache: Path, 
     pose resolution + subprocess + inference), "frames", "clips"} summed over every clip the cache computed.
     The cache folder is keyed by the dataset and the configs that change the frames (see run_clean).
     """
-    from tqdm.auto import tqdm
     views = ctx.cfg.clean.mediapipe_views
     cache.mkdir(parents=True, exist_ok=True)
     todo = [c for c in ids if not (cache / f"{c}.npz").is_file()]
@@ -208,8 +208,6 @@ def run_clean(cfg="lite", overrides=None, root=None, sources=None, mediapipe_cli
               out=None, progress: bool = True) -> dict:
     """Clean every clip with each source; write results, metrics and the filtered split. Returns metrics.
     cfg: a Config, or a profile name and overrides; the clips are those of its dataset (data.root or embedded)."""
-    from tqdm.auto import tqdm
-    from ..render.job import clip_ids, dataset_root, load_metadata
     cfg = config_mod.resolve(cfg, overrides)
     profile = cfg.profile
     cc = cfg.clean

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import dataset as D
+from .. import io as mio
 
 
 class VideoSet:
@@ -53,7 +54,6 @@ class VideoSet:
 
     def fingerprint(self) -> str:
         """A short hash of the clips' content: the render manifest's per-clip sha256 (or the array bytes)."""
-        from .. import io as mio
         if self._videos is not None:
             return mio.sha256_bytes(np.ascontiguousarray(self._videos).tobytes())[:12]
         manifest = self.root / "manifest.json"

@@ -17,6 +17,7 @@ import re
 from pathlib import Path
 
 import torch
+from safetensors.torch import load_file
 
 from .pretrain import MaskedAutoencoder
 from .video import VideoViT
@@ -112,7 +113,6 @@ def load_pretrained(folder, with_decoder: bool = False):
         raise FileNotFoundError(f"expected a Hugging Face VideoMAE folder with {cfg_path}")
     config = json.loads(cfg_path.read_text())
     if (folder / "model.safetensors").is_file():
-        from safetensors.torch import load_file
         sd = load_file(str(folder / "model.safetensors"))
     elif (folder / "pytorch_model.bin").is_file():
         sd = torch.load(folder / "pytorch_model.bin", map_location="cpu", weights_only=True)

@@ -14,7 +14,6 @@ head, student) and draws every batch and mask from (seed, step), so the same see
 from __future__ import annotations
 
 import shutil
-
 from pathlib import Path
 
 import numpy as np

@@ -13,7 +13,6 @@ Walkthrough: notebooks/04_video_encoder.ipynb
 from __future__ import annotations
 
 import abc
-
 import hashlib
 import os
 from dataclasses import dataclass

@@ -20,8 +20,13 @@ from pathlib import Path
 
 import torch
 import torch.nn.functional as F
+from safetensors.torch import save as st_save
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence
+
+from .. import weights as W
+from ..config import EvalConfig
+from ..io import atomic_write_bytes, save_json
 
 
 def _init_weight(m: nn.Module) -> None:
@@ -219,8 +224,6 @@ def freeze(model: nn.Module) -> nn.Module:
 
 def save(model: T2MEvaluator, folder: str | os.PathLike, extra: dict | None = None) -> Path:
     """Write evaluator.safetensors + evaluator.json (its EvalConfig and `extra`) into `folder`, atomically."""
-    from safetensors.torch import save as st_save
-    from ..io import atomic_write_bytes, save_json
 
     folder = Path(folder)
     tensors = {f"{p}.{k}": v.detach().contiguous() for p, sd in model.official_state_dict().items()
@@ -233,8 +236,6 @@ def save(model: T2MEvaluator, folder: str | os.PathLike, extra: dict | None = No
 def load(folder: str | os.PathLike) -> T2MEvaluator:
     """Load an evaluator written by `save`, with its own config, frozen. A bad file (truncated weights, a config
     value of the wrong type, a tensor of another size) stops with one line naming the file and the field."""
-    from .. import weights as W
-    from ..config import EvalConfig
 
     folder = Path(folder)
     weights = folder / "evaluator.safetensors"

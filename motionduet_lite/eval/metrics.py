@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import linalg
+from scipy import stats as st
 
 
 def _as_embeddings(x, name: str, min_rows: int = 1) -> np.ndarray:
@@ -148,7 +149,6 @@ def mean_interval(values) -> tuple[np.ndarray | float, np.ndarray | float]:
 
     One replication has no spread to measure: its half-width is 0 and the claims treat it as "no interval".
     """
-    from scipy import stats as st
     v = np.asarray(values, dtype=np.float64)
     if v.ndim == 0 or v.shape[0] == 0:
         raise ValueError("mean_interval: expected at least one replication")

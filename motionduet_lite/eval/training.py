@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from .evaluator import T2MEvaluator, contrastive_loss, freeze
+from .words import encode_batch
 
 BATCH_KEYS = ("word_embs", "pos_onehot", "cap_lens", "motions", "m_lens")
 
@@ -50,7 +51,6 @@ class WithWords:
         self.loader, self.vectorizer, self.max_text_len = loader, vectorizer, max_text_len
 
     def __iter__(self) -> Iterator[dict]:
-        from .words import encode_batch
 
         for b in self.loader:
             if "tokens" not in b or "motion" not in b or "length" not in b:

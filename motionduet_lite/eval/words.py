@@ -26,8 +26,10 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+import torch
+from safetensors import safe_open
 
-from ..dataset import read_utf8, load_array
+from ..dataset import load_array, read_utf8
 from ..io import atomic_write_text, save_npy
 
 # T2M utils/word_vectorizer.py: POS_enumerator
@@ -72,7 +74,6 @@ def minilm_model_dir() -> Path:
 def _load_table(model_dir: str) -> tuple[object, np.ndarray]:
     """Tokenizer and the frozen (30522, 384) input-embedding table, loaded once per process."""
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    from safetensors import safe_open
     from transformers import AutoTokenizer
 
     tokenizer = AutoTokenizer.from_pretrained(model_dir, local_files_only=True)
@@ -270,7 +271,6 @@ def encode_tokens(tokens: list[str], vectorizer: WordVectorizer, max_text_len: i
 
 def encode_batch(token_lists: list[list[str]], vectorizer: WordVectorizer, max_text_len: int = 20):
     """Many captions -> torch tensors word_embs (B, L, D), pos_onehot (B, L, 15), cap_lens (B,) long."""
-    import torch
 
     if len(token_lists) == 0:
         raise ValueError("expected at least one caption, got an empty list")

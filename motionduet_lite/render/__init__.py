@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import load_npy
+
 VIEWS = ("east", "south", "west", "north")
 
 
@@ -24,7 +26,6 @@ def load_video(root: str | Path, clip_id: str) -> np.ndarray:
 
     root: a render folder (the one holding videos/ and manifest.json, e.g. stage_dir(profile, "renders")).
     """
-    from ..io import load_npy
     path = Path(root) / "videos" / f"{clip_id}.npy"
     if not path.is_file():
         raise FileNotFoundError(f"no rendered video for clip {clip_id!r} at {path}; run `motionduet-lite render`")

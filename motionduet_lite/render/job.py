@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import io as _io
 import json
 import logging
@@ -36,11 +37,17 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from .. import config as config_mod
-from .. import paths
+from .. import paths, synth
+from .. import skeleton as sk
 from ..dataset import load_joints
 from ..io import atomic_path, atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
+from .body import build_body
+from .cameras import make_cameras
+from .renderer import Renderer, headless
+from .skinning import skin_motion, skinning_weights
 
 RESUMES = True   # an interrupted job skips the clips already in its manifest (cli.py's Ctrl-C message)
 MAX_RESTARTS = 3  # worker deaths in a row, with no clip finished between them, before the job gives up
@@ -65,7 +72,6 @@ def dataset_root(cfg, root: str | Path | None = None) -> Path:
         if not (root / "new_joints").is_dir():
             raise FileNotFoundError(f"{root}: expected a HumanML3D-layout folder with new_joints/")
         return root
-    from .. import synth
     return Path(synth.ensure_dataset(cfg))
 
 
@@ -99,9 +105,6 @@ def init_worker(render_cfg: dict, root: str, out: str, subprocess: bool = False)
     which stops the job after the clips in flight."""
     if subprocess:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from .body import build_body
-    from .renderer import Renderer
-    from .skinning import skinning_weights
     cfg = config_mod.RenderConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in render_cfg.items()})
     body = build_body()
     _W.update(cfg=cfg, body=body, weights=skinning_weights(body), root=Path(root), out=Path(out),
@@ -110,9 +113,6 @@ def init_worker(render_cfg: dict, root: str, out: str, subprocess: bool = False)
 
 def render_motion(joints: np.ndarray, anomaly: dict | None = None, state: dict | None = None):
     """Render one motion (T, 22, 3) with the worker state: returns (video (C, F, H, W, 3) uint8, frames (F,))."""
-    from .. import skeleton as sk
-    from .cameras import make_cameras
-    from .skinning import skin_motion
     s = state or _W
     cfg = s["cfg"]
     sk.check_joints(joints)
@@ -153,7 +153,6 @@ def videos_digest(render_root: str | Path) -> dict | None:
     """One SHA-256 over every rendered clip's video hash and the joints it was rendered from (the manifest's
     per-clip hashes), so two render folders can be compared byte for byte without reading the videos.
     {"clips": n, "digest": hex, "of": what was hashed}; None when render_root has no manifest yet."""
-    import hashlib
     manifest = Path(render_root) / "manifest.json"
     if not manifest.is_file():
         return None
@@ -190,7 +189,6 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
     A manifest made with another render config or dataset is an error unless `force`, which starts over;
     with the same config the job resumes (finished clips skipped) whatever `force` says.
     """
-    from tqdm.auto import tqdm
     cfg = config_mod.resolve(cfg, overrides)
     profile = cfg.profile
     config_mod.check_option("--limit", limit, 0)
@@ -250,7 +248,6 @@ class RenderWorkerDied(ChildProcessError):
 def worker_context(backend: str = "egl"):
     """The start method for render workers: forkserver, whose server imports the render code once and never
     opens OpenGL, so starting or replacing a worker is a fork of a clean process (spawn where unavailable)."""
-    from .renderer import headless
     headless(backend)             # the window class must be in the environment the server inherits
     if "forkserver" not in mp.get_all_start_methods():
         return mp.get_context("spawn")

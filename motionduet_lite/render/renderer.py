@@ -75,7 +75,7 @@ class Renderer:
         # llvmpipe's own raster threads only add synchronisation for 64 px frames (one thread was faster in
         # benchmarks/bench_render.py-style runs here); parallelism comes from worker processes instead
         os.environ.setdefault("LP_NUM_THREADS", "1")
-        import pyvista as pv   # after headless(): the window class is read when vtk loads
+        import pyvista as pv  # after headless(): the window class is read when vtk loads
         self.pv, self.body, self.resolution = pv, body, int(resolution)
         self.plotter = pv.Plotter(off_screen=True, window_size=(self.resolution, self.resolution),
                                   lighting="light kit")

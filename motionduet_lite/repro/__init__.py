@@ -34,14 +34,49 @@ from __future__ import annotations
 from .bank import Bank, build_bank, video_features, video_rows, view_of
 from .cli import add_arguments, run, train_one
 from .common import base_id, data_root, root_hash
-from .evaluation import (eval_hash, is_done, make_generator, result_path, row_guidance, run_task, stage_denoisers,
-                         test_loader)
+from .evaluation import (
+                         eval_hash,
+                         is_done,
+                         make_generator,
+                         result_path,
+                         row_guidance,
+                         run_task,
+                         stage_denoisers,
+                         test_loader,
+)
 from .extras import stage_extras
-from .runs import (ENCODER_KEYS, RANDOM_DROP, Run, claim_runs, find_run, grid, guidance_rows, kept_ids, random_drop_ids,
-                   safe_name, seed_replicas, split_hash, train_ids)
-from .training import (LengthBuckets, action_weights, evaluator_dir, make_step_loss, run_config, run_dir, ship_evaluator,
-                       stage_evaluator, stage_vae, train_or_load_evaluator, train_run, train_vae, vae_buckets, vae_dir,
-                       word_vectorizer)
+from .runs import (
+                         ENCODER_KEYS,
+                         RANDOM_DROP,
+                         Run,
+                         claim_runs,
+                         find_run,
+                         grid,
+                         guidance_rows,
+                         kept_ids,
+                         random_drop_ids,
+                         safe_name,
+                         seed_replicas,
+                         split_hash,
+                         train_ids,
+)
+from .training import (
+                         LengthBuckets,
+                         action_weights,
+                         evaluator_dir,
+                         make_step_loss,
+                         run_config,
+                         run_dir,
+                         ship_evaluator,
+                         stage_evaluator,
+                         stage_vae,
+                         train_or_load_evaluator,
+                         train_run,
+                         train_vae,
+                         vae_buckets,
+                         vae_dir,
+                         word_vectorizer,
+)
 
 __all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "action_weights", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
            "eval_hash", "evaluator_dir", "find_run", "grid", "guidance_rows", "is_done", "kept_ids",

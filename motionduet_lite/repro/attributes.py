@@ -36,11 +36,20 @@ Mirrored clips swap left and right in both the caption and the motion, so the sa
 """
 from __future__ import annotations
 
+import argparse
 import re
 from collections.abc import Iterable, Mapping
+from pathlib import Path
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+
+from .. import config as C
+from .. import features as F
+from ..dataset import FPS as DFPS
+from ..dataset import read_captions, read_split
+from ..io import load_json, save_json
+from . import data_root, root_hash
 
 MIN_ACCURACY = 0.95
 FPS = 20
@@ -511,12 +520,7 @@ def single_action_items(root, split: str = "test", ids: Iterable[str] | None = N
     """(item id, joints (T, 22, 3), captions) of every single-action item of a split: whole clips of one action
     (their whole-clip captions) and each sub-segment of a composition (its own caption, its crop), as the
     dataset loader makes items. Joints are recovered from the 263 features (features.features_to_joints)."""
-    from pathlib import Path
 
-    from .. import features as F
-    from ..dataset import FPS as DFPS
-    from ..dataset import read_captions, read_split
-    from ..io import load_json
 
     root = Path(root)
     meta_path = root / "metadata.json"
@@ -658,11 +662,7 @@ def main(argv: list[str] | None = None) -> int:
     """python -m motionduet_lite.repro.attributes --profile lite --split all --out results/lite/attribute_checks.json
 
     Validates every check on a split's ground-truth single-action captions of the profile's dataset."""
-    import argparse
-    from pathlib import Path
 
-    from .. import config as C
-    from ..io import save_json
 
     p = argparse.ArgumentParser(description=main.__doc__.split("\n")[0])
     p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
@@ -671,7 +671,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="")
     args = p.parse_args(argv)
     cfg = C.load(args.profile, args.set)
-    from . import data_root, root_hash
     root = data_root(cfg)
     v = validate(single_action_items(root, args.split, min_frames=cfg.data.min_frames, max_frames=cfg.data.max_frames))
     v["dataset"] = {"profile": args.profile, "split": args.split, "data": root_hash(Path(root))}

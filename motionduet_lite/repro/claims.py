@@ -32,10 +32,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import paper
 from ..eval import stats
+from . import paper
 from .keys import ResultKey
-from .tables import LABELS, Result
+from .paper import LABELS
+from .results import Result
 
 REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
 HIGHER = {"R_precision_top1", "R_precision_top2", "R_precision_top3", "MultiModality"}

@@ -17,13 +17,13 @@ from .. import config as C
 from .. import io as mio
 from .. import paths
 from ..dataset import HumanML3D, dataloader
-from .keys import ResultKey
 from ..eval.protocol import evaluate
-from .results import save_result
 from ..eval.training import WithWords
 from ..train import loss_slope
 from .bank import Bank, build_bank, video_rows, view_of
 from .common import base_id, data_root, threads
+from .keys import ResultKey
+from .results import save_result
 from .runs import RANDOM_DROP, find_run, grid, kept_ids, split_hash
 from .training import train_or_load_evaluator, train_run, train_vae, word_vectorizer
 

@@ -17,6 +17,10 @@ from .keys import PERTURBATIONS, ResultKey
 # same names and order as eval/protocol.py METRICS (tests/test_tables.py checks it)
 METRICS = ("R_precision_top1", "R_precision_top2", "R_precision_top3", "FID", "MM_Dist", "Diversity",
            "MultiModality")
+LABELS = {"R_precision_top1": "R@1", "R_precision_top2": "R@2", "R_precision_top3": "R@3", "FID": "FID",
+          "MM_Dist": "MM Dist", "Diversity": "Diversity", "MultiModality": "MM"}
+ARROWS = {"R_precision_top1": "↑", "R_precision_top2": "↑", "R_precision_top3": "↑", "FID": "↓",
+          "MM_Dist": "↓", "Diversity": "→", "MultiModality": "↑"}          # →: closer to Real is better
 SHORT = ("R_precision_top3", "FID", "MM_Dist")     # the main text's three-column tables
 
 

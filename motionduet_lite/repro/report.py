@@ -15,9 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import config
 from .. import io as mio
-from . import claims as C
 from ..eval import stats
+from . import claims as C
+from .keys import ResultKey
+from .paper import lambda_key
 from .results import Result
 
 PROFILES = ("paper", "lite", "smoke")
@@ -38,7 +41,6 @@ def _text_encoder(cfg) -> str:
 
 def protocol_rows(profiles=PROFILES) -> list[tuple[str, list[str]]]:
     """(what, [value per profile]) for every setting in which the runs' evaluation differs."""
-    from .. import config
     cfgs = [config.load(p) for p in profiles]
 
     def row(label, f):
@@ -141,8 +143,6 @@ def claims_block(verdicts: list[dict], results: Mapping[str, Result]) -> str:
 def lambda_line(results: Mapping[str, Result]) -> str:
     """The λ_DASH sweep in one line: FID and R@3 of every λ row, over its seeds where it has several (λ = 0 is
     DUET without DASH, `fusion:duet`)."""
-    from .keys import ResultKey
-    from .paper import lambda_key
     lams = sorted({rk.value for k in results if (rk := ResultKey.parse(k)) and rk.family == "lambda_dash"
                    and not rk.seed})
     rows = ([(0.0, "fusion:duet")] if "fusion:duet" in results else []) + [(v, lambda_key(v)) for v in lams]

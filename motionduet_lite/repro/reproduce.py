@@ -16,76 +16,73 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
+import platform
 import time
 from typing import Callable
 
+import torch
+
 from .. import config as C
 from .. import io as mio
-from .. import paths
-
+from .. import paths, repro, synth
+from ..clean import score
+from ..encoders import store
+from ..render import job
+from ..render.job import clip_ids
+from . import encoder_stage, regenerate, shipped
 
 
 def stage_data(cfg: C.Config) -> dict:
-    from .. import synth
     root = synth.ensure_dataset(cfg, progress=True)
     return {"root": str(root), "clips": len(_clip_ids(root))}
 
 
 def _clip_ids(root) -> list[str]:
-    from ..render.job import clip_ids
     return clip_ids(root)
 
 
 def stage_render(cfg: C.Config) -> dict:
-    from ..render import job
     manifest = job.run_job(cfg)
     return {"clips": len(manifest["clips"]), "root": manifest["config"]["data_root"]}
 
 
 def stage_clean(cfg: C.Config) -> dict:
-    from ..clean import score
     return score.run_clean(cfg)["split"]                         # source, readings, kept, kept_fraction
 
 
 def stage_encoders(cfg: C.Config, retrain: bool = False) -> dict:
-    from ..encoders import cli, store
-    from . import shipped
     # one torch thread: a matmul's summation order follows the thread count, so the bytes of a trained encoder
     # do too; the shipped lite encoders were trained with one thread (README, Same seed, same bytes)
-    out = cli.run_encoders(cfg, "all", shipped=not retrain, threads=1)
+    out = encoder_stage.run_encoders(cfg, "all", shipped=not retrain, threads=1)
     summary = {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(out / "probe.json").items()}
     summary["shipped"] = [s for s in store.STAGES if shipped.is_shipped(out / s)]
     return summary
 
 
 def stage_tables(cfg: C.Config) -> dict:
-    from . import tables
     results = paths.cache_root() / cfg.profile / "runs" / "results"
     if not results.is_dir() or not any(results.glob("*.json")):
         return {"built": [], "note": f"no evaluated runs in {results} yet: tables need the training stages"}
     out = paths.figures_dir(cfg.profile)
     readme = paths.REPO_ROOT / "README.md" if cfg.profile == "lite" else None     # lite: the reported run
-    summary = tables.regenerate_all(results, out, readme)
+    summary = regenerate.regenerate_all(results, out, readme)
     return {"built": summary["built"], "skipped": len(summary["skipped"]), "index": str(out / "tables.md")}
 
 
 def stage_vae(cfg: C.Config, retrain: bool = False) -> dict:
-    from .. import repro
     return repro.stage_vae(cfg, shipped=not retrain)
 
 
 def stage_evaluator(cfg: C.Config, retrain: bool = False) -> dict:
-    from .. import repro
     return repro.stage_evaluator(cfg, shipped=not retrain)
 
 
 def stage_denoisers(cfg: C.Config) -> dict:
-    from .. import repro
     return repro.stage_denoisers(cfg)
 
 
 def stage_extras(cfg: C.Config) -> dict:
-    from .. import repro
     return repro.stage_extras(cfg)
 
 
@@ -154,10 +151,7 @@ _SECTIONS = tuple(f.name for f in dataclasses.fields(C.Config) if f.name != "pro
 def machine() -> dict:
     """The CPU model, core count and torch build a stage ran on: trained bytes follow the CPU's arithmetic (a
     rerun on another CPU model differs from the first steps on, README), so the stage log records it."""
-    import os
-    import platform
 
-    import torch
     cpu = platform.processor() or "unknown"
     try:
         cpu = next(ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name"))

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import io as mio
+from ..eval.stats import sampling_interval
 from .keys import ResultKey
 from .paper import METRICS
-from ..eval.stats import sampling_interval
 
 REQUIRED = METRICS[:-1]                    # MultiModality is optional (Real rows have none)
 

@@ -7,11 +7,16 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from .. import config as C
 from .. import io as mio
 from .. import paths
-from .keys import ResultKey
 from ..models.fusion import FUSIONS
+from .claims import STANDARD_FUSIONS
+from .common import data_root
+from .keys import ResultKey
+from .paper import SWEEP_SETTINGS, lambda_key
 
 ENCODER_KEYS = {"finetuned": ResultKey.encoder("big_finetuned"), "pretrained": ResultKey.encoder("big_zeroshot"),
                 "distilled": ResultKey.encoder("small_distilled")}
@@ -104,8 +109,6 @@ def grid(cfg: C.Config) -> list[Run]:
 
 def claim_runs(cfg: C.Config) -> tuple[str, ...]:
     """The runs whose rows the claims compare (repro/claims.py), for `exp.seed_runs=claims`."""
-    from .claims import STANDARD_FUSIONS
-    from .paper import SWEEP_SETTINGS, lambda_key
     lams = [lam for lam in cfg.exp.lambdas if lam != cfg.denoiser.dash_weight]
     paper_sweeps = {f"{kind}:{p:g}" for kind, p in SWEEP_SETTINGS}     # the stability claim reads these
     return tuple(dict.fromkeys((
@@ -169,7 +172,6 @@ RANDOM_DROP = "random_drop:"    # split "random_drop:<seed>": train.txt less a s
 def random_drop_ids(train: list[str], filtered: list[str], seed: int, data_seed: int) -> set[str]:
     """The random-drop control's training clips: `train` less a random sample of as many clips as the cleaning
     removed (len(train) - len(filtered)), drawn from np.random.default_rng([data_seed, 7307, seed])."""
-    import numpy as np
     train = sorted(set(train))
     removed = len(train) - len(set(filtered) & set(train))
     rng = np.random.default_rng([int(data_seed), 7307, int(seed)])
@@ -183,7 +185,6 @@ def train_ids(cfg: C.Config, split: str) -> set[str] | None:
     if split == "all":
         return None
     if split.startswith(RANDOM_DROP):
-        from .common import data_root
         filtered = train_ids(cfg, "filtered")
         train = (data_root(cfg) / "train.txt").read_text().split()
         return random_drop_ids(train, sorted(filtered), int(split[len(RANDOM_DROP):]), cfg.data.seed)

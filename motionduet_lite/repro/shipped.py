@@ -23,8 +23,10 @@ from pathlib import Path
 
 from .. import io as mio
 from .. import paths
-from .training import copy_checkpoint
 from ..encoders import store
+from ..render.job import videos_digest
+from .common import root_hash
+from .training import copy_checkpoint
 
 MARK = "shipped.json"        # <cache stage folder>/shipped.json: {"source": the folder it was copied from}
 
@@ -35,8 +37,6 @@ def shipped_root(profile: str) -> Path:
 
 def inputs_key(cfg, render_root: Path, data_root: Path) -> dict | None:
     """What decides the encoders' bytes (module docstring); None when the renders have no manifest."""
-    from .common import root_hash
-    from ..render.job import videos_digest
     digest = videos_digest(render_root)
     if digest is None:
         return None

@@ -18,7 +18,7 @@ from ..diffusion import Diffusion
 from ..eval import evaluator as E
 from ..eval import words
 from ..eval.training import WithWords, train_evaluator
-from ..losses import denoiser_training_step
+from ..losses import denoiser_training_step, video_statistics
 from ..models import Denoiser, MotionVAE, vae_training_step
 from ..pipeline import MotionDuetPipeline
 from ..train import load_checkpoint, rank_and_world, train
@@ -423,7 +423,6 @@ def plan_run(cfg: C.Config, run: Run, bank: Bank) -> tuple[C.DenoiserConfig, Pat
     den_cfg = run_config(cfg, run, bank, vid)
     stats = None
     if vid is not None and den_cfg.dash_reading != "paper":          # centres / whitening / margins of the bank
-        from ..losses import video_statistics
         rows = np.unique(video_rows(vid_rows, bank.item_ids))
         stats = video_statistics(vid[rows[rows >= 0]].mean(dim=2), den_cfg.dash_reading)
         den_cfg = dataclasses.replace(den_cfg, m_cos=round(stats["m_cos"], 4), m_pair=round(stats["m_pair"], 4))

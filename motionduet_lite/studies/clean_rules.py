@@ -54,9 +54,17 @@ import numpy as np
 
 from .. import config as config_mod
 from .. import paths
-from ..io import save_json
 from ..clean import geometry as G
 from ..clean import landmarks as LM
+from ..clean.score import Context, _save_npz, render_for_pose, sampled
+from ..io import save_json
+from ..repro import random_drop_ids
+from ..synth import anomalies as AN
+from ..synth import clips as CL
+from ..synth import compose as C
+from ..synth import poses as P
+from ..synth.anomalies import LR_GROUPS
+from ..synth.build import base_id, split_ids
 
 # ------------------------------------------------------------------------------------------ what sees what
 # rule families: backface = the face-vs-body readings (literal, corrected: nose, shoulders, hips); facing = the
@@ -164,7 +172,6 @@ def ceiling_hits(windows: list, lengths: list, n_sample: int, rho: float, level:
     """Per clip: could a perfect per-frame detector reject it? True when more than n_sample (1 - rho) of the
     sampled frames fall where the anomaly's envelope exceeds `level` (0: any trace of it; 0.99: full magnitude).
     windows: (a, b) first and last frame, the envelope rising and falling as anomalies.window's does."""
-    from ..synth import compose as C
     m = needed_invalid(n_sample, rho)
     out = []
     for (a, b), T in zip(windows, lengths):
@@ -178,7 +185,6 @@ def simulated_ceiling(lengths, n_sample: int, rho: float, n: int = 4000, seed: i
                       level: float = 0.0) -> float:
     """Share of `n` windows drawn from the generator's window distribution (anomalies.window) on clip lengths
     drawn from `lengths` that a perfect per-frame detector could reject (ceiling_hits at `level`)."""
-    from ..synth import anomalies as AN
     rng = np.random.default_rng([seed, 4000])
     Ts = rng.choice(np.asarray(lengths), size=n)
     wins = []
@@ -212,9 +218,6 @@ def build_set(bases: int, seed: int, draws: int = 2, fps: int = 20, targeted_kin
     """The study's clips (see the module docstring), plus `extra_clean` clean-only base clips (indices after the
     anomalous ones) for a tighter clean rejection rate; clip_kw goes to synth.clips.make_clip (min_frames, ...).
     Entry ids number the study's clips, not the generator's indices. Same seed, same set."""
-    from ..synth import anomalies as AN
-    from ..synth import clips as CL
-    from ..synth import poses as P
     entries: list[Entry] = []
     kinds = tuple(targeted_kinds or AN.TARGETED)
     clip_kw = dict(clip_kw or {})
@@ -267,7 +270,6 @@ def build_set(bases: int, seed: int, draws: int = 2, fps: int = 20, targeted_kin
 
 def apply_lr_swap(L: np.ndarray, group: str, frames: np.ndarray) -> np.ndarray:
     """Exchange left and right landmarks of `group` (anomalies.LR_GROUPS) on the frames where `frames` is true."""
-    from ..synth.anomalies import LR_GROUPS
     L = L.copy()
     for part in LR_GROUPS[group]:
         i, j = G.IDX[f"left_{part}"], G.IDX[f"right_{part}"]
@@ -277,7 +279,6 @@ def apply_lr_swap(L: np.ndarray, group: str, frames: np.ndarray) -> np.ndarray:
 
 def entry_landmarks(e: Entry, source: str, ctx) -> np.ndarray:
     """(N, K, 3) camera-space landmarks of an entry's sampled frames (projected / skinned)."""
-    from ..clean.score import sampled
     sub = sampled(e.joints, ctx.cfg)
     cams = ctx.cameras(sub)
     skin_tag = e.tag if (e.tag or {}).get("type") == "skinning_error" else None
@@ -346,7 +347,6 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
     way along the camera's x from the skeleton's (MediaPipe world axes taken as x right, y down, z away from
     the camera, from_mediapipe), and of those, the frames where its nose is also on the other side of the
     shoulders in depth: it takes the body to face the other way (a front seen as a back, or the reverse)."""
-    from ..clean.score import _save_npz, render_for_pose, sampled
     want = {(k, g) for k, g in MP_KINDS}
     sel = [e for e in entries if int(e.cid[:4]) < bases and (e.kind, e.grade) in want and e.scope in ("clean", "clip")]
     sel += [dataclasses.replace(e, cid=f"{e.cid}-skin_invert_leg", kind="skin_invert_leg", scope="clip",
@@ -400,7 +400,6 @@ def mediapipe_part(entries: list[Entry], bases: int, ctx, cache: Path) -> dict:
 def run_study(profile: str = "lite", overrides=None, bases: int | None = None, mediapipe_bases: int | None = None,
               out: Path | None = None, extra_clean: int | None = None) -> dict:
     """Build the set, score every source and rule reading, write study.json (see the module docstring)."""
-    from ..clean.score import Context
     cfg = config_mod.load(profile, overrides)
     cc = cfg.clean
     bases = bases if bases is not None else (40 if profile == "lite" else 4)
@@ -622,9 +621,6 @@ def filter_composition(profile: str = "lite", filtered_path: Path | None = None)
     generator's seeded assignment (synth/anomalies.assign_types, synth/build.split_ids; a mirror shares its
     clip's type), so the motions need not be built. filtered_path: default results/lite/clean/train_filtered.txt
     for lite, the profile's cleaning stage otherwise."""
-    from ..repro import random_drop_ids
-    from ..synth import anomalies as AN
-    from ..synth.build import base_id, split_ids
     cfg = config_mod.load(profile)
     d = cfg.data
     if filtered_path is None:

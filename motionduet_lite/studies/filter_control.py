@@ -19,6 +19,10 @@ from pathlib import Path
 from .. import config as config_mod
 from .. import io as mio
 from .. import paths
+from ..repro import claims
+from ..repro.reproduce import run_stages
+from ..repro.results import load_results
+from .clean_rules import filter_composition
 
 ARMS = ("baseline", "baseline_filtered", "baseline_random_drop")
 METRICS = ("FID", "MM_Dist", "R_precision_top3")
@@ -43,7 +47,6 @@ def overrides(seeds: tuple[int, ...]) -> list[str]:
 def train(profile: str = "lite", seeds: tuple[int, ...] = (1, 2), extra: list[str] | None = None) -> dict:
     """Train and evaluate the arms in the profile's cache (resumes; cached runs are skipped). The filtered split is
     the cleaning stage's; for lite, when the cache has none, the committed one (results/lite/clean) is used."""
-    from ..repro.reproduce import run_stages
     clean = paths.stage_dir(profile, "clean")
     committed = paths.REPO_ROOT / "results" / "lite" / "clean"
     if profile == "lite" and not (clean / "train_filtered.txt").is_file():
@@ -73,9 +76,6 @@ def collect(profile: str = "lite", out: Path = FOLDER) -> list[str]:
 def report(results_dir: Path = FOLDER / "results", profile: str = "lite") -> dict:
     """The verdict of "filtering helps" against the random drop (and, beside it, against the unfiltered baseline,
     the paper's reading), with every seed's numbers and what each split removes."""
-    from ..repro import claims
-    from ..repro.results import load_results
-    from .clean_rules import filter_composition
     res = load_results(results_dir)
     rows = {}
     for key in ARMS:

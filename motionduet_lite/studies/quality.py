@@ -26,13 +26,25 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from safetensors import safe_open
 
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from .. import repro as X
+from ..config import PROFILE_NAMES
+from ..eval.protocol import evaluate
+from ..features import features_to_joints
+from ..pipeline import MotionDuetPipeline
 from ..repro import attributes as AT
+from ..repro import view_of
+from ..synth.checks import foot_skating
 
 PROTOCOL_KEYS = {"R_precision_top1": "r1", "R_precision_top2": "r2", "R_precision_top3": "r3", "FID": "fid",
                  "MM_Dist": "mm_dist", "Diversity": "diversity", "MultiModality": "multimodality"}
@@ -84,7 +96,6 @@ def mean_ci(x) -> tuple[float, float]:
 def item_metrics(motions: list[np.ndarray], sources: list[np.ndarray], captions: list[str], single: list[bool],
                  checks: list[str], reconstruction: bool = False) -> dict:
     """The per-item rows of the ladder for motions (T, 22, 3) generated for (or reconstructed from) sources."""
-    from ..synth.checks import foot_skating
 
     row: dict = {}
     if reconstruction:
@@ -174,7 +185,6 @@ class Items:
 
 
 def test_items(ds, meta_clips: dict, unit: int) -> Items:
-    from ..features import features_to_joints
     ids, feats, joints, caps, single = [], [], [], [], []
     for cid, motion, cs in ds.items:
         n = len(motion) // unit * unit
@@ -203,7 +213,6 @@ def _pad(arrs: list[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def _joints_of(feats_norm: torch.Tensor, lengths, mean, std) -> list[np.ndarray]:
-    from ..features import features_to_joints
     raw = feats_norm.numpy() * std + mean
     return [features_to_joints(raw[k, :int(n)].astype(np.float32)) for k, n in enumerate(lengths)]
 
@@ -234,8 +243,6 @@ def run_folders(profile: str, runs: list[str] | None = None) -> dict[str, Path]:
     predictions), each row names them: "<run>[<prediction>, <steps> steps]_text_only" (prediction: x0 or eps), and
     where even that is the same (e.g. the same run on another VAE), "<name>-<hash>_text_only". Select one folder of
     a run by its whole folder name to keep the plain row name."""
-    from .. import io as mio
-    from .. import paths
     root = paths.cache_root() / profile / "runs" / "denoisers"
     by_run: dict[str, list[Path]] = {}
     for cfg_file in sorted(root.glob("*/pipeline/config.json")):
@@ -270,12 +277,6 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     runs: the run folders (names as <cache>/<profile>/runs/denoisers/<name>-<hash>, or the whole folder name) to
     include; None: every trained one.
     """
-    from .. import config as C
-    from .. import repro as X
-    from .. import io as mio
-    from .. import paths
-    from ..pipeline import MotionDuetPipeline
-    from ..eval.protocol import evaluate
 
     t_start = time.perf_counter()
     cfg = C.load(profile, list(overrides))
@@ -384,12 +385,8 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
 def _test_clip_rows(shipped: Path, clips: Path, meta: dict, mean, std, checks, n_steps) -> dict:
     """The shipped model on the shipped test clips (the only test clips whose video features ship): text only
     and text + video, same captions, lengths and seeds."""
-    import json
 
-    from safetensors import safe_open
 
-    from ..repro import view_of
-    from ..pipeline import MotionDuetPipeline
 
     with safe_open(str(clips), "pt") as f:
         info = f.metadata()
@@ -416,7 +413,6 @@ def _test_clip_rows(shipped: Path, clips: Path, meta: dict, mean, std, checks, n
 
 
 def _rel(p) -> str:
-    from .. import paths
     p = Path(p).resolve()
     try:
         return str(p.relative_to(paths.REPO_ROOT))
@@ -511,7 +507,6 @@ def change_sentence(before: dict, after: dict, rows) -> str:
 
 # ---------------------------------------------------------------------------------------------- CLI
 def add_arguments(p) -> None:
-    from ..config import PROFILE_NAMES
     p.add_argument("--profile", default="lite", choices=PROFILE_NAMES)
     p.add_argument("--set", nargs="*", default=[], metavar="SECTION.FIELD=VALUE", help="config overrides")
     p.add_argument("--shipped", default="", help="pipeline folder of the shipped model (default weights/<profile>/"

@@ -19,6 +19,8 @@ import os
 import shutil
 from pathlib import Path
 
+from .. import config, paths
+from ..io import load_json
 from .actions import ACTION_NAMES, ACTIONS
 from .build import GENERATOR_VERSION, build_dataset, clean_leftovers, code_fingerprint, generation_config
 from .clips import action_example, make_clip
@@ -29,7 +31,6 @@ __all__ = ["ACTIONS", "ACTION_NAMES", "action_example", "build_dataset", "datase
 
 def dataset_matches(root: Path, data_cfg) -> bool:
     """True when `root` holds a complete dataset made by this generator code with the same settings."""
-    from ..io import load_json
     meta_path = Path(root) / "metadata.json"
     if not meta_path.is_file():
         return False
@@ -50,7 +51,6 @@ def ensure_dataset(cfg="smoke", overrides=None, progress: bool = False) -> Path:
     new one is built beside it, then swapped in. An interrupted build resumes on the next call, and folders
     left by killed builds are removed.
     """
-    from .. import config, paths
     cfg = config.resolve(cfg, overrides)
     profile = cfg.profile
     if cfg.data.root:

@@ -36,6 +36,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from .. import skeleton as sk
 from ..quaternion import swing_matrix
+from ..render.cameras import VIEW_DIRECTIONS
 from . import compose as C
 from . import poses as P
 
@@ -274,7 +275,6 @@ def targeted(track: P.PoseTrack, kind: str, magnitude, scope: str = "clip", side
             raise ValueError(f"lr_swap magnitude: expected one of {tuple(LR_GROUPS)}, got {magnitude!r}")
         params["side"] = "none"
     else:
-        from ..render.cameras import VIEW_DIRECTIONS
         if magnitude not in VIEW_DIRECTIONS:
             raise ValueError(f"back_view magnitude: expected a camera of {tuple(VIEW_DIRECTIONS)}, got {magnitude!r}")
         params.update(side="none", window=[0, n - 1])

@@ -21,8 +21,10 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import fcntl
+import hashlib
 import io
 import json
+import multiprocessing as mp
 import os
 import re
 import shutil
@@ -30,6 +32,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
+from tqdm.auto import tqdm
 
 from .. import features as F
 from .. import skeleton as sk
@@ -48,7 +52,6 @@ GENERATION_FIELDS = ("n_base", "mirror", "seed", "fps", "min_frames", "max_frame
 def code_fingerprint() -> str:
     """Short hash of the generator's source (synth/ plus the skeleton / feature code it calls): a cached
     dataset made by other code is rebuilt rather than silently reused."""
-    import hashlib
     here = Path(__file__).resolve().parent
     files = sorted(here.glob("*.py")) + [here.parent / n for n in ("skeleton.py", "features.py", "quaternion.py",
                                                                    "rotations.py")]
@@ -144,7 +147,6 @@ def make_files(job: tuple) -> dict:
 
 
 def _init_worker():
-    import torch
     torch.set_num_threads(1)
 
 
@@ -307,11 +309,9 @@ def build_dataset(data_cfg, out_dir, workers: int | None = None, progress: bool 
 def _make_clips(todo: list[int], gen: dict, kinds, tmp: Path, done: dict, workers: int, progress: bool) -> None:
     workers = max(1, min(int(workers), os.cpu_count() or 1, len(todo) or 1))
     jobs = [(i, gen, kinds[i]) for i in todo]
-    from tqdm.auto import tqdm
     bar = tqdm(total=len(todo), desc="generating motions", unit="clip", disable=not progress)
     try:
         if workers == 1:
-            import torch
             threads = torch.get_num_threads()
             torch.set_num_threads(1)
             try:
@@ -319,7 +319,6 @@ def _make_clips(todo: list[int], gen: dict, kinds, tmp: Path, done: dict, worker
             finally:
                 torch.set_num_threads(threads)
         else:
-            import multiprocessing as mp
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
             with ctx.Pool(workers, initializer=_init_worker) as pool:
                 _collect(todo, pool.imap(make_files, jobs, chunksize=4), tmp, done, bar)

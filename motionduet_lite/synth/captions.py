@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .actions import ACTIONS
+
 Token = tuple[str, str, str]           # (word as written, UPOS, lemma)
 
 IRREGULAR_PAST = {"run": "ran", "go": "went", "throw": "threw", "hold": "held", "put": "put", "bend": "bent",
@@ -97,7 +99,6 @@ def phrase(action: str, p: dict, detail: int, poss: str, rng) -> str:
 
     The words live with the action in the registry: `actions.ACTIONS[action].phrases` (see phrases.py).
     """
-    from .actions import ACTIONS
     if action not in ACTIONS:
         raise ValueError(f"captions: no phrases for action {action!r}")
     return ACTIONS[action].phrases.phrase(p, detail, poss, rng)

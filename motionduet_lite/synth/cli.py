@@ -10,8 +10,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 
 from .. import config
+from ..dataset import check_folder
+from ..eval.words import convert_glove
+from . import ensure_dataset
+from .build import build_dataset
+from .stats import dataset_stats, format_stats
 
 RESUMES = True        # an interrupted `data build` continues from its finished clips (cli.py's Ctrl-C message)
 
@@ -41,21 +48,15 @@ def run(args) -> int:
         config.check_option("--workers", args.workers, 1)
         cfg = config.load(args.profile, args.set)
         if args.out is None:
-            from . import ensure_dataset
             root = ensure_dataset(cfg, progress=not args.quiet)
             print(f"dataset ready at {root}")
             return 0
-        from .build import build_dataset
         build_dataset(cfg.data, args.out, workers=args.workers, progress=not args.quiet)
         return 0
     if args.data_command == "convert-glove":
-        from ..eval.words import convert_glove
         for path in convert_glove(args.folder, args.prefix):
             print(path)
         return 0
-    import sys
-    from pathlib import Path
-    from ..dataset import check_folder
     problems = check_folder(args.root)
     if problems:
         for line in problems:
@@ -66,7 +67,6 @@ def run(args) -> int:
         n = len(list((Path(args.root) / "new_joint_vecs").glob("*.npy")))
         print(f"{args.root}: ok ({n} clips checked)")
         return 0
-    from .stats import dataset_stats, format_stats
     stats = dataset_stats(args.root, args.sample)
     print(json.dumps(stats, indent=1) if args.json else format_stats(stats))
     return 0

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import skeleton as sk
+from .. import features as F
 from . import actions as A
 from . import anomalies as AN
 from . import captions as CAP
@@ -123,7 +123,6 @@ def action_example(name: str, seed: int = 0, index: int = 0, fps: int = 20) -> t
     263 features): (joints (T, 22, 3) float32, params). For galleries and quick looks."""
     if name not in A.ACTIONS:
         raise ValueError(f"unknown action {name!r}; expected one of {', '.join(A.ACTION_NAMES)}")
-    from .. import features as F
     rng = np.random.default_rng([seed, index, 0])
     a = A.ACTIONS[name]
     p = a.sample(rng)

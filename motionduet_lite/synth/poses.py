@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from .. import skeleton as sk
 from ..rotations import rodrigues, rot_x, rot_y, rot_z  # noqa: F401  (P.rot_y, P.rodrigues: synth modules use them)
@@ -225,7 +226,6 @@ def build_joints(t: PoseTrack, return_overreach: bool = False):
 
 def limit_pelvis_height(t: PoseTrack, margin: float = 0.995, smooth: float = 1.5) -> PoseTrack:
     """Lower the pelvis where a leg could not reach its ankle target, smoothly, so planted feet stay planted."""
-    from scipy.ndimage import gaussian_filter1d
     out = t.copy()
     for _ in range(3):
         R0 = rot_y(out.yaw) @ body_rot(out.pelvis[:, 0], out.pelvis[:, 1], out.pelvis[:, 2])

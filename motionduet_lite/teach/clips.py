@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import features, paths
 from ..encoders.data import VideoSet, clip_actions, motion_targets, read_split, render_frames, resample_to_tokens
+from ..render import job
+from .blobs import toy_clips
+from .motions import swing_motion
 
 DEMO_KINDS = ("in place", "walk", "turn", "walk + turn")
 
 
 def _from_cache(cfg) -> dict | None:
-    from .. import paths
     root = paths.cache_root() / cfg.profile / "renders"
     data_root = paths.cache_root() / cfg.profile / "data"
     if not (root / "manifest.json").is_file() or not (data_root / "train.txt").is_file():
@@ -38,9 +41,6 @@ def _from_cache(cfg) -> dict | None:
 
 def _from_render(cfg, n: int, seed: int) -> dict | None:
     try:
-        from .. import features
-        from ..render import job
-        from .motions import swing_motion
         job.init_worker(dict(vars(cfg.render), n_frames=cfg.video.num_frames, resolution=cfg.video.image_size),
                         ".", ".")
     except Exception as e:   # no EGL / render module not ready: fall back to the toy clips
@@ -68,7 +68,6 @@ def _from_render(cfg, n: int, seed: int) -> dict | None:
 
 
 def _from_toy(cfg, n: int, seed: int) -> dict:
-    from .blobs import toy_clips
     videos, motion, actions = toy_clips(n, cfg.video.num_frames, cfg.video.image_size, seed)
     y = np.stack([resample_to_tokens(m, cfg.video.num_frames, cfg.video.tubelet_size) for m in motion])
     n_test = max(2, n // 4)

@@ -10,10 +10,15 @@ can be checked on motions whose geometry is known (notebook 02, tests of render/
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .. import skeleton as sk
+from ..io import atomic_write_text, save_json, save_npy
+from ..render.body import rest_joints
 from ..rotations import rot_x, rot_y, rot_z
+from ..skeleton import rest_pose
 
 PROCEDURAL_ACTIONS = {  # label -> (captions, forward speed m/frame, leg swing rad, arm swing rad, wave)
     "walk": (["a person walks forward", "someone walks straight ahead"], 0.06, 0.45, 0.35, False),
@@ -34,7 +39,6 @@ def _swing(joints: np.ndarray, chain: tuple, R: np.ndarray) -> None:
 
 def procedural_joints(action: str, n_frames: int, rng: np.random.Generator) -> np.ndarray:
     """A simple action on the uniform skeleton: (T, 22, 3) metres, y up, walking along +z."""
-    from ..skeleton import rest_pose
     _, speed, leg, arm, wave = PROCEDURAL_ACTIONS[action]
     speed, leg, arm = (x * rng.uniform(0.8, 1.2) for x in (speed, leg, arm))
     t = np.arange(n_frames, dtype=np.float64)
@@ -84,7 +88,6 @@ def swing_motion(T: int = 40, amplitude: float = 0.6, speed: float = 0.0, turn: 
     t = np.arange(T)
     phase = 2 * np.pi * t / 20.0 + rng.uniform(0, 2 * np.pi)
     a = amplitude * np.sin(phase)
-    from ..render.body import rest_joints
     j = np.repeat(rest_joints()[None], T, axis=0)
     j = rotate_subtree(j, 16, rot_x(a))                       # left arm swings with the right leg
     j = rotate_subtree(j, 17, rot_x(-a))
@@ -112,9 +115,7 @@ def write_demo_dataset(root, n: int = 4, T: int = 40, tags=DEMO_TAGS):
 
     Clip i gets tags[i % len(tags)] as its anomaly; for tests and for notebooks run without the generator.
     """
-    from pathlib import Path
 
-    from ..io import atomic_write_text, save_json, save_npy
     root = Path(root)
     ids = [f"{i:06d}" for i in range(n)]
     clips = {}

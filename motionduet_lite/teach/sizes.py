@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .. import config
+
 
 @dataclass(frozen=True)
 class NotebookSizes:
@@ -27,7 +29,6 @@ def sizes(profile: str, cfg=None) -> NotebookSizes:
         return NotebookSizes(n=64, n_held=8, vae_steps=150, den_steps=200, lr=1e-3, toy_steps=2500)
     if profile == "lite":
         if cfg is None:
-            from .. import config
             cfg = config.load("lite")
         return NotebookSizes(n=1024, n_held=128, vae_steps=cfg.vae.steps, den_steps=cfg.denoiser.steps,
                              lr=cfg.vae.lr, toy_steps=6000)

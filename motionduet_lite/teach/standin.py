@@ -13,6 +13,7 @@ Sources, in order of preference (each notebook prints `data["sources"]`):
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from pathlib import Path
@@ -21,7 +22,14 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from .. import synth
+from ..dataset import HumanML3D
+from ..encoders.text import load_text_encoder
+from ..features import features_to_joints, joints_to_features, mean_std
+from ..paths import cache_root
+from ..skeleton import rest_pose
 from .motions import PROCEDURAL_ACTIONS, procedural_joints
+
 
 def hash_text(captions: list[str], dim: int) -> Tensor:
     """Fallback text features: mean of per-word random vectors seeded by the word's hash, normalised. (N, dim)."""
@@ -37,7 +45,6 @@ def hash_text(captions: list[str], dim: int) -> Tensor:
 def text_features(cfg, captions: list[str]) -> tuple[Tensor, str]:
     """Pooled text features (N, Dt) from the project's text encoder, or the hash fallback. Returns (feats, source)."""
     try:
-        from ..encoders.text import load_text_encoder
         enc = load_text_encoder(cfg.text)
         return torch.as_tensor(enc.encode(captions).pooled).float(), f"encoders.text ({cfg.text.name})"
     except Exception as e:                                                        # noqa: BLE001 - say why
@@ -50,7 +57,6 @@ def video_proxy(joints: list[np.ndarray], n_tokens: int, dim: int, seed: int = 0
     joints: list of (T_i, 22, 3). Root-relative positions, so the proxy sees pose like a camera that tracks the body.
     Returns (N, n_tokens, dim).
     """
-    from ..skeleton import rest_pose
     W = np.random.default_rng(seed).standard_normal((22 * 3 + 3, dim)).astype(np.float32) / np.sqrt(69) * 4
     rest = rest_pose().astype(np.float32)
     out = []
@@ -65,7 +71,6 @@ def video_proxy(joints: list[np.ndarray], n_tokens: int, dim: int, seed: int = 0
 
 def _feature_folders(cfg) -> list[Path]:
     """Video feature caches of this profile (<cache>/<profile>/encoders/**/features), fine-tuned encoder first."""
-    from ..paths import cache_root
     root = cache_root() / cfg.profile / "encoders"
     folders = sorted(root.rglob("features")) if root.is_dir() else []
     return sorted(folders, key=lambda f: 0 if "finetuned" in f.parent.name else 1)
@@ -95,7 +100,6 @@ def split(data: dict, n_held: int, seed: int = 0) -> tuple[dict, dict]:
 
 def fit_config(cfg, data: dict):
     """cfg with the denoiser's video_tokens / video_dim / text_dim set to the widths of `data`'s features."""
-    import dataclasses
     den = dataclasses.replace(cfg.denoiser, video_tokens=int(data["video"].shape[1]),
                               video_dim=int(data["video"].shape[2]), text_dim=int(data["text"].shape[1]))
     return dataclasses.replace(cfg, denoiser=den)
@@ -108,13 +112,10 @@ def motion_text_video(cfg, n: int = 64, n_frames: int = 60, seed: int = 0, use_d
     stats: (mean, std) to normalise with (a held-out set must reuse the training set's); default: these clips'.
     split: the dataset split to draw from (use "test" for a held-out set; procedural clips differ by seed).
     """
-    from ..features import features_to_joints, joints_to_features, mean_std
     rng = np.random.default_rng(seed)
     sources, motions, joints, captions, labels, ids, feature_folder = {}, [], [], [], [], None, None
     if use_dataset:
         try:
-            from .. import synth
-            from ..dataset import HumanML3D
             root = synth.ensure_dataset(cfg)
             ds = HumanML3D(root, split, random_crop=False, normalize=False, seed=seed)
             order = rng.permutation(len(ds))

@@ -11,6 +11,8 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from ..models.skip_transformer import sinusoidal_embedding
+
 CLASS_CENTERS = np.array([[-1.0, 1.0], [1.0, 1.0], [0.0, -1.2]])                   # 3 classes, 4 modes each
 
 
@@ -39,6 +41,5 @@ class ToyDenoiser(nn.Module):
         return self.embed(y)[:, None]                                                 # (B, 1, D)
 
     def forward(self, x_t: Tensor, t: Tensor, H: Tensor) -> Tensor:
-        from ..models.skip_transformer import sinusoidal_embedding
         h = torch.cat([x_t[:, 0], H[:, 0], sinusoidal_embedding(t, 16)], dim=-1)
         return self.net(h)[:, None]

@@ -13,6 +13,16 @@ import hashlib
 
 import numpy as np
 import torch
+from safetensors.torch import load_file, save
+
+from .. import io as mio
+from ..diffusion import Diffusion
+from ..losses import denoiser_training_step
+from ..models import Denoiser, MotionVAE, vae_training_step
+from ..paths import stage_dir
+from ..pipeline import MotionDuetPipeline
+from ..train import train
+
 
 def _data_key(data: dict) -> dict:
     """What a cached model depends on in `data`: a hash of every tensor it trains on."""
@@ -28,11 +38,6 @@ def tiny_vae(cfg, data: dict, steps: int, lr: float = 1e-3, batch_size: int = 16
 
     Returns (vae in eval mode, history).
     """
-    from safetensors.torch import load_file, save
-    from .. import io as mio
-    from ..models import MotionVAE, vae_training_step
-    from ..paths import stage_dir
-    from ..train import train
 
     key = mio.config_hash({"vae": cfg.vae, "steps": [steps, lr, batch_size], **_data_key(data)})
     folder = stage_dir(cfg.profile, "runs") / "teach_vae" / key
@@ -62,13 +67,6 @@ def tiny_pipeline(cfg, data: dict, vae, den_steps: int, lr: float = 1e-3, batch_
     Uses train.train with losses.denoiser_training_step; saved as a MotionDuetPipeline folder under
     <cache>/<profile>/runs/<tag>/<hash> with history.json. Returns (pipeline, history).
     """
-    from .. import io as mio
-    from ..diffusion import Diffusion
-    from ..losses import denoiser_training_step
-    from ..models import Denoiser
-    from ..paths import stage_dir
-    from ..pipeline import MotionDuetPipeline
-    from ..train import train
 
     vae_hash = hashlib.sha256(b"".join(v.detach().numpy().tobytes() for v in vae.state_dict().values())).hexdigest()
     key = mio.config_hash({"denoiser": cfg.denoiser, "diffusion": cfg.diffusion, "vae": vae_hash[:16],
@@ -99,7 +97,6 @@ def tiny_pipeline(cfg, data: dict, vae, den_steps: int, lr: float = 1e-3, batch_
 @torch.no_grad()
 def denoising_error(pipe, data: dict, with_video: bool = True, n_t: int = 8, seed: int = 0) -> float:
     """Held-out epsilon MSE (Eq. 14) of a pipeline's denoiser on `data`, averaged over n_t fixed timesteps."""
-    from ..diffusion import Diffusion
     den, vae = pipe.denoiser.eval(), pipe.vae.eval()
     z0 = vae.encode(data["motion"], data["lengths"], sample=False)[0]
     H, _ = den.encode_condition(data["text"], data["video"] if with_video else None)

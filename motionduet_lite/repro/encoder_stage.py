@@ -15,13 +15,18 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import torch
+
+from .. import config, paths, synth
+from .. import io as mio
+from ..encoders import data, jobs
+from . import shipped as ship_mod
 
 STEPS = ("pretrain", "finetune", "distill", "features", "probe")
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("step", choices=STEPS + ("all",), help="which stage to run (all = every stage in order)")
-    from .. import config
     parser.add_argument("--profile", default="lite", choices=config.PROFILE_NAMES)
     config.add_set_argument(parser, example="video.batch_size=16")
     parser.add_argument("--render-root", default="", help="rendered clips (default: the profile's render cache)")
@@ -35,13 +40,11 @@ def _data_root(cfg, given: str | Path | None) -> Path:
     """`given`, else the Config's dataset (data.root, or the embedded one built with cfg's whole data section)."""
     if given:
         return Path(given)
-    from .. import synth
     return Path(synth.ensure_dataset(cfg))
 
 
 def _check_inputs(out: Path, inputs: dict) -> None:
     """out/inputs.json names what the encoders in `out` were trained on; other inputs are an error."""
-    from .. import io as mio
     p = out / "inputs.json"
     if p.is_file():
         old = mio.load_json(p)
@@ -54,7 +57,6 @@ def _check_inputs(out: Path, inputs: dict) -> None:
 
 
 def run(args) -> int:
-    from .. import config
     config.check_option("--threads", args.threads, 0)
     config.check_option("--limit", args.limit, 0)
     run_encoders(config.load(args.profile, args.set), args.step, args.render_root, args.data_root, args.out,
@@ -69,11 +71,7 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
     shipped=True: the training steps reuse the encoders shipped in weights/<profile>/encoders/ when they were
     trained on exactly these inputs (repro/shipped.py; not with `limit`). shipped=False trains them here and
     first removes any stage this output folder holds as a shipped copy."""
-    import torch
 
-    from .. import config, io as mio, paths
-    from . import data, jobs
-    from ..repro import shipped as ship_mod
 
     cfg = config.resolve(cfg)
     if step not in STEPS + ("all",):
