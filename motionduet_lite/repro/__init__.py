@@ -1,4 +1,6 @@
-"""The training and evaluation stages behind every table: VAE, evaluator, the denoiser grid, results.
+"""The reproduction machinery: every stage of `motionduet-lite reproduce`, the grid behind the paper's tables,
+its result files, the tables and the claim verdicts. The method itself (models, diffusion, guidance, losses,
+pipeline) sits below this package and never imports it.
 
     motionduet-lite reproduce --profile lite --only vae evaluator denoisers tables
 
@@ -17,12 +19,24 @@ whose result file exists with the same config hash is skipped):
 
 Modules, by concern:
 
-    runs.py        the grid: its runs (Run, grid, find_run) and the ResultKey each result row is written under
-    bank.py        the feature bank (VAE latents, text features) and the encoders' cached video features
-    training.py    the VAE, the evaluator and each denoiser run (resumable), length buckets
-    evaluation.py  the protocol over a run's rows, result files, the grid on exp.workers processes
-    extras.py      parameter table and inference time
-    cli.py         `motionduet-lite train RUN` (also under torchrun)
+    reproduce.py      `motionduet-lite reproduce`: the stages in order (data, render, clean, encoders, vae,
+                      evaluator, denoisers, extras, tables), each skipped when its outputs are cached
+    encoder_stage.py  the encoders stage: pretrain, fine-tune, distil the video encoders, or reuse the shipped ones
+    shipped.py        when a shipped stage's weights (weights/<profile>/) match this run's inputs
+    runs.py           the grid: its runs (Run, grid, find_run) and the ResultKey each result row is written under
+    keys.py           the result key grammar (one name per row of a table)
+    bank.py           the feature bank (VAE latents, text features) and the encoders' cached video features
+    training.py       the VAE, the evaluator and each denoiser run (resumable), length buckets
+    evaluation.py     the protocol over a run's rows, result files, the grid on exp.workers processes
+    extras.py         parameter table and inference time
+    cli.py            `motionduet-lite train RUN` (also under torchrun)
+    paper.py          the paper's printed numbers, table by table
+    results.py        result files: format, checks, loading
+    tables.py         the paper's tables with our rows beneath (Markdown, LaTeX, CSV, JSON)
+    claims.py         the paper's claims, judged on the interval of the difference (seeds where they exist)
+    report.py         the README's generated blocks: claims headline, protocol differences
+    regenerate.py     `motionduet-lite tables`: every table, the claims and the blocks from stored results
+    attributes.py     caption attributes (side, direction, turn, counts, ...) checked on joints; caption parser
 
 Every function takes a Config (config.load once, at the CLI or in a notebook); the stage_* functions also
 accept a profile name and overrides. Folders are keyed by a hash of everything that shapes them (config
