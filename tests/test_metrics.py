@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import cdist
 
-from motionduet_lite.eval import metrics
+from motionduet_lite.eval import metrics, stats
 
 
 def test_distance_matrix_matches_scipy():
@@ -106,6 +106,13 @@ def test_t2m_mean_interval_is_t2m_formula():
     m, h = metrics.t2m_mean_interval([[1.0, 0.0], [3.0, 0.0]])       # vectors (R-precision top-k) work too
     np.testing.assert_allclose(m, [2.0, 0.0])
     np.testing.assert_allclose(h, [1.96 / np.sqrt(2), 0.0])
+
+
+def test_metrics_intervals_are_the_stats_module_formulas():
+    v = np.random.default_rng(1).normal(size=(5, 3))
+    assert metrics.mean_interval(v)[1].tolist() == stats.student_t_half(v).tolist()        # bit for bit
+    assert metrics.t2m_mean_interval(v)[1].tolist() == stats.t2m_half(v).tolist()
+    assert metrics.mean_interval(v[:, 0])[1] == stats.t_interval(v[:, 0]).half
 
 
 def test_mean_interval_is_student_t():

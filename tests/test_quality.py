@@ -22,7 +22,7 @@ def test_per_item_metrics_on_known_motions():
     assert Q.mpjpe_mm(moved, src) == pytest.approx(50 / 22)
     assert Q.bootstrap_median_ci(np.ones(10)) == 0.0
     m, half_ci = Q.mean_ci([1.0, 2.0, 3.0])
-    assert m == 2.0 and half_ci == pytest.approx(1.96 / np.sqrt(3))
+    assert m == 2.0 and half_ci == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)     # Student-t, 2 df
 
 
 def test_quality_ladder_smoke(tmp_path, monkeypatch):

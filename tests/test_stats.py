@@ -46,6 +46,20 @@ def test_t2m_interval_matches_the_metrics_module_formula():
     assert stats.t_from_t2m(stats.t2m_interval(v), 4) == pytest.approx(stats.t_interval(v).half)
 
 
+def test_the_two_formulas_along_an_axis():
+    x = np.array([[1.0, 0.0, 2.0], [2.0, 0.0, 4.0], [3.0, 0.0, 9.0]])     # 3 replications of 3 metrics
+    np.testing.assert_allclose(stats.student_t_half(x), 4.302653 * x.std(axis=0, ddof=1) / math.sqrt(3), rtol=1e-6)
+    np.testing.assert_allclose(stats.t2m_half(x), 1.96 * x.std(axis=0) / math.sqrt(3))
+    np.testing.assert_array_equal(stats.student_t_half(x.T, axis=1), stats.student_t_half(x))
+    np.testing.assert_array_equal(stats.t2m_half(x.T, axis=1), stats.t2m_half(x))
+    assert stats.student_t_half([1.0, 2.0, 3.0]) == stats.t_interval([1.0, 2.0, 3.0]).half
+    assert stats.T2M_Z == 1.96
+    with pytest.raises(ValueError, match="at least 2 replications"):
+        stats.student_t_half([1.0])
+    with pytest.raises(ValueError, match="at least one replication"):
+        stats.t2m_half([])
+
+
 def test_single_value_has_no_interval():
     iv = stats.t_interval([3.0])
     assert iv.half is None and iv.n == 1 and not iv.excludes_zero()

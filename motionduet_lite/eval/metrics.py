@@ -10,7 +10,8 @@ All functions take numpy arrays of embeddings (N, E) and return floats or small 
     MultiModality  per text, mean distance between 10 random pairs of its 30 generations, averaged over texts
     intervals      over replications: mean and the Student-t 95% half-width t(0.975, n-1) * s / sqrt(n)
                    (sample std s); T2M prints 1.96 * population std / sqrt(n) (`t2m_mean_interval`), which for
-                   n = 3 replications is about 2.7 times too narrow to be a 95% interval (eval/stats.py)
+                   n = 3 replications is about 2.7 times too narrow to be a 95% interval. Both formulas are
+                   eval/stats.py's (`student_t_half`, `t2m_half`); these two add the mean
 
 The loop that produces the embeddings (generators, replications, the Real row) is in eval/protocol.py.
 Walkthrough: notebooks/09_ablation_tables.ipynb.
@@ -19,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import linalg
-from scipy import stats as st
+
+from . import stats
 
 
 def _as_embeddings(x, name: str, min_rows: int = 1) -> np.ndarray:
@@ -145,23 +147,24 @@ def multimodality(emb, n_pairs: int = 10, rng: np.random.Generator | None = None
 
 
 def mean_interval(values) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """Replications (n, ...) -> (mean, Student-t 95% half-width t(0.975, n-1) * s / sqrt(n)), s with ddof = 1.
+    """Replications (n, ...) -> (mean, Student-t 95% half-width t(0.975, n-1) * s / sqrt(n)), s with ddof = 1
+    (eval/stats.py `student_t_half`).
 
     One replication has no spread to measure: its half-width is 0 and the claims treat it as "no interval".
     """
     v = np.asarray(values, dtype=np.float64)
     if v.ndim == 0 or v.shape[0] == 0:
         raise ValueError("mean_interval: expected at least one replication")
-    n = v.shape[0]
     mean = v.mean(axis=0)
-    half = np.zeros_like(mean) if n < 2 else st.t.ppf(0.975, n - 1) * v.std(axis=0, ddof=1) / np.sqrt(n)
+    half = np.zeros_like(mean) if v.shape[0] < 2 else stats.student_t_half(v, axis=0)
     return (float(mean), float(half)) if v.ndim == 1 else (mean, half)
 
 
 def t2m_mean_interval(values) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """T2M's get_metric_statistics: (mean, 1.96 * population std / sqrt(n)), the ± the paper prints."""
+    """T2M's get_metric_statistics: (mean, 1.96 * population std / sqrt(n)), the ± the paper prints
+    (eval/stats.py `t2m_half`)."""
     v = np.asarray(values, dtype=np.float64)
     if v.ndim == 0 or v.shape[0] == 0:
         raise ValueError("t2m_mean_interval: expected at least one replication")
-    mean, half = v.mean(axis=0), 1.96 * v.std(axis=0) / np.sqrt(v.shape[0])
+    mean, half = v.mean(axis=0), stats.t2m_half(v, axis=0)
     return (float(mean), float(half)) if v.ndim == 1 else (mean, half)

@@ -8,6 +8,8 @@ Two sources of spread move a number in our tables:
 
     iv = t_interval([4.93, 4.10, 5.03])        # Interval(mean, half, n): mean ± half is a 95% Student-t interval
     iv = sampling_interval(result_values)       # the same, named for replications of one model
+    h = student_t_half(values, axis=0)          # the Student-t half-width alone, along an axis (arrays too)
+    h = t2m_half(values, axis=0)                # T2M's printed ±: 1.96 * population std / sqrt(n)
     d = paired_difference({0: 4.2, 1: 5.0, 2: 4.9}, {0: 3.8, 1: 4.4, 2: 4.1})   # arms sharing seeds: A - B
     d = welch_difference(a_values, b_values)    # arms without shared seeds (Welch-Satterthwaite df)
     e = effect_size_paired(...) / effect_size_welch(...)   # standardised difference with its 95% interval
@@ -15,7 +17,9 @@ Two sources of spread move a number in our tables:
 Student-t, not 1.96: T2M's code (and so the paper's tables) prints 1.96 * std / sqrt(n) with the population
 std. For n = 20 that is close to a 95% interval; for n = 3 the 95% interval is t(0.975, 2) * s / sqrt(n) with
 the sample std s, about 2.7 times wider (`t2m_interval` keeps T2M's formula for comparison). Our tables print
-the Student-t interval; the paper's rows keep the paper's ± as printed.
+the Student-t interval; the paper's rows keep the paper's ± as printed. These two formulas live here only:
+eval/metrics.py (`mean_interval`, `t2m_mean_interval`), studies/quality.py (`mean_ci`), the tables, the claims
+and the results reader all call them.
 
 Effect sizes: Cohen's d for two groups (difference of means / pooled std, Hedges-corrected) and d_z for
 paired seeds (mean difference / std of the differences), each with an exact 95% interval from the noncentral t
@@ -32,6 +36,7 @@ from scipy import optimize
 from scipy import stats as st
 
 LEVEL = 0.95
+T2M_Z = 1.96        # the normal quantile T2M's get_metric_statistics multiplies by (its "95%" interval)
 
 
 @dataclass(frozen=True)
@@ -81,14 +86,39 @@ def _values(values, name: str) -> np.ndarray:
     return v
 
 
+def _replications(values, name: str, axis: int) -> np.ndarray:
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 0 or v.shape[axis] == 0:
+        raise ValueError(f"{name}: expected at least one replication, got shape {v.shape}")
+    return v
+
+
+def student_t_half(values, level: float = LEVEL, axis: int = 0):
+    """The Student-t `level` half-width over replications (or seeds) along `axis`: t(n-1) * s / sqrt(n), s the
+    sample std (ddof = 1). Needs n >= 2; a float for 1-D values, an array otherwise."""
+    v = _replications(values, "student_t_half", axis)
+    n = v.shape[axis]
+    if n < 2:
+        raise ValueError(f"student_t_half: needs at least 2 replications for a spread, got {n}")
+    half = t_quantile(n - 1, level) * v.std(axis=axis, ddof=1) / math.sqrt(n)
+    return float(half) if v.ndim == 1 else half
+
+
+def t2m_half(values, axis: int = 0):
+    """T2M's printed ± (get_metric_statistics) along `axis`: 1.96 * population std (ddof = 0) / sqrt(n).
+    A normal-approximation interval, close to 95% for the paper's 20 replications, too narrow for 3."""
+    v = _replications(values, "t2m_half", axis)
+    half = T2M_Z * v.std(axis=axis) / math.sqrt(v.shape[axis])
+    return float(half) if v.ndim == 1 else half
+
+
 def t_interval(values, level: float = LEVEL) -> Interval:
     """Mean and Student-t half-width t(df = n-1) * s / sqrt(n), s the sample std (ddof = 1)."""
     v = _values(values, "t_interval")
     n = v.size
     if n < 2:
         return Interval(float(v[0]), None, 1, None, level)
-    half = t_quantile(n - 1, level) * v.std(ddof=1) / math.sqrt(n)
-    return Interval(float(v.mean()), float(half), n, float(n - 1), level)
+    return Interval(float(v.mean()), student_t_half(v, level), n, float(n - 1), level)
 
 
 def sampling_interval(replications, level: float = LEVEL) -> Interval:
@@ -98,15 +128,14 @@ def sampling_interval(replications, level: float = LEVEL) -> Interval:
 
 def t2m_interval(replications) -> float:
     """T2M's printed ± (get_metric_statistics): 1.96 * population std / sqrt(n). Kept to compare with the paper."""
-    v = _values(replications, "t2m_interval")
-    return float(1.96 * v.std() / math.sqrt(v.size))
+    return t2m_half(_values(replications, "t2m_interval"))
 
 
 def t_from_t2m(half: float, n: int, level: float = LEVEL) -> float:
     """Turn a printed T2M ± (1.96 * population std / sqrt(n)) into the Student-t half-width for the same n."""
     if n < 2:
         raise ValueError(f"t_from_t2m: n must be >= 2, got {n}")
-    return half / 1.96 * math.sqrt(n / (n - 1)) * t_quantile(n - 1, level)
+    return half / T2M_Z * math.sqrt(n / (n - 1)) * t_quantile(n - 1, level)
 
 
 def paired_difference(a: Mapping, b: Mapping, level: float = LEVEL) -> Interval:

@@ -39,6 +39,7 @@ from .. import io as mio
 from .. import paths
 from .. import repro as X
 from ..config import PROFILE_NAMES
+from ..eval import stats as ST
 from ..eval.protocol import evaluate
 from ..features import features_to_joints
 from ..pipeline import MotionDuetPipeline
@@ -86,10 +87,11 @@ def bootstrap_median_ci(x: np.ndarray, n_boot: int = 1000, seed: int = 0) -> flo
 
 
 def mean_ci(x) -> tuple[float, float]:
+    """Mean over items and its Student-t 95% half-width (eval/stats.py `student_t_half`); nan below 2 items."""
     x = np.asarray(x, dtype=np.float64)
     if len(x) == 0:
         return float("nan"), float("nan")
-    half = 1.96 * x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else float("nan")
+    half = ST.student_t_half(x) if len(x) > 1 else float("nan")
     return float(x.mean()), float(half)
 
 
