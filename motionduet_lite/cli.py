@@ -21,12 +21,12 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("data", "motionduet_lite.synth.cli", "build or inspect the embedded HumanML3D-format dataset"),
     ("render", "motionduet_lite.render.job", "render every clip x 4 views (skinned body, headless pyvista)"),
     ("clean", "motionduet_lite.clean.score", "run the cleaning rules, score them against anomaly tags, write the filtered split"),
-    ("clean-study", "motionduet_lite.studies.clean_rules", "score the cleaning rules on targeted anomalies: counts, lift over chance, ceilings"),
     ("show", "motionduet_lite.viz", "export a dataset clip or a generated file as a GIF/MP4 stick figure, a keyframe strip (PNG) or BVH"),
-    ("quality", "motionduet_lite.studies.quality", "the quality ladder: real, VAE reconstruction and models, one table"),
     ("tables", "motionduet_lite.repro.regenerate", "rebuild every paper table and claim verdict from stored result JSONs"),
+    ("collect", "motionduet_lite.repro.collect", "copy a run's small outputs (results, curves, shipped weights) from the cache into results/ and weights/"),
     ("train", "motionduet_lite.repro", "train the VAE and one denoiser run of the grid (works under torchrun)"),
     ("generate", "motionduet_lite.generate", "generate motions from a saved pipeline folder as .npy, .bvh, .gif, .mp4 or .npz"),
+    ("study", "motionduet_lite.studies.cli", "run one of the studies behind the README's numbers: motionduet-lite study NAME --help"),
 ]
 
 

@@ -13,19 +13,6 @@ REAL = REPO / "tests" / "data" / "humanml3d"      # HumanML3D's example clip 012
 
 
 @pytest.fixture(scope="session")
-def load_script():
-    """name -> the module scripts/<name>.py (the scripts are not a package)."""
-    import importlib.util
-
-    def load(name):
-        spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
-        return mod
-    return load
-
-
-@pytest.fixture(scope="session")
 def real_clip():
     """The real HumanML3D clip 012314 (features, joints) and the real Mean/Std, shipped in tests/data/humanml3d."""
     vec, jnt = REAL / "new_joint_vecs" / "012314.npy", REAL / "new_joints" / "012314.npy"

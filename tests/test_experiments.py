@@ -389,18 +389,16 @@ def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path
 
 @pytest.mark.xdist_group("smoke_reproduction")
 def test_convergence_study_grows_one_run_in_stages(smoke_reproduction, tmp_path, monkeypatch):
-    """scripts/denoiser_convergence.py: each stage resumes the previous one's checkpoint and is evaluated."""
-    import importlib.util
+    """The convergence study (studies/convergence.py): each stage resumes the previous one's checkpoint and is
+    evaluated."""
     import shutil
+
+    from motionduet_lite.studies import convergence as conv
     cache, _ = smoke_reproduction
     shutil.copytree(cache / "smoke" / "data", tmp_path / "smoke" / "data")
     for sub in ("vae", "evaluator", "bank"):
         shutil.copytree(cache / "smoke" / "runs" / sub, tmp_path / "smoke" / "runs" / sub)
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
-    spec = importlib.util.spec_from_file_location("conv", Path(__file__).resolve().parents[1] / "scripts" /
-                                                  "denoiser_convergence.py")
-    conv = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(conv)
     data = conv.study("baseline", [20, 30], [], profile="smoke")
     first, second = data["rows"]["baseline@20"], data["rows"]["baseline@30"]
     assert first["training"]["steps"] == 20 and second["training"]["steps"] == 30

@@ -1,6 +1,7 @@
-"""The analysis scripts behind the DASH-share figure, the gallery and the unseen-appearance figure."""
+"""The studies behind the DASH-share figure, the gallery, the unseen-appearance figure and the VAE study's
+scores: their pieces on known inputs (tests/test_studies.py runs each study end to end on smoke data)."""
 import csv
-import importlib.util
+import importlib
 import json
 from pathlib import Path
 
@@ -11,11 +12,9 @@ import torch
 REPO = Path(__file__).resolve().parent.parent
 
 
-def script(name):
-    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+def study(name):
+    """The study module motionduet_lite/studies/<name>.py."""
+    return importlib.import_module(f"motionduet_lite.studies.{name}")
 
 
 def write_curve(path, rows, header=("step", "loss", "mld", "dash")):
@@ -26,7 +25,7 @@ def write_curve(path, rows, header=("step", "loss", "mld", "dash")):
 
 
 def test_dash_share_reads_the_weighted_term_and_skips_runs_without_it(tmp_path):
-    ds = script("dash_share")
+    ds = study("dash_share")
     steps = np.arange(400)
     dash = np.where(steps < 100, 1.0, 1e-3)                  # the term collapses at step 100
     mld = np.full(400, 0.5)
@@ -48,7 +47,7 @@ def test_dash_share_reads_the_weighted_term_and_skips_runs_without_it(tmp_path):
 
 
 def test_committed_dash_share_is_what_the_committed_curves_give():
-    ds = script("dash_share")
+    ds = study("dash_share")
     for name in ("dash_share.json", "dash_share_before.json"):
         stored = json.loads((REPO / "results" / "lite" / name).read_text())
         runs = ds.collect(REPO / stored["curves"])
@@ -62,7 +61,7 @@ def test_committed_dash_share_is_what_the_committed_curves_give():
 
 
 def test_motion_retrieval_ranks_each_generation_against_its_own_true_motion():
-    ua = script("unseen_appearance")
+    ua = study("unseen_appearance")
     torch.manual_seed(0)
     true = torch.randn(64, 8)
     perfect = ua.retrieval(true.clone(), true)
@@ -74,7 +73,7 @@ def test_motion_retrieval_ranks_each_generation_against_its_own_true_motion():
 
 
 def test_recoloured_body_keeps_its_geometry_and_changes_every_part():
-    ua = script("unseen_appearance")
+    ua = study("unseen_appearance")
     from motionduet_lite.render.body import build_body
     body = build_body()
     new = ua.recolour(body)
@@ -88,7 +87,7 @@ def test_recoloured_body_keeps_its_geometry_and_changes_every_part():
 
 
 def test_gallery_categories_each_pick_a_single_action_caption():
-    g = script("gallery")
+    g = study("gallery")
     import re
     assert len(g.CATEGORIES) == 12 and len(g.COLUMNS) == 4
     cases = {"walk forward": "a person walks forward.", "walk backward": "walking backward.",
@@ -115,11 +114,11 @@ class _EchoVAE(torch.nn.Module):
 
 
 def test_vae_study_side_gain_is_one_for_a_copy_and_zero_for_a_mirror_average():
-    """side_gain: the share of the left/right height differences a reconstruction keeps (scripts/vae_study.py)."""
+    """side_gain: the share of the left/right height differences a reconstruction keeps (studies/vae.py)."""
     from motionduet_lite import features as F
     from motionduet_lite.skeleton import mirror_joints
     from motionduet_lite.synth import ACTION_NAMES, action_example
-    vs = script("vae_study")
+    vs = study("vae")
     name = next(a for a in ("punch", "kick", "wave") if a in ACTION_NAMES)
     joints, _ = action_example(name, seed=1)
     feats = F.joints_to_features(joints, uniform=False)           # no retargeting: an exact mirror
@@ -137,42 +136,3 @@ def test_vae_study_side_gain_is_one_for_a_copy_and_zero_for_a_mirror_average():
     assert abs(sym["side_gain"]) < 0.02
     half = vs.score(Fake(norm((3 * feats + mirrored) / 4)), clip, mean, std)
     assert half["side_gain"] == pytest.approx(0.5, abs=0.02)
-
-
-def test_vae_study_breakdown_finds_a_glide_and_a_lost_turn():
-    """breakdown_scores: a copy has no error and keeps the stride; a reconstruction with the ankles side by side
-    keeps none of it; one that drops the turn has error that the source's heading takes away again."""
-    from motionduet_lite import features as F
-    from motionduet_lite.synth import action_example
-    vs = script("vae_study")
-    walk = F.joints_to_features(action_example("walk", seed=1)[0], uniform=False)
-    turn = F.joints_to_features(action_example("turn", seed=2)[0], uniform=False)
-    both = np.concatenate([walk, turn])
-    mean, std = both.mean(0), both.std(0) + 1e-2
-    meta = {"w": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
-            "t": {"segments": [{"action": "turn", "start": 0.0, "end": 3.0}]}}
-    z_left, z_right = 4 + 3 * 6 + 2, 4 + 3 * 7 + 2                # ankles 7 and 8, forward axis
-    m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
-
-    def Fake(f):                           # decode returns f(the source), in normalised features
-        return _EchoVAE(lambda z: (f((z * s_t + m_t).clone()) - m_t) / s_t)
-
-    def glide(raw):
-        mid = (raw[..., z_left] + raw[..., z_right]) / 2
-        raw[..., z_left], raw[..., z_right] = mid, mid
-        return raw
-
-    def no_turn(raw):
-        raw[..., 0] = 0.0
-        return raw
-
-    clips = [("w", walk), ("t", turn)]
-    copy = vs.breakdown_scores(Fake(lambda r: r), clips, mean, std, meta)
-    assert copy["all"]["all"]["mpjpe_mm"] == pytest.approx(0.0, abs=0.5)
-    assert copy["stride_ratio"] == pytest.approx(1.0, abs=1e-4) and copy["stride_clips"] == 1
-    assert set(copy["action"]) == {"walk", "turn"} and copy["segments"]["1"]["clips"] == 2
-    assert vs.breakdown_scores(Fake(glide), clips, mean, std, meta)["stride_ratio"] < 0.01
-    lost = vs.breakdown_scores(Fake(no_turn), clips, mean, std, meta)["action"]["turn"]
-    assert lost["mpjpe_mm"] > 20 and lost["mpjpe_source_heading_mm"] == pytest.approx(0.0, abs=0.5)
-    with pytest.raises(ValueError, match="no entry for 'x'"):
-        vs.breakdown_scores(Fake(lambda r: r), [("x", walk)], mean, std, meta)

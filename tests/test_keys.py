@@ -95,3 +95,32 @@ def test_a_result_file_with_a_malformed_key_is_named(tmp_path):
     (tmp_path / "x.json").write_text(json.dumps({**good, "aliases": ["guidance:dropout5%:omega1"]}))
     with pytest.raises(ValueError, match=r"x\.json: result key 'guidance:dropout5%:omega1': expected"):
         tables.load_results(tmp_path)
+
+
+def test_run_keys_name_every_committed_convergence_row_and_read_back():
+    """The studies' one grammar for a trained variant: <run>[<section.field=value>]...@<steps>."""
+    from motionduet_lite.repro.keys import RunKey
+    rows = json.loads((REPO / "results" / "lite" / "convergence.json").read_text())["rows"]
+    assert len(rows) > 20
+    for name, v in rows.items():
+        k = RunKey.from_key(name)
+        assert k == RunKey.of(v["run"], v["overrides"], v["steps"]) and k.key == name == str(k)
+    k = RunKey.from_key("baseline@seed1[vae.finetune_steps=6000][vae.finetune_decay=1600][vae.finetune_cycles=2]@12000")
+    assert (k.run, k.base_run, k.seed, k.steps, k.result) == ("baseline@seed1", "baseline", 1, 12000,
+                                                              ResultKey.named("baseline", seed=1))
+    assert k.label == ("baseline@seed1, 12,000 steps, three-cycle VAE (6,000-step restarts, the last 1,600 "
+                       "annealed)")
+    sweep = RunKey.of("sweep:dropout:0.4", ["vae.finetune_steps=6000", "exp.omegas=1,3,5"], 12000)
+    assert sweep.key == "sweep:dropout:0.4[vae.finetune_steps=6000]@12000" and sweep.result is None
+    assert RunKey.of("ours", ["diffusion.prediction=epsilon"]).label == "ours, diffusion.prediction=epsilon"
+    assert RunKey.from_key("fusion:duet@seed2@2000").seed == 2
+
+
+@pytest.mark.parametrize("bad", ["Baseline@2000", "baseline[exp.runs=x]@2000", "baseline[nope]@2000",
+                                 "baseline@0", "baseline@seed0@12", "sweep:cfg:1@12", "baseline[a.b=1]@12x"])
+def test_bad_run_keys_are_named(bad):
+    from motionduet_lite.repro.keys import RunKey
+    with pytest.raises(ValueError, match="run key") as e:
+        RunKey.from_key(bad)
+    assert repr(bad) in str(e.value)
+    assert RunKey.parse(bad) is None

@@ -1,4 +1,5 @@
 """The README's claims headline and the numbers it quotes from results are the ones the committed results give."""
+import importlib
 import json
 import re
 from pathlib import Path
@@ -68,12 +69,9 @@ def test_epsilon_schedule_numbers_are_the_configs():
     assert "3/32 = 0.094" in text and f"{3 / 32:.3f}" == "0.094"
 
 
-def _script(name):
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+def _study(name):
+    """The study module motionduet_lite/studies/<name>.py."""
+    return importlib.import_module(f"motionduet_lite.studies.{name}")
 
 
 TWO_CYCLE = "[vae.finetune_steps=6000][vae.finetune_decay=1600]"
@@ -81,7 +79,7 @@ THREE_CYCLE = TWO_CYCLE + "[vae.finetune_cycles=2]"
 
 
 def test_convergence_sentence_is_the_committed_studys():
-    conv = _script("denoiser_convergence")
+    conv = _study("convergence")
     data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
     assert " ".join(conv.readme_sentence(data).split()) in " ".join(README.read_text().split())
     for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
@@ -150,12 +148,12 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert (three["rows"]["vae_reconstruction"]["attribute_by_check"]
             == four["rows"]["vae_reconstruction"]["attribute_by_check"])         # "the same on both VAEs"
     study = mio.load_json(REPO / "results" / "lite" / "vae_study.json")
-    assert _script("vae_study").measures_sentence(study, "s4_6000") in text
-    assert _script("vae_study").measures_sentence(study, "tok8_4000") in text
-    assert _script("vae_study").tokens_sentence(study) in text
-    assert _script("vae_study").tokens_second_sentence(study) in text
-    assert _script("vae_study").balance_sentence(study) in text
-    vs = _script("vae_study")                                    # where the error lies: walks that glide
+    assert _study("vae").measures_sentence(study, "s4_6000") in text
+    assert _study("vae").measures_sentence(study, "tok8_4000") in text
+    assert _study("vae").tokens_sentence(study) in text
+    assert _study("vae").tokens_second_sentence(study) in text
+    assert _study("vae").balance_sentence(study) in text
+    vs = _study("vae")                                    # where the error lies: walks that glide
     assert vs.breakdown_sentence(study, "four_cycle") in text
     assert study["breakdown"]["four_cycle"]["source"] == "weights/lite/vae-four-cycle/ckpt"
     assert vs.generated_strides_sentence(study, ["baseline", "ours_filtered"]) in text
@@ -200,14 +198,20 @@ def test_stage_times_are_the_committed_stage_logs():
 
 @pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
                                           ("gallery", "gallery.json"), ("unseen_appearance", "unseen_appearance.json"),
-                                          ("probe_guidance_dash", "probe_guidance_dash_12k.json"),
-                                          ("probe_guidance_dash", "probe_guidance_dash_three_cycle.json"),
+                                          ("probe", "probe_guidance_dash_12k.json"),
+                                          ("probe", "probe_guidance_dash_three_cycle.json"),
                                           ("cross_machine", "cross_machine.json"),
-                                          ("seed_grid_report", "seed_grid.json"), ("vae_study", "vae_study.json")])
-def test_figure_script_sentences_are_their_committed_results(name, result):
+                                          ("vae", "vae_study.json")])
+def test_study_sentences_are_their_committed_results(name, result):
     data = mio.load_json(REPO / "results" / "lite" / result)
-    sentence = _script(name).readme_sentence(data)
+    sentence = _study(name).readme_sentence(data)
     assert sentence and " ".join(sentence.split()) in " ".join(README.read_text().split())
+
+
+def test_the_removed_seed_grid_studys_sentence_is_its_committed_json():
+    from motionduet_lite.studies import recorded
+    data = mio.load_json(REPO / "results" / "lite" / "seed_grid.json")
+    assert recorded.seed_grid_sentence(data) in " ".join(README.read_text().split())
 
 
 def test_the_later_shipped_vaes_are_selected_by_their_overrides_and_carry_the_studys_scores():

@@ -1,24 +1,38 @@
-"""Copy the small outputs of a lite run from the cache into results/lite/ so they can be committed and the
-next session (or a reader without 4 hours) starts from them. Large artifacts (videos, features) stay in the cache.
+"""`motionduet-lite collect`: copy the small outputs of a lite run from the cache into results/<profile>/ so they
+can be committed and the next session (or a reader without 4 hours) starts from them. Large artifacts (videos,
+features) stay in the cache.
 
-    python scripts/collect_lite_results.py [--profile lite]
+    motionduet-lite collect [--profile lite] [--card-only] [--stage-log PATH]
 
 Also: every result JSON of the denoiser grid (results/<profile>/runs/results, what the tables read), the loss
 curves of the VAE, the evaluator and each denoiser run (results/<profile>/runs/curves), and the shipped weights:
 the ours_filtered pipeline in weights/<profile>/ours_filtered (unless a longer-trained model shipped by
-scripts/ship_model.py is there) plus the video features of a few test clips
+`motionduet-lite study ship` is there) plus the video features of a few test clips
 (weights/<profile>/test_clips.safetensors) for notebooks 00 and 09.
 """
 from __future__ import annotations
 
-import argparse
+import json
 import shutil
-import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
-from motionduet_lite import paths  # noqa: E402
+import numpy as np
+import torch
+from safetensors.torch import save_file
+
+from .. import config as C
+from .. import paths
+from ..encoders import store
+from ..io import save_json
+from ..pipeline import MotionDuetPipeline, quality_from_result
+from ..render.job import dataset_root, videos_digest
+from . import shipped
+from .bank import video_features
+from .common import data_root
+from .training import evaluator_dir, ship_evaluator as ship_evaluator_weights, vae_dir
+
+REPO = paths.REPO_ROOT
+CONVERGENCE_SOURCE = "results/lite/convergence.json"   # the card's quality_source of a model the convergence study shipped
 
 # (stage, relative path inside the stage folder): metrics, configs, split lists, and small safetensors weights
 SMALL = [
@@ -28,14 +42,16 @@ SMALL = [
 ]
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--profile", default="lite")
+def add_arguments(ap) -> None:
+    ap.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     ap.add_argument("--card-only", action="store_true", help="only rewrite the shipped weights' model card")
     ap.add_argument("--stage-log", default="", help="where the run's stage log goes (default "
                     "results/<profile>/reproduce/stages.json, the README's stage table; a run of part of the grid, "
                     "such as the seed grid, keeps its own)")
-    args = ap.parse_args()
+
+
+def run(args) -> int:
+    """Copy the cache's small outputs of `args.profile` into results/ and weights/ (see the module docstring)."""
     if args.card_only:
         write_card(args.profile)
         return 0
@@ -66,8 +82,6 @@ def main() -> int:
 def render_digest(profile: str, out: Path) -> int:
     """results/<profile>/renders/videos_sha256.json: one SHA-256 over every clip's video hash (and the joints it
     was rendered from), so a rerun on another machine can check its renders byte for byte without the videos."""
-    from motionduet_lite.io import save_json
-    from motionduet_lite.render.job import videos_digest
     digest = videos_digest(paths.cache_root() / profile / "renders")
     if digest is None:
         print("  missing (not run yet): renders/manifest.json")
@@ -79,10 +93,6 @@ def render_digest(profile: str, out: Path) -> int:
 def ship_encoders(profile: str) -> int:
     """The video encoders trained in this cache go to weights/<profile>/encoders/ with the inputs they were trained
     on (repro/shipped.py), so a fresh machine reuses them; copies of shipped weights are left alone."""
-    from motionduet_lite import config as C
-    from motionduet_lite.repro import shipped
-    from motionduet_lite.encoders import store
-    from motionduet_lite.render.job import dataset_root
     out = paths.stage_dir(profile, "encoders")
     if not all(store.is_done(out / s) for s in store.STAGES):
         print("  missing (not run yet): encoders")
@@ -99,17 +109,15 @@ def ship_encoders(profile: str) -> int:
 def ship_evaluator(profile: str) -> int:
     """The evaluator trained in this cache goes to weights/<profile>/evaluator/<key>/ (repro.ship_evaluator),
     so a fresh machine scores with the same bytes; a copy of the shipped one is left alone."""
-    from motionduet_lite import config as C
-    from motionduet_lite import repro as X
     cfg = C.load(profile)
-    folder = X.evaluator_dir(cfg, X.data_root(cfg))
+    folder = evaluator_dir(cfg, data_root(cfg))
     if not (folder / "evaluator.json").is_file():
         print("  missing (not run yet): evaluator")
         return 0
     if (folder / "shipped.json").is_file():
         print("  evaluator: the cache holds the shipped one (not trained here); weights/ left as it is")
         return 0
-    print(f"  evaluator -> {X.ship_evaluator(cfg).relative_to(REPO)}")
+    print(f"  evaluator -> {ship_evaluator_weights(cfg).relative_to(REPO)}")
     return 3
 
 
@@ -120,15 +128,6 @@ def _copy(src: Path, dst: Path) -> int:
 
 
 def collect_runs(profile: str, out: Path) -> int:
-    import json
-
-    import numpy as np
-    import torch
-    from safetensors.torch import save_file
-
-    from motionduet_lite import config as C
-    from motionduet_lite import repro as X
-
     runs = paths.cache_root() / profile / "runs"
     n = 0
     for f in sorted((runs / "results").glob("*.json")):
@@ -139,13 +138,12 @@ def collect_runs(profile: str, out: Path) -> int:
         dst = out / "runs" / "grid_log.json"
         merged = json.loads(dst.read_text()) if dst.is_file() else {}
         merged.update(json.loads((runs / "grid_log.json").read_text()))
-        from motionduet_lite.io import save_json
         save_json(dst, merged)
         n += 1
     curves = out / "runs" / "curves"
     cfg = C.load(profile)
-    root = X.data_root(cfg)
-    vae_ckpt, ev = X.vae_dir(cfg, root) / "ckpt", X.evaluator_dir(cfg, root)      # this config's folders
+    root = data_root(cfg)
+    vae_ckpt, ev = vae_dir(cfg, root) / "ckpt", evaluator_dir(cfg, root)      # this config's folders
     if (vae_ckpt / "losses.csv").is_file():
         n += _copy(vae_ckpt / "losses.csv", curves / "vae.csv")
     if (ev / "history.json").is_file():
@@ -164,12 +162,12 @@ def collect_runs(profile: str, out: Path) -> int:
     if "ours_filtered" in used:
         dst = REPO / "weights" / profile / "ours_filtered"
         if _longer_trained(dst):
-            print(f"  {dst} holds a longer-trained model (scripts/ship_model.py); left as it is")
+            print(f"  {dst} holds a longer-trained model (`motionduet-lite study ship`); left as it is")
         else:
             for f in (used["ours_filtered"] / "pipeline").iterdir():
                 n += _copy(f, dst / f.name)
         # a few test clips' video features (first 12 whole-clip test items), for notebooks 00 and 09
-        rows, feats, tag = X.video_features(cfg, "finetuned")
+        rows, feats, tag = video_features(cfg, "finetuned")
         ids = [i for i in (root / "test.txt").read_text().split() if i in rows][:12]
         caps = [(root / "texts" / f"{i}.txt").read_text().split("\n")[0].split("#")[0] for i in ids]
         lengths = [min(int(np.load(root / "new_joint_vecs" / f"{i}.npy", mmap_mode="r").shape[0]), 196) for i in ids]
@@ -186,30 +184,24 @@ def collect_runs(profile: str, out: Path) -> int:
 
 
 def _longer_trained(folder: Path) -> bool:
-    """Whether the shipped pipeline in `folder` came from the convergence study (scripts/ship_model.py), not the
+    """Whether the shipped pipeline in `folder` came from the convergence study (`motionduet-lite study ship`), not the
     grid: its card's quality comes from results/lite/convergence.json. Such weights are not replaced by the grid's
     shorter run, and their card is not rewritten."""
-    import json
     meta = folder / "config.json"
     if not meta.is_file():
         return False
-    return json.loads(meta.read_text()).get("card", {}).get("quality_source") == "results/lite/convergence.json"
+    return json.loads(meta.read_text()).get("card", {}).get("quality_source") == CONVERGENCE_SOURCE
 
 
 def write_card(profile: str) -> None:
     """Record the profile and data in the shipped pipeline's config.json and write its model card (README.md)
     with the quality row of its own evaluation (results/<profile>/runs/results/ours_filtered.json)."""
-    import json
-
-    from motionduet_lite import config as C
-    from motionduet_lite.pipeline import MotionDuetPipeline, quality_from_result
-
     folder = REPO / "weights" / profile / "ours_filtered"
     if not (folder / "config.json").is_file():
         print(f"  no shipped weights in {folder}")
         return
     if _longer_trained(folder):
-        print(f"  {folder}: the card of a longer-trained model (scripts/ship_model.py); left as it is")
+        print(f"  {folder}: the card of a longer-trained model (`motionduet-lite study ship`); left as it is")
         return
     cfg = C.load(profile)
     pipe = MotionDuetPipeline.from_pretrained(folder)
@@ -229,6 +221,3 @@ def write_card(profile: str) -> None:
     pipe.save_pretrained(folder, card=card)
     print(f"  model card: {folder / 'README.md'}")
 
-
-if __name__ == "__main__":
-    sys.exit(main())

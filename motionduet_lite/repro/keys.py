@@ -11,7 +11,19 @@ String forms (one per result, `from_key(k).key == k`):
     guidance:<dropout|noise><p>:omega<omega>, guidance:cfg
     ...@seed<n>                     a training-seed replica (n >= 1) of any of these
 
-`filename` is the key with ":" as "__" (result JSONs, curve CSVs). Nothing here imports torch.
+`filename` is the key with ":" as "__" (result JSONs, curve CSVs).
+
+A trained variant of a run (the studies' rows: the convergence study, the models it ships) is a RunKey, the same
+grammar with the training beside it:
+
+    <run>[<section.field=value>]...@<steps>
+    RunKey.from_key("baseline@seed1[vae.finetune_steps=6000][vae.finetune_decay=1600]@12000")
+        -> run "baseline@seed1" (a result key, or sweep:<dropout|noise>:<p>), overrides
+           ("vae.finetune_steps=6000", "vae.finetune_decay=1600"), steps 12000;
+           .label -> "baseline@seed1, 12,000 steps, two-cycle VAE (6,000-step restarts, the last 1,600 annealed)"
+
+Overrides keep the order they were given in; exp.* overrides choose which runs exist and leave the run itself
+unchanged, so RunKey.of leaves them out. Nothing here imports torch.
 """
 from __future__ import annotations
 
@@ -25,6 +37,10 @@ _VARIANT = re.compile(r"^[a-z0-9_][a-z0-9_+]*$")
 _NUM = r"([0-9]+(?:\.[0-9]+)?(?:e[+-]?[0-9]+)?)"
 _GUIDE = re.compile(rf"^(dropout|noise){_NUM}:omega{_NUM}$")
 _SEED = re.compile(r"^(.*)@seed([1-9][0-9]*)$")
+_SWEEP = re.compile(rf"^sweep:(dropout|noise):{_NUM}$")
+_OVERRIDE = re.compile(r"^[a-z][a-z0-9_]*\.[a-z][a-z0-9_]*=[^\[\]@]+$")
+_RUN_KEY = re.compile(r"^(?P<run>[^\[]+?)(?P<overrides>(?:\[[^\[\]]+\])*)(?:@(?P<steps>[1-9][0-9]*))?$")
+ORDINALS = {1: "one-cycle", 2: "two-cycle", 3: "three-cycle", 4: "four-cycle", 5: "five-cycle"}
 
 
 @dataclass(frozen=True)
@@ -154,3 +170,114 @@ def _build(k: ResultKey) -> str:
             bad("a named result is one lower-case name (letters, digits, _) with no variant / value / omega")
         s = k.family
     return s + (f"@seed{k.seed}" if k.seed else "")
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """One trained variant of a grid run: the run, the config overrides it trained under, its training length.
+
+    run        the grid's run name: a result key's string (baseline, fusion:duet, ours@seed1) or a guidance sweep
+               sweep:<dropout|noise>:<p> (the sweep reads the weights of the run it sweeps)
+    overrides  section.field=value strings, in the order given (no exp.*: those pick runs, not change them)
+    steps      denoiser.steps, the training length; None for the profile's own
+    """
+    run: str
+    overrides: tuple[str, ...] = ()
+    steps: int | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "overrides", tuple(self.overrides))
+        if not isinstance(self.run, str) or not (ResultKey.parse(self.run) or _SWEEP.match(self.run)):
+            raise ValueError(f"run key: {self.run!r} is not a run name (a result key or sweep:<dropout|noise>:<p>)")
+        for o in self.overrides:
+            if not isinstance(o, str) or not _OVERRIDE.match(o) or o.startswith("exp."):
+                raise ValueError(f"run key {self.run!r}: override {o!r} is not section.field=value "
+                                 "(no exp.*, no [ ] @ in the value)")
+        if self.steps is not None and (not isinstance(self.steps, int) or self.steps < 1):
+            raise ValueError(f"run key {self.run!r}: steps must be an int >= 1, got {self.steps!r}")
+
+    @classmethod
+    def of(cls, run: str, overrides=(), steps: int | None = None) -> "RunKey":
+        """The key of `run` trained with config `overrides` (exp.* ones left out) for `steps` steps."""
+        return cls(run, tuple(o for o in overrides if not o.startswith("exp.")), steps)
+
+    # ---- views -----------------------------------------------------------------------------------------
+    @property
+    def tag(self) -> str:
+        """The overrides as written in the key: [section.field=value]..."""
+        return "".join(f"[{o}]" for o in self.overrides)
+
+    @property
+    def key(self) -> str:
+        return self.run + self.tag + (f"@{self.steps}" if self.steps is not None else "")
+
+    def __str__(self) -> str:
+        return self.key
+
+    @property
+    def result(self) -> "ResultKey | None":
+        """The run's name as a result key (None for a guidance sweep)."""
+        return ResultKey.parse(self.run)
+
+    @property
+    def seed(self) -> int:
+        """The training-seed replica (0: the grid's own seed)."""
+        r = self.result
+        return r.seed if r else 0
+
+    @property
+    def base_run(self) -> str:
+        """The run's name without its seed replica."""
+        r = self.result
+        return r.base.key if r else self.run
+
+    @property
+    def settings(self) -> dict[str, str]:
+        """The overrides as {section.field: value}."""
+        return dict(o.split("=", 1) for o in self.overrides)
+
+    @property
+    def vae(self) -> str:
+        """The VAE the run decodes with, in words: the profile's, or the n-cycle VAE of the warm restarts named by
+        vae.finetune_steps / vae.finetune_cycles (the shipped weights/lite/vae-<n>-cycle folders), with any other
+        vae.* setting."""
+        s = {k.removeprefix("vae."): v for k, v in self.settings.items() if k.startswith("vae.")}
+        length, decay = int(s.pop("finetune_steps", "0")), int(s.pop("finetune_decay", "0"))
+        restarts = int(s.pop("finetune_cycles", "1")) if length > 0 else 0
+        what = ([f"{length:,}-step restarts" + (f", the last {decay:,} annealed" if decay else "")] if restarts else [])
+        what += [f"vae.{k}={v}" for k, v in s.items()]
+        name = f"{ORDINALS.get(1 + restarts, f'{1 + restarts}-cycle')} VAE" if restarts else "the profile's VAE"
+        return name + (f" ({'; '.join(what)})" if what else "")
+
+    @property
+    def label(self) -> str:
+        """The key in words, for tables and model cards: run, length, VAE, any other setting."""
+        parts = [self.run]
+        if self.steps is not None:
+            parts.append(f"{self.steps:,} steps")
+        if any(o.startswith("vae.") for o in self.overrides):
+            parts.append(self.vae)
+        parts += [o for o in self.overrides if not o.startswith("vae.")]
+        return ", ".join(parts)
+
+    @classmethod
+    def from_key(cls, text: str) -> "RunKey":
+        """Parse <run>[<section.field=value>]...@<steps>; ValueError naming the string when it is not one."""
+        m = _RUN_KEY.match(text) if isinstance(text, str) else None
+        if m is None:
+            raise ValueError(f"run key {text!r}: expected <run>[<section.field=value>]...@<steps>")
+        overrides = tuple(re.findall(r"\[([^\[\]]+)\]", m["overrides"]))
+        try:
+            out = cls(m["run"], overrides, int(m["steps"]) if m["steps"] else None)
+        except ValueError as e:
+            raise ValueError(f"run key {text!r}: {e}") from None
+        if out.key != text:
+            raise ValueError(f"run key {text!r}: not in canonical form; write {out.key!r}")
+        return out
+
+    @classmethod
+    def parse(cls, text: str) -> "RunKey | None":
+        try:
+            return cls.from_key(text)
+        except ValueError:
+            return None

@@ -1,6 +1,6 @@
 """The cleaning study: do the paper's rules catch the anomalies they are aimed at, better than chance?
 
-    motionduet-lite clean-study --profile lite            # writes results/lite/clean/study.json (~10 min, 1 core)
+    motionduet-lite study clean_rules --profile lite      # writes results/lite/clean/study.json (~10 min, 1 core)
 
 A small targeted set of generated clips, built here from the generator (synth/clips.py) and never written to
 the dataset: `bases` clean base clips (seed cfg.data.seed + 1000; `extra_clean` more clean-only ones for the

@@ -1,47 +1,43 @@
 """How long a lite denoiser must train: one run of the grid trained in stages of growing length, each stage
 evaluated with the T2M protocol, the loss slope of its last 20% of steps recorded.
 
-    python scripts/denoiser_convergence.py baseline --steps 2000 4000 8000 16000
-    python scripts/denoiser_convergence.py baseline --steps 2000 4000 8000 16000 --set diffusion.prediction=epsilon
-    python scripts/denoiser_convergence.py --report     # rewrite the JSON's summary from the rows it holds
+    motionduet-lite study convergence baseline --steps 2000 4000 8000 16000
+    motionduet-lite study convergence baseline --steps 2000 4000 8000 16000 --set diffusion.prediction=epsilon
+    motionduet-lite study convergence --report     # rewrite the JSON's summary from the rows it holds
 
 Each stage is the grid's own run (repro.run_task, the lite profile with denoiser.steps = the stage's
 length) in its own cache folder. A stage starts from the previous stage's checkpoint: the learning rate is
 constant (no warm-up) and every batch, noise draw and timestep is a function of (seed, step), so a run grown
-in stages takes the same batches as one run of the final length. Stop the script any time and rerun it: a
+in stages takes the same batches as one run of the final length. Stop the study any time and rerun it: a
 finished stage is read back, a started one resumes.
 
-Writes results/lite/convergence.json: {"rows": {"<run>[<tag>]@<steps>": {steps, training (loss slope,
-seconds), metrics of each evaluated row (mean, ci)}}}. The lite rule for "converged": the loss falls by under
-2% per 1,000 steps over the last 20% of its steps (train.loss_slope).
+Writes results/lite/convergence.json: {"rows": {"<run key>": {run, overrides, steps, folder, training (loss
+slope, seconds), trained_s, metrics of each evaluated row (mean, interval)}}}, each row named by its
+repro.keys.RunKey, <run>[<section.field=value>]...@<steps>. The lite rule for "converged": the loss falls by
+under 2% per 1,000 steps over the last 20% of its steps (train.loss_slope).
 """
 from __future__ import annotations
 
-import argparse
-import os
-import sys
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-import torch  # noqa: E402
+import torch
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-from motionduet_lite import config as C  # noqa: E402
-from motionduet_lite import repro as X  # noqa: E402
-from motionduet_lite import io as mio  # noqa: E402
-from motionduet_lite.repro.evaluation import training_summary  # noqa: E402
-from motionduet_lite.repro.runs import find_run  # noqa: E402
-from motionduet_lite.repro.training import copy_checkpoint, plan_run  # noqa: E402
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from .. import repro as X
+from ..repro.evaluation import training_summary
+from ..repro.keys import ResultKey, RunKey
+from ..repro.runs import find_run
+from ..repro.training import copy_checkpoint, plan_run
 
-RESULTS = REPO / "results" / "lite" / "convergence.json"
+RESULTS = paths.REPO_ROOT / "results" / "lite" / "convergence.json"
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")
 
 
-def _tag(overrides: list[str]) -> str:
-    """The row key's tag: every override but exp.* (those choose which runs exist, e.g. exp.seed_runs=baseline
-    for baseline@seed1, and leave the run itself unchanged)."""
-    return "".join(f"[{o}]" for o in overrides if not o.startswith("exp."))
+def row_key(v: dict) -> RunKey:
+    """The RunKey of a stored row (its run, overrides and steps)."""
+    return RunKey.of(v["run"], v["overrides"], v["steps"])
 
 
 def _folder(cfg: C.Config, name: str):
@@ -59,7 +55,6 @@ def _seed_from(prev: Path, folder: Path, den_cfg) -> None:
 
 
 def results_file(profile: str) -> Path:
-    from motionduet_lite import paths
     return RESULTS if profile == "lite" else paths.cache_root() / profile / "convergence.json"
 
 
@@ -72,7 +67,8 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
         folder, den_cfg = _folder(cfg, name)
         if prev is not None:
             _seed_from(prev, folder, den_cfg)
-        print(f"[convergence] {name}{_tag(overrides)} to {n} steps in {folder.name}", flush=True)
+        key = RunKey.of(name, overrides, n)
+        print(f"[convergence] {key.label} in {folder.name}", flush=True)
         out = X.run_task(cfg, name)
         run, _ = find_run(cfg, name)
         rows = {}
@@ -81,7 +77,7 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
             rows[key.key] = {m: {"mean": res["metrics"][m]["mean"], "interval": res["metrics"][m]["interval"]}
                              for m in METRICS if m in res["metrics"]}
         data = mio.load_json(out_file) if out_file.is_file() else {"rows": {}}   # another study may have written
-        data["rows"][f"{name}{_tag(overrides)}@{n}"] = {
+        data["rows"][key.key] = {
             "run": name, "overrides": overrides, "steps": n, "folder": folder.name,
             "training": training_summary(folder), "trained_s": out.get("trained_s"), "rows": rows}
         mio.save_json(out_file, _summarise(data))
@@ -90,7 +86,7 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
 
 
 def _summarise(data: dict) -> dict:
-    data["about"] = ("Lite denoisers trained in stages of growing length (scripts/denoiser_convergence.py); "
+    data["about"] = ("Lite denoisers trained in stages of growing length (motionduet-lite study convergence); "
                      "training.slope_pct_per_1000: the loss's least-squares slope over the last 20% of steps, "
                      "% of its mean per 1,000 steps; converged: above -2 (falls by under 2% per 1,000 steps)")
     return data
@@ -99,7 +95,7 @@ def _summarise(data: dict) -> dict:
 def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto") -> str:
     """The README's sentence on convergence, generated from the JSON (tests/test_readme_numbers.py checks it)."""
     def series(tag: str):
-        rows = sorted((v for v in data["rows"].values() if v["run"] == run and _tag(v["overrides"]) == tag),
+        rows = sorted((v for v in data["rows"].values() if v["run"] == run and row_key(v).tag == tag),
                       key=lambda v: v["steps"])
         return rows, [v["rows"][row] for v in rows]
 
@@ -122,12 +118,11 @@ def seed_rows(data: dict, run: str, tag: str, steps: int, row: str | None = None
     name without the seed (default: the stage's main_row)."""
     out = {}
     for v in data["rows"].values():
-        base, _, seed = v["run"].partition("@")
-        if base != run or _tag(v["overrides"]) != tag or v["steps"] != steps:
+        k = row_key(v)
+        if k.base_run != run or k.tag != tag or k.steps != steps:
             continue
-        k = int(seed.removeprefix("seed")) if seed else 0
-        name = main_row(v) if row is None else row + (f"@seed{k}" if k else "")
-        out[k] = v["rows"][name]
+        name = main_row(v) if row is None else ResultKey.from_key(row).with_seed(k.seed).key
+        out[k.seed] = v["rows"][name]
     return dict(sorted(out.items()))
 
 
@@ -203,8 +198,10 @@ def main_row(v: dict) -> str:
     """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
     own row (a video run samples with auto-guidance, with video). A seed replica <run>@seed<k> has the same rows,
     each with @seed<k>."""
-    base, at, seed = v["run"].partition("@")
-    auto = f"{base}_auto{at}{seed}"
+    r = RunKey.of(v["run"]).result
+    if r is None or r.base.key != r.family:       # a sweep, or a fusion / loss / guidance ... key: no _auto row
+        return v["run"]
+    auto = ResultKey.named(f"{r.family}_auto", r.seed).key
     return auto if auto in v["rows"] else v["run"]
 
 
@@ -212,8 +209,8 @@ def sweep_sentence(data: dict, key: str) -> str:
     """A guidance sweep's stage (run sweep:<kind>:<p>, the weights of the run it reads) in a sentence: FID and R@3
     with their intervals at each ω, and whether the extremes' intervals are apart."""
     v = data["rows"][key]
-    rows = sorted(v["rows"].items(), key=lambda kv: float(kv[0].rsplit("omega", 1)[1]))
-    parts = [f"ω {k.rsplit('omega', 1)[1]}: FID {m['FID']['mean']:.2f} ± {m['FID']['interval']:.2f}, "
+    rows = sorted(v["rows"].items(), key=lambda kv: ResultKey.from_key(kv[0]).omega)
+    parts = [f"ω {ResultKey.from_key(k).omega:g}: FID {m['FID']['mean']:.2f} ± {m['FID']['interval']:.2f}, "
              f"R@3 {m['R_precision_top3']['mean']:.3f} ± {m['R_precision_top3']['interval']:.3f}" for k, m in rows]
 
     def apart(metric):
@@ -234,20 +231,18 @@ def row_sentence(data: dict, key: str, row: str | None = None) -> str:
             f"{t['slope_pct_per_1000']:+.1f}% per 1,000 steps")
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("run", nargs="?", default="baseline")
+def add_arguments(p) -> None:
+    p.add_argument("run", nargs="?", default="baseline", help="a run of the grid (e.g. baseline, ours_filtered, "
+                                                             "sweep:dropout:0.4)")
     p.add_argument("--steps", nargs="+", type=int, default=[2000, 4000, 8000, 16000])
     p.add_argument("--set", nargs="*", default=[], help="config overrides, e.g. diffusion.prediction=epsilon")
     p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     p.add_argument("--report", action="store_true", help="only rewrite the summary of the committed JSON")
-    a = p.parse_args(argv)
-    if a.report:
+
+
+def run(args) -> int:
+    if args.report:
         mio.save_json(RESULTS, _summarise(mio.load_json(RESULTS)))
         return 0
-    study(a.run, a.steps, a.set, a.profile)
+    study(args.run, args.steps, args.set, args.profile)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """How far a lite rerun on another machine is from the committed results, stage by stage.
 
-    python scripts/cross_machine.py [--runs fusion:add] [--out results/lite/cross_machine.json]
+    motionduet-lite study cross_machine [--runs fusion:add] [--out results/lite/cross_machine.json]
 
 Run it in a cache where the stages ran again on this machine (`reproduce --profile lite`, with the runs named by
 --runs retrained at their committed seed). It compares, with the committed files:
@@ -17,14 +17,20 @@ The answer goes to --out with this machine's CPU model, and `readme_sentence` tu
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import json
-import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from .. import repro as X
+from ..eval.protocol import evaluate
+from ..render.job import videos_digest
+from ..repro.common import root_hash
+from ..repro.reproduce import machine
+
+REPO = paths.REPO_ROOT
 
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity")
 
@@ -51,20 +57,12 @@ def _row(path: Path) -> dict:
 
 
 def compare(runs: list[str], profile: str = "lite") -> dict:
-    from motionduet_lite import config as C
-    from motionduet_lite import repro as X
-    from motionduet_lite import paths
-    from motionduet_lite.eval.protocol import evaluate
-    from motionduet_lite.render.job import videos_digest
-
     committed = REPO / "results" / profile
     cache = paths.cache_root() / profile
     cfg = C.load(profile)
-    from motionduet_lite.repro.reproduce import machine
     here = machine()
     out = {"machine": {"cpu": here["cpu"], "torch": here["torch"]},
            "committed_machine": "not recorded by the committed runs' logs"}
-    from motionduet_lite.repro.common import root_hash
     data_hash = root_hash(X.data_root(cfg))
     shipped_vae = json.loads((REPO / "weights" / profile / "vae" / "config.json").read_text())
     out["data"] = {"hash": data_hash, "identical": data_hash == shipped_vae["data"],
@@ -149,19 +147,15 @@ def readme_sentence(d: dict) -> str:
     return "; ".join(parts) + " (`results/lite/cross_machine.json`)."
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def add_arguments(ap) -> None:
     ap.add_argument("--profile", default="lite")
     ap.add_argument("--runs", default="fusion:add", help="comma-separated runs retrained at their committed seed")
     ap.add_argument("--out", default="", help="default results/<profile>/cross_machine.json")
-    a = ap.parse_args()
-    from motionduet_lite import io as mio
+
+
+def run(a) -> int:
     d = compare([r for r in a.runs.split(",") if r], a.profile)
     out = Path(a.out) if a.out else REPO / "results" / a.profile / "cross_machine.json"
     mio.save_json(out, d)
     print(readme_sentence(d))
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,7 +1,7 @@
 """The weighted DASH term's share of the training loss, over training, for every run of the grid that uses it.
 
-    python scripts/dash_share.py [--curves results/lite/runs/curves] [--out results/lite/dash_share.json]
-                                 [--figure figures/09_dash_share.png]
+    motionduet-lite study dash_share [--curves results/lite/runs/curves] [--out results/lite/dash_share.json]
+                                     [--figure figures/09_dash_share.png]
 
 Reads the loss curves the grid commits (one CSV per run: step, loss, mld, dash[, dash_share]). The total loss
 of a run is mld + lambda * dash, so the weighted term's share is (loss - mld) / loss at every step; runs whose
@@ -11,15 +11,17 @@ share's trailing 50-step mean stays below 1% (None when it never does); and a fi
 """
 from __future__ import annotations
 
-import argparse
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from .. import paths
+from ..io import save_json
+from ..viz import save_figure
+
+REPO = paths.REPO_ROOT
 
 WINDOWS = {"first_10pct": (0.0, 0.1), "10_to_50pct": (0.1, 0.5), "last_20pct": (0.8, 1.0)}
 SMOOTH = 50
@@ -84,12 +86,8 @@ def collect(curves: Path) -> dict[str, dict]:
 
 
 def plot(runs: dict[str, dict], path: Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from motionduet_lite.viz import save_figure
-    fig, ax = plt.subplots(figsize=(7.5, 4.2), dpi=100)
+    fig = Figure(figsize=(7.5, 4.2), dpi=100)
+    ax = fig.subplots()
     seeds = [n for n in runs if "@seed" in n]
     for name, r in runs.items():
         if name in seeds:
@@ -123,26 +121,29 @@ def readme_sentence(data: dict, runs=("ours_filtered", "lambda_dash:100", "loss:
     return "; ".join(parts)
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def write(curves: str, out: str, figure: str) -> dict:
+    """The study: the JSON `out` and the figure `figure` from the curves in `curves` (each relative to the
+    repository or absolute; `curves` is stored as given)."""
+    folder = Path(curves) if Path(curves).is_absolute() else REPO / curves
+    runs = collect(folder)
+    if not runs:
+        raise ValueError(f"{folder}: no curve with a DASH term")
+    plot(runs, REPO / figure)
+    table = {n: {k: v for k, v in r.items() if k != "_curve"} for n, r in runs.items()}
+    data = {"about": __doc__.split("\n")[0], "curves": curves, "floor": FLOOR, "smooth_steps": SMOOTH, "runs": table}
+    save_json(REPO / out, data)
+    return data
+
+
+def add_arguments(p) -> None:
     p.add_argument("--curves", default="results/lite/runs/curves")
     p.add_argument("--out", default="results/lite/dash_share.json")
     p.add_argument("--figure", default="figures/09_dash_share.png")
-    a = p.parse_args(argv)
-    from motionduet_lite.io import save_json
-    curves = Path(a.curves) if Path(a.curves).is_absolute() else REPO / a.curves
-    runs = collect(curves)
-    if not runs:
-        raise SystemExit(f"{curves}: no curve with a DASH term")
-    plot(runs, REPO / a.figure)
-    table = {n: {k: v for k, v in r.items() if k != "_curve"} for n, r in runs.items()}
-    save_json(REPO / a.out, {"about": __doc__.split("\n")[0], "curves": a.curves, "floor": FLOOR,
-                             "smooth_steps": SMOOTH, "runs": table})
+
+
+def run(args) -> int:
+    table = write(args.curves, args.out, args.figure)["runs"]
     for n, r in table.items():
         print(f"{n:34s} λ={r['lambda']:<6g} share first 10% {r['share_first_10pct']:.4f}  10-50% "
               f"{r['share_10_to_50pct']:.4f}  last 20% {r['share_last_20pct']:.4f}  (DASH {r['dash_last_20pct']:.4f})")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

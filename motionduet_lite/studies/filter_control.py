@@ -3,8 +3,10 @@ on a seeded random drop of as many training clips, both evaluated on the filtere
 seed (seed k of the random-drop arm also draws its own drop). If filtering helps only because the model sees
 fewer clips, or by chance, the random drop does as well.
 
-    python scripts/filter_control.py                 # train the arms in the lite cache, then write the report
-    python scripts/filter_control.py --report-only   # rebuild the report from results/lite/filter_control/results
+    motionduet-lite study filter_control                    # lite, seeds 0, 1, 2: train the arms (resumes), report
+    motionduet-lite study filter_control --seeds 1,2,3,4    # five seeds per arm (the committed run: 15 denoisers
+                                                            # in 2,061 s on 2 cores, the shipped VAE reused)
+    motionduet-lite study filter_control --report-only      # the report from results/lite/filter_control/results
 
 The arms are ordinary runs of the grid (`baseline`, `baseline_filtered`, `baseline_random_drop` and their
 `@seed<k>` replicas), trained by `reproduce --only data vae evaluator denoisers` with `exp.runs` limited to them.
@@ -69,7 +71,7 @@ def collect(profile: str = "lite", out: Path = FOLDER) -> list[str]:
             got.append(key)
     if not got:
         raise FileNotFoundError(f"{src}: no result files of {', '.join(ARMS)} (train them first: "
-                                f"python scripts/filter_control.py)")
+                                f"motionduet-lite study filter_control)")
     return got
 
 
@@ -125,3 +127,21 @@ def readme_sentence(r: dict) -> str:
             f"filtered minus random drop, lower is better); against the unfiltered baseline (the paper's "
             f"comparison) it is *{r['against_unfiltered']['verdict']}*: {diffs('against_unfiltered')}")
 
+
+def add_arguments(p) -> None:
+    p.add_argument("--profile", default="lite", choices=config_mod.PROFILE_NAMES)
+    p.add_argument("--seeds", default="1,2", help="extra training seeds (seed 0 is always trained)")
+    p.add_argument("--report-only", action="store_true", help="only rebuild the report from the copied result files")
+
+
+def run(args) -> int:
+    out = FOLDER if args.profile == "lite" else paths.stage_dir(args.profile, "filter_control")
+    if not args.report_only:
+        train(args.profile, tuple(int(s) for s in args.seeds.split(",") if s.strip()))
+        print(f"copied {len(collect(args.profile, out))} result files to {out / 'results'}")
+    path = write_report(out / "results", args.profile, out)
+    r = mio.load_json(path)                        # the report just written (not computed a second time)
+    for name in ("against_random_drop", "against_unfiltered"):
+        print(f"{name}: {r[name]['verdict']} ({r[name].get('why', '')})")
+    print(f"wrote {path}")
+    return 0

@@ -1,8 +1,9 @@
 """A gallery of 12 fixed prompts: the real test motion, the text-only baseline, ours with text only and ours
 with text + video, each scored by the attribute checks (does the motion do what its caption says?).
 
-    python scripts/gallery.py [--profile lite] [--baseline weights/lite/baseline] [--ours weights/lite/ours_filtered]
-                              [--png figures/gallery.png] [--gif figures/gallery.gif] [--out results/lite/gallery.json]
+    motionduet-lite study gallery [--profile lite] [--baseline weights/lite/baseline]
+        [--ours weights/lite/ours_filtered] [--png figures/gallery.png] [--gif figures/gallery.gif]
+        [--out results/lite/gallery.json] [--checks results/lite/attribute_checks.json]
 
 The prompts are picked, not written: for each of 12 categories (walking forward and backward, a sidestep, a
 run, raising the left and the right hand, kicking with the left and the right foot, a jump, sitting down, a
@@ -14,18 +15,21 @@ clip's evaluation view (the same view the protocol uses). Needs a lite run's cac
 """
 from __future__ import annotations
 
-import argparse
-import os
 import re
-import sys
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from .. import config as C
+from .. import io as mio
+from .. import paths, viz
+from ..dataset import load_joints
+from ..pipeline import MotionDuetPipeline
+from ..repro import attributes as A
+from ..repro.bank import video_features, video_rows, view_of
+
+REPO = paths.REPO_ROOT
 
 # (label, pattern the caption must match); first match in the test split's order wins
 CATEGORIES = (
@@ -47,8 +51,6 @@ COLUMNS = ("real", "baseline (text)", "ours (text)", "ours (text + video)")
 
 def pick(root: Path, checks: list[str]) -> list[dict]:
     """One test clip per category: {label, id, caption, attributes}."""
-    from motionduet_lite.dataset import load_joints
-    from motionduet_lite.repro import attributes as A
     ids = (root / "test.txt").read_text().split()
     out = []
     for label, pattern in CATEGORIES:
@@ -74,29 +76,25 @@ def readme_sentence(data: dict) -> str:
     return ", ".join(f"{name} {ok}/{of}" for name, (ok, of) in t.items())
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p) -> None:
     p.add_argument("--profile", default="lite")
     p.add_argument("--baseline", default="weights/lite/baseline")
     p.add_argument("--ours", default="weights/lite/ours_filtered")
     p.add_argument("--png", default="figures/gallery.png")
     p.add_argument("--gif", default="figures/gallery.gif", help="'' for none")
     p.add_argument("--out", default="results/lite/gallery.json")
+    p.add_argument("--checks", default="", help="the attribute checks' JSON, whose 'kept' checks score the prompts "
+                                                "(default results/<profile>/attribute_checks.json)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--encoder", default="finetuned", help="whose video features ours was trained on")
-    a = p.parse_args(argv)
-    torch.set_num_threads(1)
-    from motionduet_lite import config as C
-    from motionduet_lite import io as mio
-    from motionduet_lite import paths, viz
-    from motionduet_lite.dataset import load_joints
-    from motionduet_lite.repro import attributes as A
-    from motionduet_lite.repro.bank import video_features, video_rows, view_of
-    from motionduet_lite.pipeline import MotionDuetPipeline
 
+
+def run(a) -> int:
+    """The gallery of the options `a` (add_arguments): the figure, the GIF and the JSON."""
+    torch.set_num_threads(1)
     cfg = C.load(a.profile)
     root = paths.stage_dir(a.profile, "data")
-    checks = mio.load_json(REPO / "results" / a.profile / "attribute_checks.json")["kept"]
+    checks = mio.load_json(REPO / (a.checks or f"results/{a.profile}/attribute_checks.json"))["kept"]
     chosen = pick(root, checks)
     caps = [c["caption"] for c in chosen]
     real = [load_joints(root / "new_joints" / f"{c['id']}.npy")[:cfg.data.max_frames] for c in chosen]
@@ -141,6 +139,3 @@ def main(argv=None) -> int:
         print(f"{n:22s} {ok}/{of} attribute checks passed")
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """Probe a trained lite pipeline: how much weaker each auto-guidance weak model is, and what DASH reads held out.
 
-    python scripts/probe_guidance_dash.py [--weights weights/lite/ours_filtered] [--out results/lite/probe.json]
+    motionduet-lite study probe [--weights weights/lite/ours_filtered] [--out results/lite/probe_guidance_dash.json]
 
 On the shipped test clips (weights/lite/test_clips.safetensors: 12 whole-clip test items, 4 camera views each,
 their captions and true joints), for the pipeline's denoiser:
@@ -13,18 +13,24 @@ their captions and true joints), for the pipeline's denoiser:
 """
 from __future__ import annotations
 
-import argparse
+import copy
+import dataclasses
 import json
-import os
-import sys
-from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
+from safetensors import safe_open
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from .. import paths
+from ..config import DenoiserConfig
+from ..diffusion import Diffusion
+from ..features import joints_to_features
+from ..guidance import prediction_gap
+from ..io import save_json
+from ..losses import dash_report, video_statistics
+from ..pipeline import MotionDuetPipeline
+
+REPO = paths.REPO_ROOT
 
 PERTURBATIONS = (("dropout", 0.05), ("dropout", 0.1), ("dropout", 0.2), ("dropout", 0.4),
                  ("noise", 0.05), ("noise", 0.1), ("noise", 0.3), ("noise", 0.6))
@@ -40,26 +46,25 @@ def readme_sentence(data: dict) -> str:
             f"{dv['constant_head_token']:.3f}) and pair term {dv['pair']:.3f} ({dv['constant_head_pair']:.3f})")
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p) -> None:
     p.add_argument("--weights", default="weights/lite/ours_filtered")
     p.add_argument("--clips", default="weights/lite/test_clips.safetensors")
     p.add_argument("--timesteps", default="100,300,500,700,900")
     p.add_argument("--out", default="results/lite/probe_guidance_dash.json")
-    a = p.parse_args(argv)
+
+
+def run(args) -> int:
     torch.set_num_threads(1)
-    from safetensors import safe_open
+    save_json(REPO / args.out, probe(args.weights, args.clips, [int(s) for s in args.timesteps.split(",")]))
+    return 0
 
-    from motionduet_lite.diffusion import Diffusion
-    from motionduet_lite.features import joints_to_features
-    from motionduet_lite.guidance import prediction_gap
-    from motionduet_lite.io import save_json
-    from motionduet_lite.losses import dash_report, video_statistics
-    from motionduet_lite.pipeline import MotionDuetPipeline
 
-    pipe = MotionDuetPipeline.load(REPO / a.weights)
+def probe(weights: str, clips: str, steps: list[int]) -> dict:
+    """The probe's JSON for the pipeline in `weights` on the shipped test clips `clips` (each relative to the
+    repository or absolute; stored as given), the gaps averaged over the timesteps `steps`."""
+    pipe = MotionDuetPipeline.load(REPO / weights)
     den, vae = pipe.denoiser.eval(), pipe.vae.eval()
-    with safe_open(str(REPO / a.clips), "pt") as f:
+    with safe_open(str(REPO / clips), "pt") as f:
         meta = f.metadata()
         video, lengths, joints = f.get_tensor("video"), f.get_tensor("lengths"), f.get_tensor("joints")
     captions = json.loads(meta["captions"])
@@ -77,7 +82,6 @@ def main(argv=None) -> int:
     z0r, textr = z0.repeat_interleave(V, 0), text.repeat_interleave(V, 0)
     vid = video.reshape(N * V, *video.shape[2:])
     diffusion = Diffusion(pipe.diffusion_cfg)
-    steps = [int(s) for s in a.timesteps.split(",")]
     with torch.no_grad():
         H, _ = den.encode_condition(textr, vid)
         H_null = den.null_condition(H.shape[0])
@@ -94,10 +98,6 @@ def main(argv=None) -> int:
             gaps[key] = {k: float(np.mean([r[k] for r in rows])) for k in ("gap", "H_change", "token_change")}
             gaps[key]["gap_by_t"] = {str(t_): r["gap"] for t_, r in zip(steps, rows)}
             print(key, {k: round(v, 4) for k, v in gaps[key].items() if k != "gap_by_t"}, flush=True)
-    import copy
-    import dataclasses
-
-    from motionduet_lite.config import DenoiserConfig
     # the paper's reading (raw features, the paper's margins), whatever reading the model was trained in
     den_p = copy.deepcopy(den)
     den_p.cfg = dataclasses.replace(den.cfg, dash_reading="paper", m_cos=DenoiserConfig.m_cos,
@@ -115,13 +115,7 @@ def main(argv=None) -> int:
     dash_vc = dash_report(den_vc, diffusion, z0r, textr, vid, timesteps=tuple(steps),
                           view=torch.arange(V).repeat(N))
     print("dash", json.dumps(dash), json.dumps(dash_vc), flush=True)
-    res = {"about": __doc__.split("\n\n")[0], "weights": a.weights, "clips": a.clips, "n_clips": N, "n_views": V,
+    return {"about": __doc__.split("\n\n")[0], "weights": weights, "clips": clips, "n_clips": N, "n_views": V,
            "timesteps": steps, "prediction": pipe.diffusion_cfg.prediction,
            "trained_reading": getattr(den.cfg, "dash_reading", "paper"), "guidance_gap": gaps,
            "dash_heldout": dash, "dash_heldout_view_centred": dash_vc, "video_statistics_heldout": stats}
-    save_json(REPO / a.out, res)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """The quality ladder: real test motions, the VAE's reconstruction of them, and each model, on one table.
 
-    motionduet-lite quality --profile lite          -> results/lite/quality.json, figures/table_quality.md
+    motionduet-lite study quality --profile lite    -> results/lite/quality.json, figures/table_quality.md
 
     {"rows": {"real": {...}, "vae_reconstruction": {...}, "<run>": {...}}, "config": {...}, ...}
 

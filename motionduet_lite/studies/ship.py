@@ -1,38 +1,35 @@
 """Ship a model of the convergence study as weights/lite/<run> (a longer-trained model than the grid's).
 
-    python scripts/ship_model.py "baseline[vae.finetune_steps=6000][vae.finetune_decay=1600]@12000"
-    python scripts/ship_model.py "ours_filtered[vae.finetune_steps=6000][vae.finetune_decay=1600]@12000"
-    python scripts/ship_model.py ROW --out weights/lite/elsewhere --notes "..."
+    motionduet-lite study ship "baseline[vae.finetune_steps=6000][vae.finetune_decay=1600]@12000"
+    motionduet-lite study ship "ours_filtered[vae.finetune_steps=6000][vae.finetune_decay=1600]@12000"
+    motionduet-lite study ship ROW --out weights/lite/elsewhere --notes "..."
 
-Reads the row of results/lite/convergence.json (written by scripts/denoiser_convergence.py), loads the pipeline
-its run saved in <cache>/lite/runs/denoisers/<folder>/pipeline, and saves it (default: weights/lite/<run>) with a
-model card whose quality is that row's auto-guided result (denoiser_convergence.main_row: `<run>_auto` for a
-text-only run, the run's own row, text + video, for a run with video; the pipeline samples with auto-guidance
-by default). A folder shipped this way is not overwritten by scripts/collect_lite_results.py, which otherwise
-copies the grid's ours_filtered there.
+ROW is a row of results/lite/convergence.json (written by `motionduet-lite study convergence`), named by its
+repro.keys.RunKey. The study loads the pipeline its run saved in <cache>/lite/runs/denoisers/<folder>/pipeline
+and saves it (default: weights/lite/<run>) with a model card whose quality is that row's auto-guided result
+(convergence.main_row: `<run>_auto` for a text-only run, the run's own row, text + video, for a run with video;
+the pipeline samples with auto-guidance by default). A folder shipped this way is not overwritten by
+`motionduet-lite collect`, which otherwise copies the grid's ours_filtered there.
 """
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "scripts"))
-from denoiser_convergence import main_row  # noqa: E402
-from motionduet_lite import io as mio  # noqa: E402
-from motionduet_lite import paths  # noqa: E402
-from motionduet_lite.pipeline import MotionDuetPipeline  # noqa: E402
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from ..pipeline import MotionDuetPipeline
+from ..repro.collect import CONVERGENCE_SOURCE
+from ..repro.keys import RunKey
+from ..repro.runs import find_run
+from .convergence import RESULTS as CONVERGENCE
+from .convergence import main_row
 
-CONVERGENCE = REPO / "results" / "lite" / "convergence.json"
-SOURCE = "results/lite/convergence.json"         # the card's quality_source for a model shipped by this script
+SOURCE = CONVERGENCE_SOURCE       # the card's quality_source for a model shipped by this study
 
 
 def data_text(run_name: str) -> str:
     """What the run trained on, in the model card's words."""
-    from motionduet_lite import config as C
-    from motionduet_lite.repro.runs import find_run
     cfg = C.load("lite")
     n_clips = cfg.data.n_base * (2 if cfg.data.mirror else 1)
     _, run = find_run(cfg, run_name)
@@ -44,6 +41,7 @@ def data_text(run_name: str) -> str:
 
 
 def card(key: str, row: dict, notes: str) -> dict:
+    """The model card of convergence row `key`: its data, its auto-guided result and where that comes from."""
     res_key = main_row(row)
     what = "text only" if res_key.endswith("_auto") else "text + video"
     return {"data": data_text(row["run"]), "quality": row["rows"][res_key], "quality_source": SOURCE,
@@ -51,26 +49,28 @@ def card(key: str, row: dict, notes: str) -> dict:
             "notes": notes}
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("row", help="a row key of results/lite/convergence.json")
-    p.add_argument("--notes", default="", help="the model card's notes")
-    p.add_argument("--out", default=None, help="the folder (default weights/lite/<run>)")
-    a = p.parse_args(argv)
-    rows = mio.load_json(CONVERGENCE)["rows"]
-    if a.row not in rows:
-        raise SystemExit(f"{CONVERGENCE}: no row {a.row!r}; rows: {', '.join(rows)}")
-    row = rows[a.row]
+def ship(key: str, out: Path | None = None, notes: str = "", results: Path = CONVERGENCE) -> Path:
+    """Save the pipeline of convergence row `key` (default weights/lite/<run>) with its card; the folder."""
+    RunKey.from_key(key)                               # a row name that is not a run key is an error
+    rows = mio.load_json(results)["rows"]
+    if key not in rows:
+        raise ValueError(f"{results}: no row {key!r}; rows: {', '.join(rows)}")
+    row = rows[key]
     src = paths.cache_root() / "lite" / "runs" / "denoisers" / row["folder"] / "pipeline"
     if not (src / "config.json").is_file():
-        raise SystemExit(f"{src}: no trained pipeline (run scripts/denoiser_convergence.py first)")
+        raise FileNotFoundError(f"{src}: no trained pipeline (run `motionduet-lite study convergence` first)")
     pipe = MotionDuetPipeline.load(src)
     pipe.card = {}
-    out = Path(a.out) if a.out else REPO / "weights" / "lite" / row["run"]
-    out = pipe.save_pretrained(out, card(a.row, row, a.notes))
-    print(f"shipped {a.row} ({src}) to {out}")
+    return pipe.save_pretrained(out or paths.weights_dir() / "lite" / row["run"], card(key, row, notes))
+
+
+def add_arguments(p) -> None:
+    p.add_argument("row", help="a row of results/lite/convergence.json: <run>[<section.field=value>]...@<steps>")
+    p.add_argument("--notes", default="", help="the model card's notes")
+    p.add_argument("--out", default=None, help="the folder (default weights/lite/<run>)")
+
+
+def run(args) -> int:
+    out = ship(args.row, Path(args.out) if args.out else None, args.notes)
+    print(f"shipped {RunKey.from_key(args.row).label} to {out}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

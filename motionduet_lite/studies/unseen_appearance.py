@@ -1,7 +1,8 @@
 """Motion from videos of an appearance the video encoder never saw (the analogue of the paper's Figs. 4 and 7).
 
-    python scripts/unseen_appearance.py [--profile lite] [--ours weights/lite/ours_filtered] [--clips 96]
-                                        [--out results/lite/unseen_appearance.json] [--png figures/unseen_appearance.png]
+    motionduet-lite study unseen_appearance [--profile lite] [--ours weights/lite/ours_filtered] [--clips 96]
+        [--out results/lite/unseen_appearance.json] [--png figures/unseen_appearance.png]
+        [--checks results/lite/attribute_checks.json]
 
 Every render of the lite data uses one body (left limbs red, right blue, light chest, dark back) and cameras at
 0.9 m. Here the first `--clips` test clips are rendered again, four views each as in the data, with
@@ -17,17 +18,30 @@ run's cache (data, encoders, evaluator).
 """
 from __future__ import annotations
 
-import argparse
-import os
-import sys
+import dataclasses
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
+from matplotlib.figure import Figure
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from ..dataset import load_joints
+from ..encoders import store
+from ..encoders.cache import clip_features
+from ..pipeline import MotionDuetPipeline
+from ..render import job
+from ..render.body import build_body
+from ..render.renderer import Renderer
+from ..render.skinning import skinning_weights
+from ..repro import attributes as A
+from ..repro.bank import video_features, video_rows, view_of
+from ..repro.training import train_or_load_evaluator
+from ..viz import save_figure
+
+REPO = paths.REPO_ROOT
 
 PALETTE = {"left": (235, 140, 30), "right": (40, 160, 70), "chest": (40, 150, 160), "back": (110, 110, 110),
            "pelvis": (60, 60, 60), "skin": (200, 160, 130), "hair": (230, 210, 120)}
@@ -59,16 +73,10 @@ def recolour(body):
             continue
         c = np.array(c) * (0.6 if p.name.endswith(("hand", "foot")) else 1.0)
         colors[m] = c.astype(np.uint8)
-    import dataclasses
     return dataclasses.replace(body, colors=colors)
 
 
 def render_state(render_cfg, colours: bool, camera_height: float | None) -> dict:
-    import dataclasses
-
-    from motionduet_lite.render.body import build_body
-    from motionduet_lite.render.renderer import Renderer
-    from motionduet_lite.render.skinning import skinning_weights
     body = build_body()
     weights = skinning_weights(body)
     if colours:
@@ -91,42 +99,36 @@ def retrieval(gen_emb: torch.Tensor, true_emb: torch.Tensor, batch: int = BATCH)
             "distance_ci": float(1.96 * np.std(dist, ddof=1) / np.sqrt(len(dist))), "n": len(dist)}
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p) -> None:
     p.add_argument("--profile", default="lite")
     p.add_argument("--ours", default="weights/lite/ours_filtered")
     p.add_argument("--encoder", default="finetuned", help="whose video features the model was trained on")
     p.add_argument("--clips", type=int, default=96)
     p.add_argument("--out", default="results/lite/unseen_appearance.json")
     p.add_argument("--png", default="figures/unseen_appearance.png")
+    p.add_argument("--checks", default="", help="the attribute checks' JSON, whose 'kept' checks score the "
+                                                "captions (default results/<profile>/attribute_checks.json)")
     p.add_argument("--seed", type=int, default=0)
-    a = p.parse_args(argv)
-    torch.set_num_threads(1)
-    from motionduet_lite import config as C
-    from motionduet_lite import io as mio
-    from motionduet_lite import paths
-    from motionduet_lite.dataset import load_joints
-    from motionduet_lite.encoders import store
-    from motionduet_lite.encoders.cache import clip_features
-    from motionduet_lite.repro import attributes as A
-    from motionduet_lite.repro.bank import video_features, video_rows, view_of
-    from motionduet_lite.repro.training import train_or_load_evaluator
-    from motionduet_lite.pipeline import MotionDuetPipeline
-    from motionduet_lite.render import job
+    p.add_argument("--batch", type=int, default=BATCH, help="generation batch; retrieval ranks among this many")
 
+
+def run(a) -> int:
+    """The study for the options `a` (add_arguments): renders, features, generations, scores; the JSON, the figure."""
+    torch.set_num_threads(1)
     cfg = C.load(a.profile)
     root = paths.stage_dir(a.profile, "data")
     ids = [i for i in (root / "test.txt").read_text().split()][:a.clips]
-    if len(ids) < BATCH:
-        raise ValueError(f"--clips: expected at least {BATCH} test clips, got {len(ids)}")
-    ids = ids[:len(ids) // BATCH * BATCH]
+    B = a.batch
+    if len(ids) < B:
+        raise ValueError(f"--clips: expected at least --batch {B} test clips, got {len(ids)}")
+    ids = ids[:len(ids) // B * B]
     caps = [(root / "texts" / f"{i}.txt").read_text().split("\n")[0].split("#")[0].strip() for i in ids]
     mean, std = np.load(root / "Mean.npy"), np.load(root / "Std.npy")
     T = cfg.data.max_frames
     lengths = [min(len(load_joints(root / "new_joints" / f"{i}.npy")), T) for i in ids]
     lengths = [n // cfg.data.unit_length * cfg.data.unit_length for n in lengths]
     joints = [load_joints(root / "new_joints" / f"{i}.npy")[:n] for i, n in zip(ids, lengths)]
-    checks = mio.load_json(REPO / "results" / a.profile / "attribute_checks.json")["kept"]
+    checks = mio.load_json(REPO / (a.checks or f"results/{a.profile}/attribute_checks.json"))["kept"]
     views = np.array([view_of(i, len(cfg.render.views)) for i in ids])
 
     vid_rows, feats, tag = video_features(cfg, a.encoder)
@@ -166,8 +168,8 @@ def main(argv=None) -> int:
     for name in ("text_only", "seen", *VARIANTS):
         v = None if name == "text_only" else videos[name]
         g, js = [], []
-        for s in range(0, len(ids), BATCH):
-            out = pipe(caps[s:s + BATCH], lengths[s:s + BATCH], video=None if v is None else v[s:s + BATCH],
+        for s in range(0, len(ids), B):
+            out = pipe(caps[s:s + B], lengths[s:s + B], video=None if v is None else v[s:s + B],
                        seed=a.seed + s, progress=False)
             f = torch.zeros(out["features_norm"].shape[0], T, 263)
             f[:, :out["features_norm"].shape[1]] = norm(out["features_norm"])
@@ -175,7 +177,7 @@ def main(argv=None) -> int:
             js += [out["joints"][k, :lengths[s + k]].numpy() for k in range(out["joints"].shape[0])]
         with torch.no_grad():
             emb = evaluator.embed_motion(torch.cat(g), L)
-        row = retrieval(emb, true_emb)
+        row = retrieval(emb, true_emb, B)
         scored = [A.score(m, A.parse_caption(c), checks) for m, c, s1 in zip(js, caps, single) if s1]
         t = A.tally(scored)
         row["attribute_accuracy"], row["attribute_checks"] = t["overall"]["accuracy"], t["overall"]["n"]
@@ -188,7 +190,7 @@ def main(argv=None) -> int:
               f"attributes {row['attribute_accuracy']:.3f}", flush=True)
     real_scored = A.tally([A.score(m, A.parse_caption(c), checks) for m, c, s1 in zip(joints, caps, single) if s1])
     mio.save_json(REPO / a.out, {"about": __doc__.split("\n")[0], "profile": a.profile, "ours": a.ours,
-                                 "video_features": tag, "clips": len(ids), "batch": BATCH, "seed": a.seed,
+                                 "video_features": tag, "clips": len(ids), "batch": B, "seed": a.seed,
                                  "variants": {k: v | {"camera_height": v["camera_height"] or cfg.render.camera_height}
                                               for k, v in VARIANTS.items()},
                                  "palette": PALETTE, "rows": table,
@@ -205,13 +207,8 @@ def readme_sentence(data: dict) -> str:
 
 
 def plot(frames: dict, table: dict, path: Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from motionduet_lite.viz import save_figure
     names = list(frames)
-    fig = plt.figure(figsize=(2.0 * len(names) + 4.2, 2.6), dpi=110)
+    fig = Figure(figsize=(2.0 * len(names) + 4.2, 2.6), dpi=110)
     for k, n in enumerate(names):
         ax = fig.add_axes([0.01 + k * 0.145, 0.1, 0.14, 0.75])
         ax.imshow(frames[n], interpolation="nearest")
@@ -229,6 +226,3 @@ def plot(frames: dict, table: dict, path: Path) -> Path:
     ax.set_title("generated from caption + video, scored against the true motion", fontsize=8)
     return save_figure(fig, path)
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,20 +1,16 @@
-"""Lite VAE study: train VAE variants in the background (resumable), then score them on the lite test split.
+"""Lite VAE study: train VAE variants in the background (resumable), score them on the lite test split, ship one.
 
-    python scripts/vae_study.py train NAME [--until 07:30] [--max-steps 20000] [--set vae.kl_reduction=sum ...]
-                                           [--init weights/lite/ours_filtered]   # start from a saved VAE
-                                           [--init weights/lite/vae-four-cycle/ckpt]   # or a VAE checkpoint
-    python scripts/vae_study.py eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
-    python scripts/vae_study.py eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
-    python scripts/vae_study.py measures NAME [--checks punch_hand lean]   # what those checks see, source vs recon
-    python scripts/vae_study.py breakdown NAME [--ckpt weights/lite/vae-four-cycle/ckpt]   # error by action, length
-    python scripts/vae_study.py fit-walks NAME [--set vae.n_layers=5]   # can it fit 64 walks' steps at all?
-    python scripts/vae_study.py stride-figure                 # -> figures/vae_stride.png (walk steps, source vs VAE)
-    python scripts/vae_study.py generated-strides NAME weights/lite/baseline   # do its generated walks step?
-    python scripts/vae_study.py export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
-    python scripts/vae_study.py export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
+    motionduet-lite study vae train NAME [--until 07:30] [--max-steps 20000] [--set vae.kl_reduction=sum ...]
+                                         [--init weights/lite/ours_filtered]   # start from a saved VAE
+                                         [--init weights/lite/vae-four-cycle/ckpt]   # or a VAE checkpoint
+    motionduet-lite study vae eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
+    motionduet-lite study vae eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
+    motionduet-lite study vae stride-figure                 # -> figures/vae_stride.png (walk steps, source vs VAE)
+    motionduet-lite study vae export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
+    motionduet-lite study vae export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
         vae.finetune_decay=1600 --first-cycle weights/lite/vae/ckpt   # a second cycle, shipped beside
 
-Training uses the reproduce stage's pieces (experiments.LengthBuckets, the training split, the same step loss)
+Training uses the reproduce stage's pieces (repro.training.vae_buckets, the training split, the same step loss)
 in <cache>/lite/runs/vae_study/NAME/ckpt, one torch thread, in chunks of `--chunk` steps, each a resumed
 train.train call: stop the process any time and rerun the same command to continue (at most one chunk is lost;
 the learning rate is constant after warm-up, so a run extended in chunks equals one run of the same length).
@@ -22,44 +18,61 @@ the learning rate is constant after warm-up, so a run extended in chunks equals 
 Scores (posterior mean, encode -> decode), on every whole-clip lite test item (no crop):
     rec_mse            mean squared error on normalised features, valid frames
     mpjpe_mm           mean per-joint position error of the rebuilt joints relative to the root (MLD's
-                       root-aligned MPJPE), millimetres; global_mpjpe_mm: the same on world positions
+                       root-aligned MPJPE; quality.mpjpe_mm), millimetres, frame-weighted over the clips;
+                       global_mpjpe_mm: the same on world positions
     root_travel_ratio  median over travelling clips (source net XZ displacement > 0.5 m) of recon / source
+                       (quality.travel_ratios)
     side_gain          how much of the left/right difference survives: the least-squares slope of the
                        reconstructed against the source height difference y_left - y_right of the paired joints
                        (skeleton.LEFT_JOINTS / RIGHT_JOINTS), over every frame (1 = kept, 0 = a symmetric average;
                        the "which hand" and "which foot" attribute checks read this difference)
+
+The study JSON also holds the sections of four steps that were removed once their conclusions were recorded
+("measures", "breakdown", "fit_walks", "generated_strides"); the sentence functions below still quote them, and
+docs/studies.md says what each found.
 """
 from __future__ import annotations
 
-import argparse
+import csv
 import datetime as dt
 import json
-import os
-import sys
 import time
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
+from matplotlib.figure import Figure
+from safetensors.torch import load_file
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-from motionduet_lite import config as C  # noqa: E402
-from motionduet_lite import repro as X  # noqa: E402
-from motionduet_lite import io as mio  # noqa: E402
-from motionduet_lite import paths  # noqa: E402
+from .. import config as C
+from .. import io as mio
+from .. import paths
+from .. import repro as X
+from ..dataset import HumanML3D, collate
+from ..features import features_to_joints
+from ..models import MotionVAE, vae_training_step
+from ..repro import training
+from ..skeleton import LEFT_JOINTS, RIGHT_JOINTS
+from ..train import load_checkpoint
+from ..train import train as run_train
+from ..viz import save_figure
+from .quality import TRAVEL_MIN_M, mpjpe_mm, travel_ratios
 
+REPO = paths.REPO_ROOT
 RESULTS = REPO / "results" / "lite" / "vae_study.json"
-TRAVEL_MIN_M = 0.5
 
 
-def study_dir(name: str) -> Path:
-    return paths.stage_dir("lite", "runs") / "vae_study" / name
+def study_dir(name: str, profile: str = "lite") -> Path:
+    return paths.stage_dir(profile, "runs") / "vae_study" / name
 
 
-def _cfg_for(name: str, overrides: list[str] | None) -> C.Config:
-    folder = study_dir(name)
+def results_file(profile: str = "lite") -> Path:
+    """The study JSON: results/lite/vae_study.json for lite, else in the profile's cache."""
+    return RESULTS if profile == "lite" else paths.cache_root() / profile / "vae_study.json"
+
+
+def _cfg_for(name: str, overrides: list[str] | None, profile: str = "lite") -> tuple[C.Config, list[str]]:
+    folder = study_dir(name, profile)
     saved = folder / "overrides.json"
     if overrides is None or (not overrides and saved.is_file()):
         if not saved.is_file():
@@ -68,18 +81,15 @@ def _cfg_for(name: str, overrides: list[str] | None) -> C.Config:
     elif saved.is_file() and mio.load_json(saved) != list(overrides):
         raise ValueError(f"{saved}: run {name} was started with {mio.load_json(saved)}, not {overrides}; "
                          "pick another name")
-    return C.load("lite", list(overrides)), list(overrides)
+    return C.load(profile, list(overrides)), list(overrides)
 
 
 def train(name: str, overrides: list[str], until: str | None, max_steps: int, chunk: int,
-          init: str | None = None) -> None:
-    from motionduet_lite.dataset import HumanML3D, collate
-    from motionduet_lite.models import MotionVAE, vae_training_step
-    from motionduet_lite.train import train as run_train
-
+          init: str | None = None, profile: str = "lite") -> None:
+    """Train (or resume) study run NAME of `profile` with `overrides` to `max_steps`, in chunks (module docstring)."""
     torch.set_num_threads(1)
-    cfg, overrides = _cfg_for(name, overrides)
-    folder = study_dir(name)
+    cfg, overrides = _cfg_for(name, overrides, profile)
+    folder = study_dir(name, profile)
     folder.mkdir(parents=True, exist_ok=True)
     mio.save_json(folder / "overrides.json", overrides)
     root = X.data_root(cfg)
@@ -89,7 +99,6 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
     vae = MotionVAE(cfg.vae)
     ckpt = folder / "ckpt"
     if init and not (ckpt / "state.json").is_file():                 # warm start (the step count restarts at 0)
-        from safetensors.torch import load_file
         src = REPO / init
         # a saved pipeline (vae.safetensors) or a training checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt
         got = vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
@@ -125,7 +134,6 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
 
 
 def _test_clips(cfg: C.Config):
-    from motionduet_lite.dataset import HumanML3D
     root = X.data_root(cfg)
     test = HumanML3D(root, "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
     u = cfg.data.unit_length
@@ -141,14 +149,14 @@ def _reconstruct(vae, x: torch.Tensor) -> torch.Tensor:
 
 
 def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dict:
-    """rec_mse (normalised), mpjpe_mm (root-aligned), global_mpjpe_mm, root_travel_ratio; posterior mean."""
-    from motionduet_lite.features import features_to_joints
+    """rec_mse (normalised), mpjpe_mm (root-aligned), global_mpjpe_mm, root_travel_ratio, side_gain; posterior
+    mean. The joint errors and travel ratios are quality.mpjpe_mm and quality.travel_ratios of each clip."""
     vae.eval()
     order = np.argsort([len(m) for _, m in clips])
-    from motionduet_lite.skeleton import LEFT_JOINTS, RIGHT_JOINTS
     left, right = list(LEFT_JOINTS), list(RIGHT_JOINTS)
-    sq, n_el, err, err_g, n_j, ratios, travel_src = 0.0, 0, 0.0, 0.0, 0, [], []
+    sq, n_el, err, err_g, n_frames, ratios = 0.0, 0, 0.0, 0.0, 0, []
     side_xy, side_xx = 0.0, 0.0
+    m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
     for s in range(0, len(order), batch):
         idx = order[s:s + batch]
         T = max(len(clips[i][1]) for i in idx)
@@ -156,111 +164,56 @@ def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dic
         for k, i in enumerate(idx):
             x[k, :len(clips[i][1])] = torch.from_numpy((clips[i][1] - mean) / std)
         lengths = torch.tensor([len(clips[i][1]) for i in idx])
-        mu = vae.encode(x, lengths, sample=False)[1]
-        rec = vae.decode(mu, lengths, max_len=T)
+        with torch.no_grad():
+            rec = vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=T)
         valid = (torch.arange(T)[None] < lengths[:, None])
         sq += float(((rec - x) ** 2 * valid[..., None]).sum())
         n_el += int(valid.sum()) * 263
-        m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
         j_rec, j_src = features_to_joints(rec * s_t + m_t, check=False), features_to_joints(x * s_t + m_t, check=False)
-        err += float(((j_rec - j_rec[..., :1, :] - j_src + j_src[..., :1, :]).norm(dim=-1) * valid[..., None]).sum())
-        err_g += float(((j_rec - j_src).norm(dim=-1) * valid[..., None]).sum())
-        n_j += int(valid.sum()) * 22
         a_src = (j_src[..., left, 1] - j_src[..., right, 1]) * valid[..., None]      # (B, T, 8) metres
         a_rec = (j_rec[..., left, 1] - j_rec[..., right, 1]) * valid[..., None]
         side_xy += float((a_src * a_rec).sum())
         side_xx += float((a_src * a_src).sum())
         for k, L in enumerate(lengths.tolist()):
-            d_src = float((j_src[k, L - 1, 0, [0, 2]] - j_src[k, 0, 0, [0, 2]]).norm())
-            d_rec = float((j_rec[k, L - 1, 0, [0, 2]] - j_rec[k, 0, 0, [0, 2]]).norm())
-            travel_src.append(d_src)
-            if d_src > TRAVEL_MIN_M:
-                ratios.append(d_rec / d_src)
-    return {"rec_mse": sq / n_el, "mpjpe_mm": 1000 * err / n_j, "global_mpjpe_mm": 1000 * err_g / n_j,
+            r, src = j_rec[k, :L].numpy(), j_src[k, :L].numpy()
+            err += mpjpe_mm(r, src) * L
+            err_g += 1000.0 * float(np.linalg.norm(r - src, axis=-1).mean()) * L
+            n_frames += L
+            ratios += travel_ratios([r], [src], TRAVEL_MIN_M).tolist()
+    return {"rec_mse": sq / n_el, "mpjpe_mm": err / n_frames, "global_mpjpe_mm": err_g / n_frames,
             "root_travel_ratio": float(np.median(ratios)) if ratios else None,
             "side_gain": side_xy / side_xx if side_xx > 0 else None,
             "n_clips": len(clips), "n_travelling": len(ratios)}
 
 
-def _update_results(name: str, row: dict) -> None:
-    data = mio.load_json(RESULTS) if RESULTS.is_file() else {"rows": {}}
-    data["about"] = ("Lite VAE study (scripts/vae_study.py): posterior-mean reconstruction of every whole-clip "
+def _update_results(name: str, row: dict, profile: str = "lite") -> None:
+    out = results_file(profile)
+    data = mio.load_json(out) if out.is_file() else {"rows": {}}
+    data["about"] = ("Lite VAE study (motionduet-lite study vae): posterior-mean reconstruction of every whole-clip "
                      f"lite test item; root_travel_ratio over clips whose source travels > {TRAVEL_MIN_M} m")
     data["rows"][name] = row
-    mio.save_json(RESULTS, data)
+    mio.save_json(out, data)
 
 
-def evaluate(names: list[str]) -> None:
-    from motionduet_lite.models import MotionVAE
-    from motionduet_lite.train import load_checkpoint
+def evaluate(names: list[str], profile: str = "lite") -> None:
+    """Score each study run of `names` (its last checkpoint) on the test split: one row each in the study JSON."""
     torch.set_num_threads(1)
     for name in names:
-        cfg, overrides = _cfg_for(name, None)
+        cfg, overrides = _cfg_for(name, None, profile)
         clips, mean, std = _test_clips(cfg)
         vae = MotionVAE(cfg.vae)
-        step, hist = load_checkpoint(study_dir(name) / "ckpt", vae)
+        step, hist = load_checkpoint(study_dir(name, profile) / "ckpt", vae)
         row = score(vae, clips, mean, std)
         tail = max(1, len(hist["loss"]) // 10)
-        init = study_dir(name) / "init.json"
+        init = study_dir(name, profile) / "init.json"
         row.update(init=mio.load_json(init)["init"] if init.is_file() else None)
         row.update(steps=step, train_seconds=round(hist["seconds"], 1),
                    seconds_per_step=round(hist["seconds"] / max(1, step), 3),
                    train_rec_last10pct=float(np.mean(hist["rec"][-tail:])),
                    train_loss_last10pct=float(np.mean(hist["loss"][-tail:])),
                    overrides=overrides, vae_config=cfg.vae, config_hash=mio.config_hash(cfg.vae))
-        _update_results(name, row)
+        _update_results(name, row, profile)
         print(name, json.dumps({k: row[k] for k in ("steps", "rec_mse", "mpjpe_mm", "root_travel_ratio")}))
-
-
-@torch.no_grad()
-def measures(name: str, checks: list[str]) -> None:
-    """What the attribute checks (repro/attributes.py) measure on the source and on the reconstruction of every
-    whole-clip test item whose first caption states one of `checks`: the stated side's value and the other side's
-    (e.g. how far each wrist reaches forward for punch_hand). Written to the study JSON's "measures"[name]."""
-    from motionduet_lite.dataset import HumanML3D
-    from motionduet_lite.repro import attributes as AT
-    from motionduet_lite.features import features_to_joints
-    from motionduet_lite.models import MotionVAE
-    from motionduet_lite.train import load_checkpoint
-    torch.set_num_threads(1)
-    cfg, _ = _cfg_for(name, None)
-    vae = MotionVAE(cfg.vae)
-    load_checkpoint(study_dir(name) / "ckpt", vae)
-    vae.eval()
-    test = HumanML3D(X.data_root(cfg), "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length,
-                     random_crop=False)
-    u = cfg.data.unit_length
-    out: dict = {k: {"items": []} for k in checks}
-    for cid, motion, caps in test.items:
-        stated = AT.parse_caption(caps[0].text)
-        keys = [k for k in checks if k in stated]
-        if "#" in cid or not keys:
-            continue
-        m = motion[:len(motion) // u * u]
-        x = torch.from_numpy(((m - test.mean) / test.std).astype(np.float32))[None]
-        rec = _reconstruct(vae, x)[0].numpy()
-        joints = {"source": features_to_joints(m.astype(np.float32)),
-                  "reconstruction": features_to_joints((rec * test.std + test.mean).astype(np.float32))}
-        for k in keys:
-            side = stated[k]
-            item = {"id": cid, "caption": caps[0].text, "stated": side}
-            for which, j in joints.items():
-                got, raw = AT.measure(j, k, side)
-                item[which] = {"shows": got, "stated_side": float(raw[side]), "other_side": float(raw[AT.OTHER[side]])}
-            out[k]["items"].append(item)
-    train = HumanML3D(X.data_root(cfg), "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length)
-    firsts = [AT.parse_caption(caps[0].text) for cid, _, caps in train.items if "#" not in cid]
-    for k, v in out.items():
-        v["train_share"] = sum(k in st for st in firsts) / len(firsts)     # training clips whose caption states it
-        for which in ("source", "reconstruction"):
-            v[which] = {f: float(np.mean([it[which][f] for it in v["items"]])) for f in ("stated_side", "other_side")}
-            v[which]["passed"] = sum(it[which]["shows"] == it["stated"] for it in v["items"])
-        v["n"] = len(v["items"])
-    data = mio.load_json(RESULTS)
-    data.setdefault("measures", {})[name] = out
-    mio.save_json(RESULTS, data)
-    for k, v in out.items():
-        print(k, v["n"], {w: v[w] for w in ("source", "reconstruction")})
 
 
 def measures_sentence(d: dict, name: str) -> str:
@@ -277,7 +230,6 @@ def measures_sentence(d: dict, name: str) -> str:
     return f"On `{name}`: " + "; ".join(parts)
 
 
-LOCOMOTION = ("walk", "walk_backward", "jog", "run", "march", "sneak")    # generator actions that step
 ANKLES = (7, 8)                                    # left, right ankle (skeleton.JOINT_NAMES)
 ANKLE_Z = [4 + 3 * (j - 1) + 2 for j in ANKLES]    # their forward (z) root-relative position features (4:67)
 LENGTH_BINS = ((0, 100), (100, 150), (150, 10_000))       # frames at 20 fps: under 5 s, 5-7.5 s, 7.5 s and over
@@ -285,100 +237,6 @@ LENGTH_BINS = ((0, 100), (100, 150), (150, 10_000))       # frames at 20 fps: un
 
 def _bin_names() -> list[str]:
     return [f"{lo}-{hi - 1}" if hi < 10_000 else f"{lo}+" for lo, hi in LENGTH_BINS]
-
-
-@torch.no_grad()
-def breakdown_scores(vae, clips, mean: np.ndarray, std: np.ndarray, meta: dict) -> dict:
-    """Where the reconstruction error lies (posterior mean, encode -> decode): the root-aligned MPJPE of `clips`
-    [(id, features (T, 263))] as in `score`, frame-weighted, by generator action (a clip counts for each action
-    it contains, from `meta`, the generator's metadata.json "clips"), by number of segments and by length
-    (LENGTH_BINS); and the same error when the reconstruction keeps the source's heading (its root rotation
-    velocity, feature 0, replaced by the source's: what is left is pose and timing, not the turn).
-    stride_ratio: over the single-action locomotion clips (LOCOMOTION), the median ratio, reconstruction over
-    source, of the spread over the clip of the left ankle's lead over the right along the facing direction (the
-    root-relative positions of features 4:67, joint j at 4 + 3 (j - 1), z forward): 1 keeps the steps, 0 is a
-    glide (the feet side by side while the root travels)."""
-    from motionduet_lite.features import features_to_joints
-    m_t, s_t = torch.from_numpy(mean), torch.from_numpy(std)
-    groups: dict = {}
-
-    def add(group, key, err, err_h, n):
-        g = groups.setdefault(group, {}).setdefault(key, {"err": 0.0, "err_heading": 0.0, "joint_frames": 0,
-                                                          "clips": 0})
-        g["err"] += err
-        g["err_heading"] += err_h
-        g["joint_frames"] += n
-        g["clips"] += 1
-
-    per_clip, strides = [], []
-    z = ANKLE_Z
-    for cid, m in clips:
-        if cid not in meta:
-            raise ValueError(f"metadata.json: clips: no entry for {cid!r} (a test clip)")
-        x = torch.from_numpy(((m - mean) / std).astype(np.float32))[None]
-        rec = _reconstruct(vae, x) * s_t + m_t
-        src = x * s_t + m_t
-        kept = rec.clone()
-        kept[..., 0] = src[..., 0]                                 # the source's heading (root rotation velocity)
-        j_src = features_to_joints(src, check=False)[0]
-        j_src = j_src - j_src[:, :1]
-        errs = []
-        for r in (rec, kept):
-            j = features_to_joints(r, check=False)[0]
-            errs.append(float((j - j[:, :1] - j_src).norm(dim=-1).sum()))
-        n = len(m) * j_src.shape[1]
-        segs = meta[cid]["segments"]
-        add("all", "all", errs[0], errs[1], n)
-        for act in sorted({sg["action"] for sg in segs}):
-            add("action", act, errs[0], errs[1], n)
-        add("segments", str(len(segs)), errs[0], errs[1], n)
-        add("frames", next(k for k, (lo, hi) in zip(_bin_names(), LENGTH_BINS) if lo <= len(m) < hi),
-            errs[0], errs[1], n)
-        per_clip.append((errs[0], n))
-        if len(segs) == 1 and segs[0]["action"] in LOCOMOTION:
-            swing = [float((f[0, :, z[0]] - f[0, :, z[1]]).std()) for f in (src, rec)]
-            if swing[0] > 0:
-                strides.append(swing[1] / swing[0])
-    out: dict = {}
-    groups["frames"] = {k: groups["frames"][k] for k in _bin_names() if k in groups.get("frames", {})}
-    for group, keys in groups.items():
-        out[group] = {k: {"mpjpe_mm": 1000 * g["err"] / g["joint_frames"],
-                          "mpjpe_source_heading_mm": 1000 * g["err_heading"] / g["joint_frames"],
-                          "clips": g["clips"], "frames": g["joint_frames"] // 22} for k, g in keys.items()}
-    total = sum(e for e, _ in per_clip)
-    worst = sorted(per_clip, key=lambda en: -en[0] / en[1])[:max(1, len(per_clip) // 10)]
-    out["worst_tenth_error_share"] = sum(e for e, _ in worst) / total if total > 0 else 0.0
-    out["worst_tenth_frame_share"] = sum(n for _, n in worst) / sum(n for _, n in per_clip)
-    out["stride_ratio"] = float(np.median(strides)) if strides else None
-    out["stride_clips"] = len(strides)
-    return out
-
-
-def breakdown(name: str, ckpt: str | None = None) -> dict:
-    """breakdown_scores of a VAE on every whole-clip lite test item, written to the study JSON's
-    "breakdown"[name]. `ckpt`: a checkpoint folder (model.safetensors and the VAE's config.json), e.g.
-    weights/lite/vae-four-cycle/ckpt; else the study run NAME."""
-    torch.set_num_threads(1)
-    if ckpt:
-        cfg, vae = C.load("lite"), _load_vae(ckpt)
-    else:
-        cfg, _ = _cfg_for(name, None)
-        vae = _load_vae(study_dir(name) / "ckpt", cfg.vae)      # REPO / an absolute path is that path
-    meta_path = X.data_root(cfg) / "metadata.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path}: the breakdown needs the generator's metadata (the lite data)")
-    clips, mean, std = _test_clips(cfg)
-    out = breakdown_scores(vae, clips, mean, std, mio.load_json(meta_path)["clips"])
-    out["source"] = ckpt or f"study run {name}"
-    data = mio.load_json(RESULTS)
-    data.setdefault("breakdown", {})[name] = out
-    mio.save_json(RESULTS, data)
-    a = out["all"]["all"]
-    print(name, f"MPJPE {a['mpjpe_mm']:.1f} mm, with the source's heading {a['mpjpe_source_heading_mm']:.1f} mm, "
-                f"stride ratio {out['stride_ratio']:.3f} over {out['stride_clips']} clips")
-    for k, v in sorted(out["action"].items(), key=lambda kv: -kv[1]["mpjpe_mm"])[:6]:
-        print(f"  {k}: {v['mpjpe_mm']:.1f} mm ({v['mpjpe_source_heading_mm']:.1f}), {v['clips']} clips")
-    return out
 
 
 def breakdown_sentence(d: dict, name: str, top: int = 4) -> str:
@@ -411,104 +269,6 @@ def stride_sentence(b: dict) -> str:
                "the steps are there but short" if r < 0.8 else "the steps are kept")
     return (f"Over the {b['stride_clips']} single-action locomotion clips the reconstruction keeps {100 * r:.0f}% of "
             f"the stride (the spread of one ankle's lead over the other along the facing direction): {verdict}")
-
-
-def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 800, batch: int = 16,
-              every: int = 200) -> dict:
-    """Can a VAE architecture fit walking steps at all? A fresh VAE (the lite profile plus `overrides`) trained on
-    the first `n_clips` single-action walk clips of the training split only (AdamW at vae.lr, batches of `batch`
-    drawn without replacement by a generator seeded from data.seed), scored every `every` steps on those same
-    clips: the training losses and the stride ratio (breakdown_scores). A fit test, not a benchmark: the walks
-    are few and seen many times. Written to the study JSON's "fit_walks"[name]."""
-    from motionduet_lite.dataset import HumanML3D
-    from motionduet_lite.models import MotionVAE, vae_training_step
-    torch.set_num_threads(1)
-    cfg = C.load("lite", overrides)
-    root = X.data_root(cfg)
-    meta_path = root / "metadata.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path}: fit-walks needs the generator's metadata (the lite data)")
-    meta = mio.load_json(meta_path)["clips"]
-    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
-    u = cfg.data.unit_length
-    clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in ds.items
-             if "#" not in cid and [sg["action"] for sg in meta[cid]["segments"]] == ["walk"]][:n_clips]
-    if len(clips) < batch:
-        raise ValueError(f"{meta_path}: {len(clips)} single-action walk clips in the training split; "
-                         f"fit-walks needs at least --batch {batch}")
-    torch.manual_seed(cfg.data.seed)
-    vae = MotionVAE(cfg.vae)
-    vae.set_feature_stats(ds.mean, ds.std)
-    opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae.lr)
-    rng = np.random.default_rng(cfg.data.seed)
-    normed = [torch.from_numpy(((m - ds.mean) / ds.std).astype(np.float32)) for _, m in clips]
-    curve, t0 = [], time.perf_counter()
-    for step in range(1, steps + 1):
-        idx = rng.choice(len(clips), batch, replace=False)
-        T = max(len(normed[i]) for i in idx)
-        x = torch.zeros(batch, T, normed[0].shape[1])
-        for k, i in enumerate(idx):
-            x[k, :len(normed[i])] = normed[i]
-        out = vae_training_step(vae, {"motion": x, "lengths": torch.tensor([len(normed[i]) for i in idx])})
-        opt.zero_grad()
-        out["loss"].backward()
-        opt.step()
-        if step % every == 0 or step == steps:
-            vae.eval()
-            with torch.no_grad():
-                b = breakdown_scores(vae, clips, ds.mean, ds.std, meta)
-            vae.train()
-            curve.append({"step": step, "rec": float(out["rec"]), "joint": float(out["joint"]),
-                          "stride_ratio": b["stride_ratio"], "mpjpe_mm": b["all"]["all"]["mpjpe_mm"]})
-            print(f"{name}: step {step}, rec {curve[-1]['rec']:.4f}, stride ratio {b['stride_ratio']:.3f}, "
-                  f"MPJPE {curve[-1]['mpjpe_mm']:.1f} mm", flush=True)
-    res = {"overrides": list(overrides), "clips": len(clips), "steps": steps, "batch": batch,
-           "seconds": round(time.perf_counter() - t0, 1), "curve": curve}
-    data = mio.load_json(RESULTS)
-    data.setdefault("fit_walks", {})[name] = res
-    mio.save_json(RESULTS, data)
-    return res
-
-
-@torch.no_grad()
-def generated_strides(name: str, folder: str, seed: int = 0, batch: int = 32) -> dict:
-    """Do generated walks step? For the single-action locomotion clips of the lite test split (LOCOMOTION),
-    the stride (repro.attributes.stride, m) of the real motion, of the pipeline's VAE reconstruction of it and of
-    the motion the pipeline in `folder` generates from the clip's first caption at its length (text only, the
-    pipeline's saved guidance, `seed`). Written to the study JSON's "generated_strides"[name]."""
-    from motionduet_lite.repro import attributes as AT
-    from motionduet_lite.features import features_to_joints
-    from motionduet_lite.pipeline import MotionDuetPipeline
-    torch.set_num_threads(1)
-    cfg = C.load("lite")
-    root = X.data_root(cfg)
-    meta = mio.load_json(root / "metadata.json")["clips"]
-    from motionduet_lite.dataset import HumanML3D
-    test = HumanML3D(root, "test", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
-    u = cfg.data.unit_length
-    items = [(cid, m[:len(m) // u * u], caps[0].text) for cid, m, caps in test.items if "#" not in cid
-             and len(meta[cid]["segments"]) == 1 and meta[cid]["segments"][0]["action"] in LOCOMOTION]
-    pipe = MotionDuetPipeline.load(REPO / folder)
-    pm, ps = torch.as_tensor(pipe.mean).float(), torch.as_tensor(pipe.std).float()
-    rows = {"real": [], "reconstruction": [], "generated": []}
-    for s0 in range(0, len(items), batch):
-        chunk = items[s0:s0 + batch]
-        lengths = [len(m) for _, m, _ in chunk]
-        out = pipe([t for _, _, t in chunk], lengths, seed=seed + s0, progress=False)
-        for k, (cid, m, _) in enumerate(chunk):
-            x = ((torch.from_numpy(m.astype(np.float32)) - pm) / ps)[None]
-            rec = _reconstruct(pipe.vae, x)[0] * ps + pm
-            rows["real"].append(AT.stride(features_to_joints(m.astype(np.float32))))
-            rows["reconstruction"].append(AT.stride(features_to_joints(rec, check=False).numpy()))
-            rows["generated"].append(AT.stride(out["joints"][k, :len(m)].numpy()))
-    res = {"folder": folder, "seed": seed, "clips": len(items),
-           **{f"{k}_median_m": float(np.median(v)) for k, v in rows.items()},
-           "actions": sorted({meta[c]["segments"][0]["action"] for c, _, _ in items})}
-    data = mio.load_json(RESULTS)
-    data.setdefault("generated_strides", {})[name] = res
-    mio.save_json(RESULTS, data)
-    print(name, json.dumps(res))
-    return res
 
 
 def restart_sentence(d: dict, control: str, other: str) -> str:
@@ -553,7 +313,6 @@ def _last_tenth(steps: int, reference: str) -> tuple[int, float]:
 
 def _window_mean(losses_csv: Path, first: int, last: int, key: str = "rec") -> float:
     """Mean of a losses.csv column over the steps first..last-1 (train.train writes one row a step from 0)."""
-    import csv
     with open(losses_csv, newline="") as f:
         vals = [float(r[key]) for r in csv.DictReader(f) if first <= int(r["step"]) < last]
     if len(vals) != last - first:
@@ -592,7 +351,7 @@ def generated_strides_sentence(d: dict, names: list[str]) -> str:
     return (f"On the {r0['clips']} single-action locomotion test clips ({', '.join(r0['actions'])}) the real "
             f"motions have a median stride of {r0['real_median_m']:.2f} m (the spread of one ankle's lead over the "
             "other along the facing, `repro.attributes.stride`); " + "; ".join(parts)
-            + " (`results/lite/vae_study.json`, `scripts/vae_study.py generated-strides`).")
+            + " (`results/lite/vae_study.json`, `generated-strides`, a step of the VAE study since removed: docs/studies.md).")
 
 
 def fit_walks_sentence(d: dict, names: list[str]) -> str:
@@ -612,38 +371,35 @@ def fit_walks_sentence(d: dict, names: list[str]) -> str:
                 + f"{c[-1]['stride_ratio']:.2f} at step {c[-1]['step']:,} (MPJPE {c[-1]['mpjpe_mm']:.1f} mm)")
     return (f"Trained only on {first['clips']} walk clips of the training split for {first['steps']:,} steps "
             f"(batches of {first['batch']}, each clip seen about {first['steps'] * first['batch'] // first['clips']} "
-            "times; `scripts/vae_study.py fit-walks`) and scored on those same clips: "
+            "times; `fit-walks`, a step of the VAE study since removed: docs/studies.md) and scored on those same clips: "
             + "; ".join(part(n) for n in names) + " (`results/lite/vae_study.json`).")
 
 
-def _load_vae(ckpt, vcfg=None):
+def _load_vae(ckpt, vcfg=None, profile: str = "lite"):
     """A VAE from a checkpoint folder (model.safetensors; its VAE config `vcfg`, else the folder's config.json),
     relative to the repository or absolute, in eval mode."""
-    from motionduet_lite.models import MotionVAE
-    from motionduet_lite.train import load_checkpoint
     folder = REPO / ckpt
-    vae = MotionVAE(vcfg or C._build_section(C.VAEConfig, "lite", mio.load_json(folder / "config.json")))
+    vae = MotionVAE(vcfg or C._build_section(C.VAEConfig, profile, mio.load_json(folder / "config.json")))
     load_checkpoint(folder, vae)
     return vae.eval()
 
 
 @torch.no_grad()
-def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3) -> Path:
-    """figures/vae_stride.png: for the first `n_clips` single-action walk clips of the lite test split, the left
-    ankle's lead over the right along the facing direction (metres, the stride of breakdown_scores) over time, in
-    the source and in each VAE's reconstruction (ckpts: label -> checkpoint folder)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from motionduet_lite.viz import save_figure
+def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3, profile: str = "lite") -> Path:
+    """figures/vae_stride.png: for the first `n_clips` single-action walk clips of the test split, the left
+    ankle's lead over the right along the facing direction (metres; its spread is repro.attributes.stride) over
+    time, in the source and in each VAE's reconstruction (ckpts: label -> checkpoint folder)."""
     torch.set_num_threads(1)
-    cfg = C.load("lite")
+    cfg = C.load(profile)
     meta = mio.load_json(X.data_root(cfg) / "metadata.json")["clips"]
     clips, mean, std = _test_clips(cfg)
     walks = [(c, m) for c, m in clips if [sg["action"] for sg in meta[c]["segments"]] == ["walk"]][:n_clips]
-    vaes = {label: _load_vae(ck) for label, ck in ckpts.items()}
+    if not walks:
+        raise ValueError(f"{X.data_root(cfg) / 'metadata.json'}: no single-action walk clip in the test split")
+    vaes = {label: _load_vae(ck, profile=profile) for label, ck in ckpts.items()}
     z = ANKLE_Z
-    fig, axes = plt.subplots(len(walks), 1, figsize=(7.5, 1.9 * len(walks)), dpi=100, sharex=True)
+    fig = Figure(figsize=(7.5, 1.9 * len(walks)), dpi=100)
+    axes = fig.subplots(len(walks), 1, sharex=True)
     for ax, (cid, m) in zip(np.atleast_1d(axes), walks):
         t = np.arange(len(m)) / 20.0
         ax.plot(t, m[:, z[0]] - m[:, z[1]], color="k", lw=1.6, label="source")
@@ -661,37 +417,37 @@ def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3) -> Path:
     return save_figure(fig, path)
 
 
-def evaluate_weights(name: str, folder: str) -> None:
-    from safetensors.torch import load_file
-    from motionduet_lite.models import MotionVAE
+def evaluate_weights(name: str, folder: str, profile: str = "lite") -> None:
+    """Score the VAE of the saved pipeline in `folder` on the test split: row `name` of the study JSON."""
     torch.set_num_threads(1)
-    cfg = C.load("lite")
+    cfg = C.load(profile)
     d = json.loads((Path(folder) / "config.json").read_text())
-    vcfg = C._build_section(C.VAEConfig, "lite", d["vae"])
+    vcfg = C._build_section(C.VAEConfig, profile, d["vae"])
     vae = MotionVAE(vcfg)
     vae.load_state_dict(load_file(str(Path(folder) / "vae.safetensors")))
     clips, mean, std = _test_clips(cfg)
     row = score(vae, clips, mean, std)
-    row.update(source=str(Path(folder).resolve().relative_to(REPO)), vae_config=vcfg)
-    _update_results(name, row)
+    src = Path(folder).resolve()
+    row.update(source=str(src.relative_to(REPO) if src.is_relative_to(REPO) else src), vae_config=vcfg)
+    _update_results(name, row, profile)
     print(name, json.dumps({k: row[k] for k in ("rec_mse", "mpjpe_mm", "root_travel_ratio")}))
 
 
-def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] | None) -> None:
+def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] | None, profile: str = "lite") -> Path:
     """The study run's VAE as weights/lite/<folder>/ (repro.training.ship_vae: the checkpoint, losses.csv
     and config.json with the hashes and this run's scores), which `reproduce --profile lite` (with `overrides`,
     for a folder other than "vae") then reuses. The lite profile plus `overrides` must be this run's config
     (vae.steps, or vae.finetune_steps for a second cycle, = the steps it reached). A second cycle (a run started
     with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside);
     a later restart (vae.finetune_cycles > 1) every earlier cycle's, first cycle first."""
-    from motionduet_lite.repro import training
-    cfg = C.load("lite", overrides)
-    row = mio.load_json(RESULTS)["rows"][name]
+    cfg = C.load(profile, overrides)
+    row = mio.load_json(results_file(profile))["rows"][name]
     scores = {k: row.get(k) for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm", "root_travel_ratio", "side_gain")}
-    dst = training.ship_vae(cfg, study_dir(name) / "ckpt", {"study_run": name, "overrides": overrides,
+    dst = training.ship_vae(cfg, study_dir(name, profile) / "ckpt", {"study_run": name, "overrides": overrides,
                                                             "scores": scores},
                             first_cycle=[REPO / f for f in first_cycle] if first_cycle else None, name=folder)
     print(f"exported {name} to {dst}")
+    return dst
 
 
 def readme_sentence(d: dict) -> str:
@@ -778,68 +534,51 @@ def balance_sentence(d: dict) -> str:
             f"{checks(balanced)} (`results/lite/vae_study.json`).")
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def add_arguments(p) -> None:
     sub = p.add_subparsers(dest="cmd", required=True)
-    t = sub.add_parser("train")
+    t = sub.add_parser("train", help="train (or resume) the study run NAME")
     t.add_argument("name")
     t.add_argument("--set", nargs="*", default=[], help="config overrides, e.g. vae.kl_reduction=sum")
     t.add_argument("--until", default=None, help="UTC HH:MM after which no new chunk starts")
     t.add_argument("--max-steps", type=int, default=20000)
     t.add_argument("--chunk", type=int, default=100)
-    t.add_argument("--init", default=None, help="a saved pipeline folder (its vae.safetensors) or a VAE checkpoint folder (its model.safetensors) that starts the run")
-    e = sub.add_parser("eval")
+    t.add_argument("--init", default=None, help="a saved pipeline folder (its vae.safetensors) or a VAE checkpoint "
+                                                "folder (its model.safetensors) that starts the run")
+    t.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    e = sub.add_parser("eval", help="score study runs on the test split, one row each in the study JSON")
     e.add_argument("names", nargs="+")
-    ms = sub.add_parser("measures")
-    ms.add_argument("name")
-    ms.add_argument("--checks", nargs="+", default=["punch_hand", "lean"])
-    bd = sub.add_parser("breakdown")
-    bd.add_argument("name")
-    bd.add_argument("--ckpt", default=None, help="a VAE checkpoint folder (model.safetensors, config.json) instead "
-                                                 "of the study run NAME, e.g. weights/lite/vae-four-cycle/ckpt")
-    fw = sub.add_parser("fit-walks")
-    fw.add_argument("name")
-    fw.add_argument("--set", nargs="*", default=[], help="config overrides of the architecture under test")
-    fw.add_argument("--clips", type=int, default=64)
-    fw.add_argument("--steps", type=int, default=800)
-    sf = sub.add_parser("stride-figure")
+    e.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    sf = sub.add_parser("stride-figure", help="the walk-stride figure: source against each VAE")
     sf.add_argument("--ckpt", nargs="+", default=["one cycle=weights/lite/vae/ckpt",
                                                   "four cycles=weights/lite/vae-four-cycle/ckpt"],
                     help="LABEL=FOLDER of each VAE checkpoint to draw")
     sf.add_argument("--out", default=str(REPO / "figures" / "vae_stride.png"))
-    gs = sub.add_parser("generated-strides")
-    gs.add_argument("name")
-    gs.add_argument("folder", help="a saved pipeline, e.g. weights/lite/baseline")
-    w = sub.add_parser("eval-weights")
+    sf.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    w = sub.add_parser("eval-weights", help="score a saved pipeline's VAE")
     w.add_argument("name")
     w.add_argument("folder")
-    x = sub.add_parser("export")
+    w.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    x = sub.add_parser("export", help="ship a study run's VAE as weights/<profile>/<folder>")
     x.add_argument("name")
     x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
     x.add_argument("--folder", default="vae", help="weights/lite/<folder>: vae (the profile's) or vae-<name>")
     x.add_argument("--first-cycle", nargs="+", default=None,
                    help="a second cycle's first-cycle checkpoint folder (a later restart: every earlier cycle's)")
-    a = p.parse_args(argv)
+    x.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+
+
+def run(a) -> int:
+    torch.set_num_threads(1)
     if a.cmd == "train":
-        train(a.name, a.set, a.until, a.max_steps, a.chunk, a.init)
+        train(a.name, a.set, a.until, a.max_steps, a.chunk, a.init, a.profile)
     elif a.cmd == "eval":
-        evaluate(a.names)
-    elif a.cmd == "measures":
-        measures(a.name, a.checks)
-    elif a.cmd == "breakdown":
-        breakdown(a.name, a.ckpt)
-    elif a.cmd == "fit-walks":
-        fit_walks(a.name, a.set, a.clips, a.steps)
+        evaluate(a.names, a.profile)
     elif a.cmd == "stride-figure":
-        print(stride_figure(dict(c.split("=", 1) for c in a.ckpt), Path(a.out)))
-    elif a.cmd == "generated-strides":
-        generated_strides(a.name, a.folder)
+        print(stride_figure(dict(c.split("=", 1) for c in a.ckpt), Path(a.out), profile=a.profile))
     elif a.cmd == "eval-weights":
-        evaluate_weights(a.name, a.folder)
+        evaluate_weights(a.name, a.folder, a.profile)
     else:
-        export(a.name, a.set, a.folder, a.first_cycle)
+        export(a.name, a.set, a.folder, a.first_cycle, a.profile)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
