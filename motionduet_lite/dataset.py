@@ -26,6 +26,8 @@ import torch
 N_FEATURES = 263
 
 SPLITS = ("train", "val", "test", "train_val", "all")
+REQUIRED_SPLITS = ("train", "test", "all")     # read by every stage (training, evaluation, the clip list);
+                                               # val.txt and train_val.txt are checked when present
 FPS = 20
 
 
@@ -168,7 +170,9 @@ def load_std(root: str | Path) -> np.ndarray:
 
 def check_folder(root: str | Path) -> list[str]:
     """Every problem of a HumanML3D-layout folder, one line each (file, field, what was expected); [] when
-    the folder is good. Runs the same loaders as HumanML3D, over every clip listed in all.txt (or found)."""
+    the folder is good: new_joint_vecs/ and texts/, Mean.npy and Std.npy, the split files (REQUIRED_SPLITS,
+    and val / train_val when present). Runs the same loaders as HumanML3D, over every clip listed in all.txt
+    (or found in new_joint_vecs/ when all.txt is missing)."""
     root = Path(root).expanduser()
     if not root.is_dir():
         return [f"{root}: dataset folder: does not exist; expected a HumanML3D-layout folder"]
@@ -188,8 +192,12 @@ def check_folder(root: str | Path) -> list[str]:
     attempt(load_std, root)
     splits = {}
     for name in SPLITS:
-        if (root / f"{name}.txt").is_file() or name == "all":
+        if (root / f"{name}.txt").is_file():
             splits[name] = attempt(read_split, root, name) or []
+        elif name in REQUIRED_SPLITS:
+            problems.append(f"{root / (name + '.txt')}: split file: missing; expected one clip ID a line "
+                            f"(HumanML3D layout: {', '.join(k + '.txt' for k in REQUIRED_SPLITS)} at least)")
+            splits[name] = []
     if (root / "all.txt").is_file():
         ids = splits["all"]
     else:

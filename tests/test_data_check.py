@@ -60,8 +60,9 @@ def test_real_clip_folder_passes(tmp_path, capsys):
     (root / "texts").mkdir(exist_ok=True)
     if not (root / "texts" / "012314.txt").is_file():     # the reference copy ships motion files only
         (root / "texts" / "012314.txt").write_text("a person walks.#a/DET person/NOUN walk/VERB#0.0#0.0\n")
-    if not (root / "all.txt").is_file():
-        (root / "all.txt").write_text("012314\n")
+    for split in ("all", "train", "test"):                # the split files every stage reads
+        if not (root / f"{split}.txt").is_file():
+            (root / f"{split}.txt").write_text("012314\n")
     rc, text = check_cli(root, capsys)
     assert rc == 0, text
     ds = D.HumanML3D(root, "all")

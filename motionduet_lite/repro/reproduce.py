@@ -19,6 +19,7 @@ import dataclasses
 import os
 import platform
 import time
+from pathlib import Path
 from typing import Callable
 
 import torch
@@ -27,6 +28,7 @@ from .. import config as C
 from .. import io as mio
 from .. import paths, repro, synth
 from ..clean import score
+from ..dataset import check_folder
 from ..encoders import store
 from ..render import job
 from ..render.job import clip_ids
@@ -111,6 +113,19 @@ def check_stage_rules(cfg: C.Config, stages: list[str]) -> None:
             raise ValueError(f"the encoders read the renders: {'; '.join(bad)}")
 
 
+def check_data_root(cfg: C.Config) -> None:
+    """data.root (a user's HumanML3D folder) passes the whole-layout check of `motionduet-lite data check`
+    (dataset.check_folder: splits, texts, Mean/Std, every clip) before any stage spends minutes on it."""
+    if not cfg.data.root:
+        return
+    root = Path(cfg.data.root).expanduser()
+    print(f"[reproduce] checking data.root={root} (HumanML3D layout, every clip)", flush=True)
+    problems = check_folder(root)
+    if problems:
+        raise ValueError(f"data.root={root}: not a complete HumanML3D-layout folder: {problems[0]} ({len(problems)} "
+                         f"problem(s) in all; `motionduet-lite data check {root}` lists each)")
+
+
 RETRAINABLE = ("vae", "encoders", "evaluator")   # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
 
 
@@ -129,6 +144,7 @@ def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: li
     if bad:
         raise ValueError(f"--retrain: {sorted(bad)} ship no weights; stages that do: {', '.join(RETRAINABLE)}")
     check_stage_rules(cfg, [s for s in STAGES if not only or s in only])
+    check_data_root(cfg)
     log_path = paths.stage_dir(profile, "reproduce") / "stages.json"
     log = mio.load_json(log_path) if log_path.is_file() else {}
     for name, fn in STAGES.items():

@@ -36,6 +36,8 @@ def parse_text_line(line: str, where: str = "text line") -> tuple[str, list[tupl
 
 def dataset_stats(root, plausibility_sample: int = 200, seed: int = 0) -> dict:
     """Counts and plausibility numbers for the folder `root`."""
+    if plausibility_sample < 1:
+        raise ValueError(f"plausibility_sample (--sample) = {plausibility_sample}: expected >= 1 clips to measure")
     root = Path(root)
     ids = read_ids(root, "all")
     lengths, n_caps, n_seg_caps = [], 0, 0
@@ -52,7 +54,8 @@ def dataset_stats(root, plausibility_sample: int = 200, seed: int = 0) -> dict:
            "segment_captions": n_seg_caps, "vocabulary_lemmas": len(vocab), "vocabulary_words": len(words),
            "mean_frames": float(lengths.mean()), "min_frames": int(lengths.min()), "max_frames": int(lengths.max()),
            "hours": float(lengths.sum() / 20 / 3600),
-           "splits": {k: len(read_ids(root, k)) for k in ("train", "val", "test", "train_val")}}
+           "splits": {k: len(read_ids(root, k)) for k in ("train", "val", "test", "train_val")
+                      if k in D.REQUIRED_SPLITS or (root / f"{k}.txt").is_file()}}
     meta_path = root / "metadata.json"
     clean = ids
     if meta_path.is_file():
@@ -72,6 +75,9 @@ def dataset_stats(root, plausibility_sample: int = 200, seed: int = 0) -> dict:
         sk, g, v = K.foot_skating(j), K.ground_contact(j), K.angle_violations(j)
         rows.append([sk["contact_speed_mean"], sk["contact_speed_p95"], sk["skate_ratio"], g["penetration"],
                      g["float_p05"], max(v.values())])
+    if not rows:                      # no clean clip with joint positions to measure
+        out["plausibility"] = {"clips_measured": 0}
+        return out
     r = np.array(rows)
     out["plausibility"] = {"clips_measured": len(sample), "contact_speed_mean_mps": float(r[:, 0].mean()),
                            "contact_speed_p95_mps": float(np.percentile(r[:, 1], 95)),
