@@ -29,6 +29,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from . import bvh, synth
 from . import io as mio
 from . import skeleton as sk
+from .config import check_option
 from .dataset import read_captions
 from .features import FEATURE_GROUPS, N_FEATURES, check_features
 from .io import load_npy
@@ -69,6 +70,8 @@ def _to_plot(j: np.ndarray) -> np.ndarray:
 
 def _frame_indices(T: int, max_frames: int | None, fps: float) -> tuple[np.ndarray, float]:
     """Evenly strided frames (at most max_frames) and the playback fps that keeps real time."""
+    if max_frames is not None and max_frames < 0:
+        raise ValueError(f"max_frames={max_frames}: expected >= 1 (or 0 / None for every frame)")
     stride = 1 if not max_frames or T <= max_frames else int(np.ceil(T / max_frames))
     return np.arange(0, T, stride), fps / stride
 
@@ -350,8 +353,13 @@ def run(args) -> int:
     kind = out.suffix.lower()
     if kind not in SHOW_FORMATS:
         raise ValueError(f"--out: expected a file ending in {', '.join(SHOW_FORMATS)}, got {out}")
+    check_option("--max-frames", args.max_frames, 1)
+    check_option("--index", args.index, 0)
     check_writable(out)
     source = Path(args.clip_id)
+    if source.is_file() and source.suffix.lower() not in FORMATS:       # named at once, before any data is built
+        raise ValueError(f"{source}: not a motion file (its extension is {source.suffix or '(none)'!r}); expected "
+                         f"a file `generate` writes ({', '.join(FORMATS)}) or a clip ID of the dataset")
     if source.suffix.lower() in FORMATS and not args.root:             # a file that `generate` wrote
         joints, caption = read_motion(source, args.index)
         caption = caption or source.name

@@ -21,6 +21,7 @@ from .build import build_dataset
 from .stats import dataset_stats, format_stats
 
 RESUMES = True        # an interrupted `data build` continues from its finished clips (cli.py's Ctrl-C message)
+BUILD_SECTIONS = ("data",)   # the config sections `data build` reads; an override of any other is refused
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,6 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     if args.data_command == "build":
         config.check_option("--workers", args.workers, 1)
+        unused = sorted(set(config.parse_overrides(args.set)) - set(BUILD_SECTIONS))
+        if unused:
+            raise ValueError(f"--set: `data build` uses only the {', '.join(BUILD_SECTIONS)} section; drop the "
+                             f"override(s) of {', '.join(unused)} (they would be ignored)")
         cfg = config.load(args.profile, args.set)
         if args.out is None:
             root = ensure_dataset(cfg, progress=not args.quiet)
@@ -57,6 +62,8 @@ def run(args) -> int:
         for path in convert_glove(args.folder, args.prefix):
             print(path)
         return 0
+    if args.data_command == "stats":
+        config.check_option("--sample", args.sample, 1)
     problems = check_folder(args.root)
     if problems:
         for line in problems:
