@@ -18,13 +18,15 @@ from 0 before the extension (`walk.bvh` -> `walk-0.bvh`, `walk-1.bvh`, ...). One
 
 Everything that can be checked is checked before the DDIM run: the extension, that every output path can be
 written, the weights folder, the lengths (whole numbers, 1 .. the trained maximum unless --allow-long), omega
->= 0, the DDIM steps and the video file. Files are written atomically; if one write fails, the files this run
+>= 0, the DDIM steps, the seed (64 bits), the video file (finite features) and the memory decoding needs (the
+VAE attends over every frame: --length 100000 would need hundreds of GB). Files are written atomically; if one write fails, the files this run
 already wrote are removed, and the error names the path you gave. `motionduet-lite show FILE` reads them all.
 """
 from __future__ import annotations
 
 import argparse
 import io as _io
+import os
 from pathlib import Path
 
 import numpy as np
@@ -101,6 +103,77 @@ FORMAT_NOTES = {
 }
 
 
+# ---- checks before sampling ---------------------------------------------------------------------------------
+SEED_RANGE = (-2 ** 63, 2 ** 64 - 1)        # what torch.Generator.manual_seed takes (a negative one wraps)
+
+
+def check_seed(seed, flag: str = "--seed") -> None:
+    """A seed torch can use (a whole number within 64 bits), else a one-line ValueError naming `flag`."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not SEED_RANGE[0] <= seed <= SEED_RANGE[1]:
+        raise ValueError(f"{flag} {seed}: expected a whole number that fits in 64 bits (0 .. {SEED_RANGE[1]})")
+
+
+def load_video(path) -> np.ndarray:
+    """The --video features: a numeric .npy array of finite values, each error naming the file."""
+    v = mio.load_npy(path)
+    if v.dtype.kind not in "fiu":
+        raise ValueError(f"--video {path}: dtype {v.dtype}; expected float video features")
+    if not np.isfinite(v).all():
+        bad = np.argwhere(~np.isfinite(v))
+        raise ValueError(f"--video {path}: NaN or infinite value at index {bad[0].tolist()} ({len(bad)} such); "
+                         "expected finite video features")
+    return v
+
+
+def decode_memory_bytes(pipe, batch: int, length: int) -> int:
+    """About the peak memory of decoding `batch` motions of `length` frames: the VAE decoder attends over
+    every frame, so one layer holds the (B, heads, T, T) scores and their softmax; plus the skip activations,
+    the feed-forward and the features. (The denoiser works on the few latent tokens: no T.)"""
+    c = pipe.vae.cfg
+    T = int(length) + int(c.latent_tokens)
+    item = torch.empty((), dtype=pipe.dtype).element_size()
+    attention = 2 * batch * c.n_heads * T * T
+    activations = batch * T * (2 * c.n_layers * c.d_model + c.ff_dim + 263 + 22 * 3)
+    return int((attention + activations) * item)
+
+
+def available_memory(device: torch.device) -> int | None:
+    """Bytes free on `device` for a new allocation: MemAvailable for the CPU, the free memory of a CUDA device;
+    None where it cannot be told."""
+    if device.type == "cuda":
+        try:
+            return int(torch.cuda.mem_get_info(device)[0])
+        except (RuntimeError, AssertionError):
+            return None
+    if device.type != "cpu":
+        return None
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gb(n: int) -> str:
+    return f"{n / 1e9:.1f} GB" if n >= 1e8 else f"{n / 1e6:.0f} MB"
+
+
+def check_memory(pipe, lengths: list[int], device: torch.device, available: int | None = None) -> None:
+    """Refuse, before sampling, a batch whose decoding would need more memory than the device has."""
+    need = decode_memory_bytes(pipe, len(lengths), max(lengths))
+    have = available_memory(device) if available is None else available
+    if have is not None and need > have:
+        raise ValueError(f"--length {max(lengths)}: decoding {len(lengths)} motion(s) of {max(lengths)} frames needs "
+                         f"about {_gb(need)} of memory, {_gb(have)} available on {device}; use a shorter --length "
+                         "(or fewer --text)")
+
+
 # ---- CLI -------------------------------------------------------------------------------------------------
 def add_arguments(parser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -131,6 +204,8 @@ def run(args) -> int:
     for p in paths:
         for q in [p] + companions(p):
             check_writable(q)
+    check_seed(args.seed, "--seed")
+    v = load_video(args.video) if args.video else None
     pipe = MotionDuetPipeline.from_pretrained(args.weights)
     if len(args.length) not in (1, len(texts)):
         raise ValueError(f"--length: expected one value or one per --text ({len(texts)}), got {len(args.length)}")
@@ -149,8 +224,7 @@ def run(args) -> int:
     if not 1 <= steps <= pipe.diffusion_cfg.train_steps:
         raise ValueError(f"--steps: expected 1..{pipe.diffusion_cfg.train_steps} DDIM steps, got {steps}")
     video = None
-    if args.video:
-        v = mio.load_npy(args.video)
+    if v is not None:
         v = v[:, 0] if v.ndim == 4 else v
         c = pipe.denoiser.cfg
         if v.shape != (len(texts), c.video_tokens, c.video_dim):
@@ -162,6 +236,7 @@ def run(args) -> int:
         pipe.to(device)
     except (RuntimeError, AssertionError) as e:
         raise ValueError(f"--device {args.device}: not usable here ({' '.join(str(e).split())})") from None
+    check_memory(pipe, lengths, device)
     result = pipe(texts, lengths, video=video, mode=mode, omega=omega, seed=args.seed, n_steps=steps)
     meta = {"seed": args.seed, "mode": mode, "omega": omega, "steps": steps, "device": str(device),
             "video": str(args.video) or None, "weights": str(args.weights),

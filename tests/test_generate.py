@@ -194,3 +194,54 @@ def test_read_only_folder_is_refused_before_sampling(weights, tmp_path, capsys, 
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1, err
     assert err.startswith("motionduet-lite generate: error: --out /sys/walk.npz: cannot write in /sys ("), err
+
+
+def _one_line_error(capsys, *needles):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    for n in needles:
+        assert n in err, err
+    return err
+
+
+def test_seed_beyond_64_bits_is_refused_before_loading(weights, tmp_path, monkeypatch, capsys):
+    def no_load(*a, **k):
+        raise AssertionError("weights loaded")
+    monkeypatch.setattr(MotionDuetPipeline, "from_pretrained", no_load)
+    argv = ["generate", "--weights", str(weights), "--text", "a person walks", "--out", str(tmp_path / "m.npy"),
+            "--seed", str(2 ** 70)]
+    assert cli.main(argv) == 2
+    _one_line_error(capsys, "--seed", str(2 ** 70), "64 bits")
+    G.check_seed(2 ** 64 - 1)
+    G.check_seed(-5)                                          # torch wraps negative seeds: still accepted
+
+
+def test_nan_in_video_features_names_the_file(weights, tmp_path, capsys, no_sampling):
+    v = np.zeros((1, 8, 128), np.float32)
+    v[0, 2, 7] = np.nan
+    np.save(tmp_path / "v.npy", v)
+    assert _generate(weights, tmp_path / "m.npy", "--video", str(tmp_path / "v.npy")) == 2
+    _one_line_error(capsys, "--video", str(tmp_path / "v.npy"), "NaN", "[0, 2, 7]")
+
+
+def test_a_length_that_cannot_fit_in_memory_is_refused_before_sampling(weights, tmp_path, capsys, no_sampling):
+    assert _generate(weights, tmp_path / "m.npy", "--allow-long", length=("100000",)) == 2
+    err = _one_line_error(capsys, "--length 100000", "GB", "available")
+    pipe = MotionDuetPipeline.from_pretrained(weights)
+    need = G.decode_memory_bytes(pipe, 1, 100000)
+    assert need >= pipe.vae.cfg.n_heads * 100000 ** 2 * 4                # at least the attention scores
+    assert G.decode_memory_bytes(pipe, 2, 100) == 2 * G.decode_memory_bytes(pipe, 1, 100)
+    G.check_memory(pipe, [196], torch.device("cpu"), available=10 ** 9)  # an ordinary length fits
+    with pytest.raises(ValueError, match="--length 196.*available"):
+        G.check_memory(pipe, [196], torch.device("cpu"), available=1000)
+    assert "cpu" in err
+
+
+def test_pipe_text_none_is_a_clear_value_error(weights):
+    pipe = MotionDuetPipeline.from_pretrained(weights)
+    with pytest.raises(ValueError, match="^text: expected a caption .*got NoneType"):
+        pipe(None, 12)
+    with pytest.raises(ValueError, match="^text: expected a caption .*got int"):
+        pipe(3, 12)
+    with pytest.raises(ValueError, match="^seed: .*64 bits"):
+        pipe(["a person walks"], 12, seed=2 ** 70)
