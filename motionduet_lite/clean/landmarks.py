@@ -150,7 +150,7 @@ def run_mediapipe(frames: np.ndarray) -> dict:
                               capture_output=True, text=True, env=env)
         if proc.returncode != 0:
             raise RuntimeError(f"MediaPipe worker failed ({py}):\n{proc.stderr[-2000:]}")
-        with np.load(dst) as d:
+        with np.load(dst, allow_pickle=False) as d:
             return {k: d[k] for k in d.files}
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 def main(src: str, dst: str) -> None:
     import mediapipe as mp
-    frames = np.load(src)["frames"]
+    frames = np.load(src, allow_pickle=False)["frames"]
     M = len(frames)
     world = np.full((M, 33, 3), np.nan, np.float32)
     image = np.full((M, 33, 3), np.nan, np.float32)

@@ -143,7 +143,7 @@ def mediapipe_landmarks(ids, root: Path, meta: dict, ctx: Context, cache: Path, 
         save_json(timing_path, timing)
     out = {}
     for c in ids:
-        with np.load(cache / f"{c}.npz") as d:
+        with np.load(cache / f"{c}.npz", allow_pickle=False) as d:
             out[c] = (d["world"], d["detected"])
     return out, timing
 
@@ -275,7 +275,7 @@ def run_clean(cfg="lite", overrides=None, root=None, sources=None, mediapipe_cli
     if "mediapipe" in metrics["sources"]:   # the other sources on MediaPipe's subset: a like-for-like comparison
         subset = set(stratified_subset(ids, meta, mediapipe_clips or cc.mediapipe_clips, cfg.data.seed))
         for source in [s for s in metrics["sources"] if s in ("projected", "skinned")]:
-            with np.load(out / f"angles_{source}.npz") as d:
+            with np.load(out / f"angles_{source}.npz", allow_pickle=False) as d:
                 keep = np.isin(d["ids"], sorted(subset))
                 sub = {k: d[k][keep] for k in d.files if k not in ("ids", "types")}
                 metrics["sources"][f"{source} (MediaPipe subset)"] = score(sub, list(d["types"][keep]), cc)

@@ -536,7 +536,7 @@ def single_action_items(root, split: str = "test", ids: Iterable[str] | None = N
     for cid in wanted:
         if cid not in clips:
             raise ValueError(f"{meta_path}: clips: no entry for {cid!r} (listed in split {split!r})")
-        feats = np.load(root / "new_joint_vecs" / f"{cid}.npy")
+        feats = np.load(root / "new_joint_vecs" / f"{cid}.npy", allow_pickle=False)
         caps = read_captions(root / "texts" / f"{cid}.txt")
         whole = [c.text for c in caps if c.start == 0.0 and c.end == 0.0]
         segs = [c for c in caps if not (c.start == 0.0 and c.end == 0.0)]

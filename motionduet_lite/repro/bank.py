@@ -121,7 +121,7 @@ def _read_features(folder: str) -> tuple[dict[str, int], torch.Tensor]:
     files = sorted(Path(folder).glob("*.npy"))
     if not files:
         raise FileNotFoundError(f"{folder}: no feature files")
-    feats = torch.from_numpy(np.stack([np.load(f) for f in files]).astype(np.float32))
+    feats = torch.from_numpy(np.stack([np.load(f, allow_pickle=False) for f in files]).astype(np.float32))
     return {f.stem: i for i, f in enumerate(files)}, feats
 
 

@@ -78,7 +78,7 @@ def _feature_folders(cfg) -> list[Path]:
 
 def _cached_video(folder: Path, ids: list[str]) -> Tensor:
     """(N, Tv, Dv) features of the given clips from one cache folder, first camera view."""
-    return torch.from_numpy(np.stack([np.load(folder / f"{i}.npy")[0] for i in ids]).astype(np.float32))
+    return torch.from_numpy(np.stack([np.load(folder / f"{i}.npy", allow_pickle=False)[0] for i in ids]).astype(np.float32))
 
 
 def split(data: dict, n_held: int, seed: int = 0) -> tuple[dict, dict]:
