@@ -164,6 +164,9 @@ def load_npy(path: str | os.PathLike) -> np.ndarray:
     try:
         return np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError) as e:
+        if "allow_pickle" in str(e) or "Python objects" in str(e):
+            raise ValueError(f"{path}: holds a pickled object array; this project loads only plain numeric .npy "
+                             "arrays (np.load allow_pickle=False: unpickling can run code)") from None
         raise ValueError(f"{path} is not a readable .npy file ({e}); it may be truncated: delete it and rerun") from e
 
 
