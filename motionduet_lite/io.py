@@ -31,17 +31,22 @@ class WriteError(OSError):
     """Writing `filename` failed (disk full, read-only or unwritable folder). `strerror` is the short reason;
     str() is one line naming the file, the reason and what to do."""
 
+    kept: str | None = None     # what a resumable job keeps on purpose (write_error's `kept`)
+
     def __str__(self) -> str:
         hint = ("free some space" if self.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
                 else "choose a writable folder or fix its permissions")
-        return (f"cannot write {self.filename}: {self.strerror}; nothing partial was left there ({hint}, then "
-                "rerun the same command)")
+        left = self.kept or "nothing partial was left there"
+        return f"cannot write {self.filename}: {self.strerror}; {left} ({hint}, then rerun the same command)"
 
 
-def write_error(path: str | os.PathLike, e: OSError) -> WriteError:
-    """The one-line WriteError for a failed write of `path` (the path the caller asked for)."""
+def write_error(path: str | os.PathLike, e: OSError, kept: str | None = None) -> WriteError:
+    """The one-line WriteError for a failed write of `path` (the path the caller asked for). kept: what a
+    resumable job leaves on purpose (e.g. a staging folder of finished work), said instead of "nothing partial"."""
     reason = os.strerror(e.errno) if e.errno in _WRITE_FAULTS else (e.strerror or str(e))
-    return WriteError(e.errno, reason, str(path))
+    err = WriteError(e.errno, reason, str(path))
+    err.kept = kept
+    return err
 
 
 def is_write_fault(e: BaseException, *names) -> bool:

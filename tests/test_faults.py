@@ -48,11 +48,18 @@ class FullDisk:
         return self.real(fd, data)
 
 
-def one_line_naming(text, path):
+def one_line_naming(text, path, kept: str | None = None):
+    """The one error line names `path` as what could not be written (never a temporary name); `kept`: the
+    staging folder a resumable job says it keeps, after the failed path."""
     lines = [ln for ln in text.strip().splitlines() if ln.strip()]
     err = [ln for ln in lines if "error:" in ln]
-    assert len(err) == 1 and str(path) in err[0], text
-    assert ".tmp" not in err[0] and ".partial" not in err[0], err[0]       # the user's path, not a temp name
+    assert len(err) == 1 and f"cannot write {path}:" in err[0], text
+    failed, _, rest = err[0].partition(";")
+    assert ".tmp" not in failed and ".partial" not in failed, err[0]       # the user's path, not a temp name
+    if kept is None:
+        assert "nothing partial was left" in rest and ".partial" not in rest, err[0]
+    else:
+        assert f"stay in {kept} so that rerunning resumes" in rest and "nothing partial" not in rest, err[0]
     assert "Traceback" not in text
     return err[0]
 
@@ -102,7 +109,7 @@ def test_data_build_full_disk_then_resume(tmp_path, monkeypatch, capsys):
     argv = ["data", "build", "--profile", "smoke", "--set", "data.n_base=12", "--out", str(out)]
     FullDisk(monkeypatch, budget=600_000)                       # room for a few clips, not for all
     assert cli.main(argv + ["--quiet"]) == 1
-    line = one_line_naming(capsys.readouterr().err, out)
+    line = one_line_naming(capsys.readouterr().err, out, kept=B.staging_dir(out))   # what stays, and why
     assert "No space left on device" in line and "rerun" in line
     assert not out.exists()                                      # nothing partial at the user's path
     made = _committed(out)

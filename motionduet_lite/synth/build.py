@@ -299,7 +299,9 @@ def build_dataset(data_cfg, out_dir, workers: int | None = None, progress: bool 
             _finish(tmp, out_dir, data_cfg, gen, splits, train, done)
     except OSError as e:
         if is_write_fault(e, tmp, out_dir, out_dir.parent) or str(e.filename or "").startswith(str(tmp)):
-            raise write_error(out_dir, e) from e     # name the user's folder, not the staging one
+            kept = (f"the clips finished so far stay in {tmp} so that rerunning resumes the build "
+                    f"(delete that folder to start over)" if (tmp / ".done").is_dir() else None)
+            raise write_error(out_dir, e, kept) from e     # name the user's folder, not the staging one
         raise
     if progress:
         print(f"wrote {sum(len(r['meta']) for r in done.values())} motions to {out_dir} in {time.time() - t0:.1f} s")
