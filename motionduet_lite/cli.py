@@ -51,17 +51,32 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(module.run(args) or 0)
     except (ValueError, FileNotFoundError) as e:   # bad input: say what is wrong, no traceback
+        end_progress_bars()
         print(f"motionduet-lite {args.command}: error: {e}", file=sys.stderr)
         return 2
     except OSError as e:                           # the machine refused (disk full, read-only folder): one line
+        end_progress_bars()
         print(f"motionduet-lite {args.command}: error: {os_error_line(e)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
+        end_progress_bars()
         # a module whose work resumes mid-step (per clip) says so with RESUMES = True
         then = ("rerun the same command to resume where it stopped" if getattr(module, "RESUMES", False) else
                 "finished outputs are kept; rerunning the same command redoes the unfinished step")
         print(f"motionduet-lite {args.command}: interrupted; {then}", file=sys.stderr)
         return 130
+
+
+def end_progress_bars() -> None:
+    """Close the progress bars an error left open: a bar closed this way ends its line (or clears it), so the
+    error printed next starts on a fresh line instead of after the bar. Only tqdm draws bars here; when it was
+    never imported there is none."""
+    tqdm = sys.modules.get("tqdm")
+    for bar in list(getattr(getattr(tqdm, "tqdm", None), "_instances", ()) or ()):
+        try:
+            bar.close()
+        except Exception:                          # noqa: BLE001 (a bar that cannot close must not hide the error)
+            pass
 
 
 def os_error_line(e: OSError) -> str:

@@ -186,6 +186,12 @@ class MotionDuetPipeline:
         override it. generator: a torch.Generator on pipe.device (default: one seeded with `seed` there).
         decode=False stops after the latent (for timing the denoising loop alone; features and joints None).
         """
+        if not isinstance(text, (str, list, tuple, Tensor)):
+            raise ValueError(f"text: expected a caption (str), a non-empty list of captions or a (B, Dt) text "
+                             f"feature tensor, got {type(text).__name__}")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))
+                                 or not -2 ** 63 <= int(seed) < 2 ** 64):
+            raise ValueError(f"seed: expected None or a whole number that fits in 64 bits, got {seed!r}")
         texts = [text] if isinstance(text, str) else (None if isinstance(text, Tensor) else list(text))
         gcfg, mode, omega = self.resolve_guidance(guidance, mode, omega)
         text_feats = self.encode_text(text)
