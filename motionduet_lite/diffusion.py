@@ -34,7 +34,7 @@ class Diffusion:
         self.betas = betas.float()
         self.alphas_cumprod = torch.cumprod(1.0 - betas, dim=0).float()        # alpha_bar_t, (1000,)
         self.final_alpha_cumprod = self.alphas_cumprod[0]                      # set_alpha_to_one = False (MLD)
-        self.prediction = getattr(cfg, "prediction", "epsilon")
+        self.prediction = cfg.prediction
         if self.prediction not in PREDICTIONS:
             raise ValueError(f"diffusion.prediction must be one of {PREDICTIONS}, got {self.prediction!r}")
 

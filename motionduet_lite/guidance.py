@@ -157,7 +157,7 @@ def make_prediction_fn(model, H: Tensor, gcfg, H_null: Tensor | None = None, gen
         raise ValueError(f"guidance mode must be one of {MODES}, got {mode!r}")
     if omega is None:
         omega = gcfg.cfg_scale if mode == "cfg" else gcfg.omega
-    at = getattr(gcfg, "perturb_at", "H")
+    at = gcfg.perturb_at
     guided = mode != "none" and omega != 0
     fast = hasattr(model, "condition_tokens")
     if guided and mode == "auto" and at == "tokens":

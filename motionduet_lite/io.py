@@ -120,17 +120,14 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def _to_jsonable(obj: Any, hashing: bool = False) -> Any:
-    """obj as JSON values. hashing=True (config_hash): a dataclass's fields listed in its HASH_NEUTRAL (a field
-    added later -> the value it had in effect before) are left out while they hold that value."""
+def _to_jsonable(obj: Any) -> Any:
+    """obj as JSON values (a dataclass: every field)."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        neutral = getattr(type(obj), "HASH_NEUTRAL", {}) if hashing else {}
-        return {f.name: _to_jsonable(getattr(obj, f.name), hashing) for f in dataclasses.fields(obj)
-                if not (f.name in neutral and getattr(obj, f.name) == neutral[f.name])}
+        return {f.name: _to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, dict):
-        return {str(k): _to_jsonable(v, hashing) for k, v in obj.items()}
+        return {str(k): _to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_to_jsonable(v, hashing) for v in obj]
+        return [_to_jsonable(v) for v in obj]
     if isinstance(obj, Path):
         return str(obj)
     if isinstance(obj, np.generic):
@@ -188,7 +185,6 @@ def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
 
 
 def config_hash(cfg: Any, n: int = 12) -> str:
-    """Short stable hash of a config (dataclass or dict), used to key caches. A field added later that holds
-    its former value (the dataclass's HASH_NEUTRAL) does not change the hash."""
-    text = json.dumps(_to_jsonable(cfg, hashing=True), sort_keys=True)
+    """Short stable hash of a config (dataclass or dict), used to key caches: every field counts."""
+    text = json.dumps(_to_jsonable(cfg), sort_keys=True)
     return sha256_bytes(text.encode())[:n]

@@ -8,9 +8,10 @@ Shaped like a diffusers pipeline:
     out.features (B, T, 263) de-normalised, zero past each length;  out.joints (B, T, 22, 3);  out.lengths, out.texts
     pipe.save_pretrained("my_model")            # the same files, plus a model card (README.md)
 
-`MotionDuetPipeline.from_config(cfg)` builds fresh (untrained) models; `load` and `save` are the old names of
-`from_pretrained` and `save_pretrained`. Guidance settings come from the saved GuidanceConfig unless the call
-passes `guidance=` (a GuidanceConfig) or `mode=` / `omega=`; nothing on the pipeline is changed by a call.
+`MotionDuetPipeline.from_config(cfg)` builds fresh (untrained) models. A folder of an older weights format
+(config.json's format_version, weights.FORMAT_VERSION) stops with the command that converts it
+(docs/weights_format.md). Guidance settings come from the saved GuidanceConfig unless the call passes `guidance=`
+(a GuidanceConfig) or `mode=` / `omega=`; nothing on the pipeline is changed by a call.
 
 CLI: motionduet-lite generate --weights DIR --text "a person walks" --length 80 --out motion.bvh (generate.py)
 
@@ -39,7 +40,7 @@ from .io import atomic_write_bytes, atomic_write_text, save_json, sha256_bytes, 
 from .losses import dash_acts
 from .models import Denoiser, MotionVAE
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = W.FORMAT_VERSION
 SECTIONS = {"vae": config_mod.VAEConfig, "denoiser": config_mod.DenoiserConfig,
             "diffusion": config_mod.DiffusionConfig, "guidance": config_mod.GuidanceConfig,
             "text": config_mod.TextEncoderConfig}
@@ -253,8 +254,6 @@ class MotionDuetPipeline:
         write_model_card(folder, self)
         return folder
 
-    save = save_pretrained       # the older name (notebooks, experiments)
-
     @classmethod
     def from_pretrained(cls, folder, device=None, dtype=None) -> "MotionDuetPipeline":
         """Load a folder written by save_pretrained. Every file is checked before use: a truncated safetensors,
@@ -266,9 +265,7 @@ class MotionDuetPipeline:
             raise FileNotFoundError(f"{folder}: no config.json (expected a folder written by "
                                     "MotionDuetPipeline.save_pretrained)")
         d = W.read_json(cpath)
-        version = d.get("format_version")
-        if version != FORMAT_VERSION:
-            raise W.WeightsError(f"{cpath}: field 'format_version' is {version!r}, expected {FORMAT_VERSION}")
+        W.check_format(cpath, d, folder)
         profile = W.field(cpath, d, "profile", str) if "profile" in d else None
         if profile is not None and profile not in config_mod.PROFILE_NAMES:
             raise W.WeightsError(f"{cpath}: field 'profile' is {profile!r}, expected one of "
@@ -298,11 +295,6 @@ class MotionDuetPipeline:
         if device is not None or dtype is not None:
             pipe.to(device=device, dtype=dtype)
         return pipe
-
-    @classmethod
-    def load(cls, folder, device=None, dtype=None) -> "MotionDuetPipeline":
-        """The older name of from_pretrained."""
-        return cls.from_pretrained(folder, device, dtype)
 
 
 def _parse_to(args: tuple, kwargs: dict):

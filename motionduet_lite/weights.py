@@ -6,22 +6,36 @@ full disk, edited by hand or mixed up with another run's; every such case stops 
 
     read_safetensors(path)                  -> {name: tensor}; a truncated or non-safetensors file is an error
     load_module(module, path)               every tensor present, none extra, shapes as the module's, finite
-    config_sections(path, d, {"vae": ...})  saved config sections, checked by config.section_from_dict
+    config_sections(path, d, {"vae": ...})  saved config sections, every field present, checked by
+                                            config.section_from_dict
     field(path, d, "step", int)             one typed JSON field (missing or wrong type is an error)
+    check_format(path, d)                   the folder's weights format is FORMAT_VERSION (else: how to convert)
+    convert_weights(folder)                 rewrite older folders under `folder` in the current format
+
+The weights format (docs/weights_format.md): FORMAT_VERSION is written as "format_version" in the JSON that
+describes a folder (a pipeline's config.json, a shipped VAE's config.json, evaluator.json, an encoder stage's
+config.json, the encoders' shipped.json) and checked when the folder is read. A folder of an older format stops
+with one line naming it and the command that converts it; nothing reads an old folder silently.
 """
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 from typing import Any
 
 import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file
+from safetensors.torch import save as st_save
 from torch import Tensor, nn
 
 from . import config as config_mod
-from .io import load_json
+from .io import atomic_write_bytes, config_hash, load_json, save_json
+
+# 1: sections saved with the fields of their time (a missing field read as its former value), buffers optional;
+# 2: every field of a section saved and hashed, every buffer in the tensors, the version written beside them
+FORMAT_VERSION = 2
 
 
 class WeightsError(ValueError):
@@ -41,8 +55,8 @@ def read_safetensors(path: str | Path) -> dict[str, Tensor]:
 
 
 def optional_keys(module: nn.Module) -> set[str]:
-    """State names a file may lack: buffers a module declares in `OPTIONAL_BUFFERS` because weights written
-    before they existed load with neutral values (the module's own load hook fills them)."""
+    """State names a file may lack: buffers a module declares in `OPTIONAL_BUFFERS` (no module does: in format 2
+    every buffer is saved)."""
     keys = set()
     for prefix, sub in module.named_modules():
         for name in getattr(sub, "OPTIONAL_BUFFERS", ()):
@@ -127,6 +141,10 @@ def config_sections(path: str | Path, d: dict, sections: dict[str, type], profil
     out = {}
     for name, cls in sections.items():
         values = field(path, d, name, dict)
+        missing = [f.name for f in dataclasses.fields(cls) if f.name not in values]
+        if missing:
+            raise WeightsError(f"{path}: section '{name}' lacks field(s) {_names(missing)} (an older weights format); "
+                               f"convert the folder with `{convert_command(Path(path).parent)}`")
         try:
             section = config_mod.section_from_dict(name, values, where=str(path), profile=profile)
         except (ValueError, TypeError) as e:
@@ -145,6 +163,26 @@ def config_section(path: str | Path, d: dict, cls: type, profile: str = "lite"):
     return config_sections(path, {name: d}, {name: cls}, profile)[name]
 
 
+def convert_command(folder: str | Path) -> str:
+    return f"motionduet-lite convert-weights {folder}"
+
+
+def check_format(path: str | Path, d: dict, folder: str | Path | None = None) -> None:
+    """The JSON `d` read from `path` (describing `folder`, default its parent) is of FORMAT_VERSION; else one
+    WeightsError line naming the folder, its version and how to convert it."""
+    folder = Path(path).parent if folder is None else Path(folder)
+    version = d.get("format_version", 1) if isinstance(d, dict) else 1
+    if version == FORMAT_VERSION:
+        return
+    if isinstance(version, int) and not isinstance(version, bool) and version > FORMAT_VERSION:
+        raise WeightsError(f"{folder}: weights format {version}, newer than this package reads ({FORMAT_VERSION}); "
+                           "update motionduet_lite")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise WeightsError(f"{path}: field 'format_version' is {version!r}, expected {FORMAT_VERSION}")
+    raise WeightsError(f"{folder}: weights format {version}, this package reads format {FORMAT_VERSION}; convert "
+                       f"it with `{convert_command(folder)}`")
+
+
 def section_name(cls: type) -> str | None:
     """The Config field that holds dataclass `cls` ("vae" for VAEConfig), or None if it is not a section."""
     for f in dataclasses.fields(config_mod.Config):
@@ -161,3 +199,146 @@ def _names(keys: list[str], n: int = 3) -> str:
 def _short(e: BaseException) -> str:
     """An exception's message on one line."""
     return " ".join(str(e).split()) or type(e).__name__
+
+
+# ---- converting older folders -------------------------------------------------------------------------------
+# Format 1 read a saved section's missing field as the value below (the behaviour the weights were trained with),
+# any other missing field as its profile's value. The converter writes those values out; nothing else reads them.
+FORMAT1_FIELDS = {"vae": {"decay_steps": 0, "decoder_arch": "cross_attention", "posterior_noise": 1.0,
+                          "finetune_steps": 0, "finetune_decay": 0, "finetune_cycles": 1, "finetune_balance": 0.0}}
+PIPELINE_SECTIONS = ("vae", "denoiser", "diffusion", "guidance", "text")
+
+
+def _complete(name: str, values: dict, profile: str, where: Path) -> dict:
+    """A format-1 section with every field, read as format 1 read it."""
+    section = config_mod.section_from_dict(name, {**FORMAT1_FIELDS.get(name, {}), **values}, str(where), profile)
+    return dataclasses.asdict(section)
+
+
+def _versioned(d: dict) -> dict:
+    return {"format_version": FORMAT_VERSION, **{k: v for k, v in d.items() if k != "format_version"}}
+
+
+def _section_of(values: dict) -> str | None:
+    """The config section a bare saved dict belongs to (a training checkpoint's config.json), or None."""
+    best, score = None, 0.0
+    for f in dataclasses.fields(config_mod.Config):
+        if f.name == "profile" or not values:
+            continue
+        names = {g.name for g in dataclasses.fields(f.default_factory)}
+        if set(values) <= names and len(values) / len(names) > score:
+            best, score = f.name, len(values) / len(names)
+    return best
+
+
+def _buffers(name: str, section: dict, state: dict[str, Tensor]) -> dict[str, Tensor]:
+    """The buffers a format-1 VAE or denoiser file may lack, at the neutral values format 1 loaded them with."""
+    if name == "vae":
+        n = state["out.weight"].shape[0]
+        return {"feature_mean": torch.zeros(n), "feature_std": torch.ones(n), "latent_scale": torch.ones(()),
+                "has_feature_stats": torch.zeros((), dtype=torch.bool)}
+    if name == "denoiser":
+        dv = section["video_dim"]
+        return {"dash_center": torch.zeros(dv), "dash_whiten": torch.eye(dv), "dash_view_center": torch.zeros(0, dv)}
+    return {}
+
+
+def _fill_tensors(path: Path, name: str, section: dict) -> bool:
+    """Add the buffers `path` lacks (written only when one is missing: the file's bytes are otherwise kept)."""
+    state = read_safetensors(path)
+    extra = {k: v for k, v in _buffers(name, section, state).items() if k not in state}
+    if extra:
+        atomic_write_bytes(path, st_save({**state, **extra}))
+    return bool(extra)
+
+
+def _convert_one(folder: Path) -> str | None:
+    """Convert `folder` itself when it is a weights folder of an older format; returns what was done, or None."""
+    j = lambda name: folder / name                                     # noqa: E731
+    if j("config.json").is_file() and j("vae.safetensors").is_file() and j("denoiser.safetensors").is_file():
+        d = read_json(j("config.json"))                                # a MotionDuetPipeline folder
+        if d.get("format_version") == FORMAT_VERSION:
+            return None
+        profile = d.get("profile") or "lite"
+        for name in PIPELINE_SECTIONS:
+            d[name] = _complete(name, field(j("config.json"), d, name, dict), profile, j("config.json"))
+        filled = [n for n in ("vae", "denoiser") if _fill_tensors(j(f"{n}.safetensors"), n, d[n])]
+        save_json(j("config.json"), _versioned(d))
+        return "pipeline" + (f" (buffers added to {', '.join(filled)})" if filled else "")
+    if j("evaluator.json").is_file() and j("evaluator.safetensors").is_file():
+        d = read_json(j("evaluator.json"))
+        if d.get("format_version") == FORMAT_VERSION:
+            return None
+        d["config"] = _complete("eval", field(j("evaluator.json"), d, "config", dict), "lite", j("evaluator.json"))
+        save_json(j("evaluator.json"), _versioned(d))
+        return "evaluator"
+    if j("config.json").is_file() and j("model.safetensors").is_file():
+        d = read_json(j("config.json"))
+        if "arch" in d and "sha256" in d:                              # an encoder stage (encoders/store.py)
+            if d.get("format_version") == FORMAT_VERSION:
+                return None
+            save_json(j("config.json"), _versioned(d))
+            return "encoder stage"
+        name = _section_of(d) if j("state.json").is_file() else None   # a training checkpoint (train.py)
+        if name is None:
+            return None
+        full = _complete(name, d, "lite", j("config.json"))
+        filled = _fill_tensors(j("model.safetensors"), name, full)
+        if full == d and not filled:
+            return None
+        save_json(j("config.json"), full)
+        return f"{name} checkpoint" + (" (buffers added)" if filled else "")
+    if j("config.json").is_file() and j("ckpt").is_dir():
+        d = read_json(j("config.json"))                                # a shipped VAE (repro.training.ship_vae)
+        if "vae" not in d or "config_hash" not in d or d.get("format_version") == FORMAT_VERSION:
+            return None
+        d["vae"] = _complete("vae", field(j("config.json"), d, "vae", dict), "lite", j("config.json"))
+        d["config_hash"] = config_hash(d["vae"])
+        save_json(j("config.json"), _versioned(d))
+        return "shipped VAE (config_hash recomputed)"
+    if j("shipped.json").is_file():
+        d = read_json(j("shipped.json"))                               # shipped encoders (repro/shipped.py)
+        if "inputs" not in d or d.get("format_version") == FORMAT_VERSION:
+            return None
+        video = [read_json(c).get("meta", {}).get("video_config") for c in sorted(folder.glob("*/config.json"))]
+        video = [v for v in video if isinstance(v, dict)]
+        if video and isinstance(d["inputs"], dict) and "video" in d["inputs"]:
+            d["inputs"]["video"] = config_hash(_complete("video", video[0], "lite", j("shipped.json")))
+        save_json(j("shipped.json"), _versioned(d))
+        return "shipped encoders"
+    return None
+
+
+def convert_weights(folder: str | Path) -> list[tuple[Path, str]]:
+    """Rewrite every weights folder in or under `folder` that is of an older format in FORMAT_VERSION: every
+    config field written out (with the value the old format read it as), keys hashed over every field, the
+    buffers an old file lacked added at the values it was loaded with, "format_version" set. Tensors already in a
+    file keep their bytes (a .safetensors file is rewritten only when a buffer is added). Returns [(folder, what)]."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{folder}: no such folder (expected a weights folder to convert)")
+    done = []
+    for sub, dirs, _ in os.walk(folder):
+        dirs.sort()
+        sub = Path(sub)
+        what = _convert_one(sub)
+        if what:
+            done.append((sub, what))
+    return done
+
+
+def add_arguments(parser) -> None:
+    """`motionduet-lite convert-weights FOLDER...` (cli.py)."""
+    parser.add_argument("folders", nargs="+", metavar="FOLDER",
+                        help=f"weights folders to rewrite in format {FORMAT_VERSION}, searched recursively "
+                             "(docs/weights_format.md)")
+
+
+def run(args) -> int:
+    for f in args.folders:
+        done = convert_weights(f)
+        for sub, what in done:
+            print(f"converted {sub}: {what}")
+        if not done:
+            print(f"{f}: nothing to convert (already format {FORMAT_VERSION})")
+    return 0

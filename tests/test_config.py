@@ -72,6 +72,10 @@ def test_every_section_has_profiles():
     (["exp.sweep=dropout:big"], "exp.sweep=dropout:big: expected items kind:p"),
     (["exp.seeds=0"], "exp.seeds=0: expected distinct training seeds >= 1"),
     (["exp.workers=0"], "exp.workers=0: expected >= 1"),
+    (["data.split=1,0,0"], "data.split=1.0,0.0,0.0: expected positive train / val / test shares that leave each set"),
+    (["data.split=0.8,0.2,0"], "data.split=0.8,0.2,0.0: expected positive train / val / test shares"),
+    (["data.split=0.999,0.0005,0.0005", "data.n_base=2"], "(with data.n_base=2: 2 / 0 / 0)"),
+    (["data.split=0,1,1"], "data.split=0.0,1.0,1.0: expected positive train / val / test shares"),
     (["render.track_root=2"], "render.track_root: expected true/false, got '2'"),
     (["guidance.omega=nan"], "guidance.omega: expected a finite number"),
 ])
@@ -129,3 +133,32 @@ def test_rules_between_sections():
     with pytest.raises(ValueError, match="eval.unit_length=4: must divide data.unit_length=2"):
         config.load("smoke", ["data.unit_length=2"])
     assert config.load("smoke", ["data.unit_length=8"]).data.unit_length == 8
+
+
+def test_validation_lives_in_config_checks_and_config_keeps_its_names():
+    """config.py holds the profiles; config_checks.py the rules (config re-exports check_section, check)."""
+    from motionduet_lite import config_checks
+    assert config.check_section is config_checks.check_section and config.check is config_checks.check
+    assert config.FUSION_NAMES is config_checks.FUSION_NAMES
+    assert not hasattr(config, "ADDED_FIELDS") and not hasattr(config.VAEConfig, "HASH_NEUTRAL")
+
+
+def test_fusion_names_have_one_definition():
+    """models.fusion builds its registry in config_checks.FUSION_NAMES' order: one list of names, torch-free."""
+    from motionduet_lite import config_checks
+    from motionduet_lite.models.fusion import FUSIONS
+    assert tuple(FUSIONS) == config_checks.FUSION_NAMES
+
+
+def test_split_sizes_follow_the_builder():
+    """config_checks.split_sizes counts what synth.build.split_ids makes."""
+    from motionduet_lite import config_checks
+    from motionduet_lite.synth.build import split_ids
+    for n, split in ((24, (0.8, 0.05, 0.15)), (2000, (0.8, 0.05, 0.15)), (3, (0.9, 0.05, 0.05)), (7, (1, 1, 1))):
+        got = split_ids(n, split, 0)
+        assert config_checks.split_sizes(n, split) == (len(got["train"]), len(got["val"]), len(got["test"]))
+
+
+def test_a_data_root_is_not_split_by_n_base():
+    """With data.root (a HumanML3D folder) the split lists come from the folder: only the shares are checked."""
+    assert config.load("smoke", ["data.root=/some/folder", "data.n_base=1"]).data.n_base == 1

@@ -134,3 +134,21 @@ def test_committed_lite_evaluator_is_found_for_the_lite_key():
     assert sum(model.parameter_counts().values()) > 0
     history = json.loads((folder / "history.json").read_text())
     assert {h["stage"] for h in history} == {"movement", "contrastive"}
+
+
+def test_committed_lite_weights_are_format_2_and_keyed_by_every_field():
+    """Every shipped folder under weights/lite is in the current weights format (nothing left to convert), and each
+    shipped VAE's config_hash is the hash of its full saved section; the profile's VAE is weights/lite/vae."""
+    from motionduet_lite import weights as W
+    from motionduet_lite.repro.training import SHIPPED
+    root = SHIPPED / "lite"
+    assert W.convert_weights(root) == []
+    for meta_path in sorted(root.glob("vae*/config.json")):
+        meta = json.loads(meta_path.read_text())
+        assert meta["format_version"] == W.FORMAT_VERSION
+        section = config.section_from_dict("vae", meta["vae"], str(meta_path))
+        assert meta["config_hash"] == mio.config_hash(section) == mio.config_hash(meta["vae"])
+    lite = json.loads((root / "vae" / "config.json").read_text())
+    assert lite["config_hash"] == mio.config_hash(config.load("lite").vae)           # reproduce reuses it
+    for name in ("ours_filtered", "baseline"):
+        assert json.loads((root / name / "config.json").read_text())["format_version"] == W.FORMAT_VERSION

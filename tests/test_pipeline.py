@@ -67,8 +67,8 @@ def test_save_load_bit_exact(tmp_path, fusion):
     saved = json.loads((tmp_path / "p" / "config.json").read_text())
     assert saved["denoiser"]["fusion"] == fusion and saved["profile"] == "smoke" and saved["max_frames"] == 196
     back = MotionDuetPipeline.from_pretrained(tmp_path / "p")
-    old = MotionDuetPipeline.load(tmp_path / "p")                 # the older name still works
-    for a, b in ((pipe.vae, back.vae), (pipe.denoiser, back.denoiser), (pipe.denoiser, old.denoiser)):
+    assert not hasattr(MotionDuetPipeline, "load") and not hasattr(MotionDuetPipeline, "save")   # one name each
+    for a, b in ((pipe.vae, back.vae), (pipe.denoiser, back.denoiser)):
         sa, sb = a.state_dict(), b.state_dict()
         assert sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
     assert np.array_equal(pipe.mean, back.mean) and np.array_equal(pipe.std, back.std)
@@ -79,7 +79,7 @@ def test_save_load_bit_exact(tmp_path, fusion):
     assert torch.equal(x, y)
     # saving again writes the same bytes (the weights hash is stable)
     h = weights_hash(tmp_path / "p")
-    back.save(tmp_path / "p")
+    back.save_pretrained(tmp_path / "p")
     assert weights_hash(tmp_path / "p") == h
 
 

@@ -46,23 +46,18 @@ def test_padding_is_masked(arch):
     assert torch.allclose(alone, recon[1:, :7], atol=1e-5)
 
 
-def test_decoder_arch_is_checked_and_hash_neutral_at_its_former_value():
+def test_decoder_arch_is_checked_and_every_field_counts_in_the_hash():
     from motionduet_lite import io as mio
     with pytest.raises(ValueError, match="decoder_arch"):
         config.load("smoke", ["vae.decoder_arch=unet"])
     lite = config.load("lite").vae
     assert lite.decoder_arch == "cross_attention"
-    # the field was added after the lite VAE was shipped: at its former value it leaves the hash unchanged
-    later = type(lite).HASH_NEUTRAL
-    assert set(later) == {"decoder_arch", "posterior_noise", "finetune_steps", "finetune_decay", "finetune_cycles",
-                          "finetune_balance"}
-    view = {k: v for k, v in config.dataclasses.asdict(lite).items() if k not in later}
-    assert mio.config_hash(lite) == mio.config_hash(view)
+    full = config.dataclasses.asdict(lite)
+    assert mio.config_hash(lite) == mio.config_hash(full)
+    for k in ("decoder_arch", "finetune_balance"):                # no field is left out of the hash
+        assert mio.config_hash(lite) != mio.config_hash({x: v for x, v in full.items() if x != k})
     other = config.load("lite", ["vae.decoder_arch=all_encoder"]).vae
     assert mio.config_hash(other) != mio.config_hash(lite)
-    # a saved VAE section without the field reads it as the former behaviour
-    old = config.section_from_dict("vae", view)
-    assert {k: getattr(old, k) for k in later} == later
 
 
 def test_latent_shape_configurable():
@@ -167,7 +162,7 @@ def test_bf16_autocast_step_gives_a_close_finite_loss():
         vae_training_step(_vae(precision="fp8"), {"motion": x, "lengths": lengths})
 
 
-def test_latent_scale_round_trip_and_old_weights_load():
+def test_latent_scale_round_trip_and_every_buffer_is_needed():
     vae = _vae().eval()
     g = torch.Generator().manual_seed(0)
     latents = 0.3 * torch.randn(200, *vae.latent_shape, generator=g)
@@ -177,9 +172,9 @@ def test_latent_scale_round_trip_and_old_weights_load():
     fresh = _vae()
     fresh.load_state_dict(vae.state_dict())                                        # saved with the weights
     assert float(fresh.latent_scale) == float(vae.latent_scale)
-    old = {k: v for k, v in vae.state_dict().items() if k not in ("latent_scale", "feature_mean", "feature_std")}
-    fresh.load_state_dict(old)                                                     # weights from before the buffers
-    assert float(fresh.latent_scale) == 1.0 and float(fresh.feature_std.min()) == 1.0
+    old = {k: v for k, v in vae.state_dict().items() if k != "latent_scale"}
+    with pytest.raises(RuntimeError, match="latent_scale"):                        # no buffer is filled in
+        fresh.load_state_dict(old)
 
 
 def test_pipeline_decodes_through_the_latent_scale_and_keeps_it(tmp_path):
@@ -193,7 +188,7 @@ def test_pipeline_decodes_through_the_latent_scale_and_keeps_it(tmp_path):
     with torch.no_grad():
         ref = pipe.vae.decode(out["latent"] / 4.0, out["lengths"])
     assert torch.allclose(out["features_norm"], ref, atol=1e-6)
-    loaded = MotionDuetPipeline.load(pipe.save(tmp_path / "p"))
+    loaded = MotionDuetPipeline.from_pretrained(pipe.save_pretrained(tmp_path / "p"))
     assert float(loaded.vae.latent_scale) == 4.0
 
 

@@ -87,7 +87,11 @@ CASES = [
     ("section not an object", lambda p: _edit_json(p / "config.json", lambda d: d.update(text=3)),
      r"config\.json: field 'text' must be an object, got 3"),
     ("format version", lambda p: _edit_json(p / "config.json", lambda d: d.update(format_version=9)),
-     r"config\.json: field 'format_version' is 9, expected 1"),
+     r"weights format 9, newer than this package reads \(2\)"),
+    ("format version not a number", lambda p: _edit_json(p / "config.json", lambda d: d.update(format_version="2")),
+     r"config\.json: field 'format_version' is '2', expected 2"),
+    ("a field missing", lambda p: _edit_json(p / "config.json", lambda d: d["vae"].pop("finetune_balance")),
+     r"config\.json: section 'vae' lacks field\(s\) 'finetune_balance'"),
     ("bad profile", lambda p: _edit_json(p / "config.json", lambda d: d.update(profile="huge")),
      r"config\.json: field 'profile' is 'huge'"),
     ("max_frames", lambda p: _edit_json(p / "config.json", lambda d: d.update(max_frames="196")),
@@ -250,18 +254,11 @@ def test_tampered_evaluator(tmp_path, tamper, message):
     assert str(folder) in _one_line(e)
 
 
-def test_vae_weights_without_the_newer_buffers_load_with_neutral_values(saved, tmp_path):
-    """Files written before the VAE stored its feature stats and latent scale (the shipped lite weights) load;
-    any other missing tensor is still an error."""
+def test_missing_buffers_are_an_error(saved, tmp_path):
+    """Every buffer is in a saved file (format 2): a VAE file without its feature stats does not load."""
     folder = _copy(saved, tmp_path)
-    state = load_file(str(folder / "vae.safetensors"))
-    for name in ("feature_mean", "feature_std", "latent_scale", "has_feature_stats"):
-        state.pop(name, None)
-    save_file(state, str(folder / "vae.safetensors"))
-    pipe = MotionDuetPipeline.from_pretrained(folder)
-    assert float(pipe.vae.latent_scale) == 1.0 and not bool(pipe.vae.has_feature_stats)
-    _drop(folder / "vae.safetensors", "embed.weight")
-    with pytest.raises(WeightsError, match=r"vae\.safetensors: missing tensor\(s\) 'embed\.weight'"):
+    _drop(folder / "vae.safetensors", "latent_scale")
+    with pytest.raises(WeightsError, match=r"vae\.safetensors: missing tensor\(s\) 'latent_scale'"):
         MotionDuetPipeline.from_pretrained(folder)
 
 
@@ -272,13 +269,48 @@ def test_shipped_lite_weights_load():
     assert pipe.vae is not None and pipe.denoiser is not None
 
 
-def test_weights_saved_before_a_field_existed_read_it_as_their_former_behaviour():
-    """Weights saved before vae.decay_steps existed (the first lite models, 1,500 VAE steps: their config has no
-    such key) read 0 (no annealing), not the lite profile's current value, which 1,500 steps would not allow."""
-    from motionduet_lite import config as C
-    from motionduet_lite import paths
-    saved = json.loads((paths.REPO_ROOT / "weights" / "lite" / "ours_filtered" / "config.json").read_text())
-    assert saved["vae"]["decay_steps"] == C.load("lite").vae.decay_steps > 0      # today's weights write it
-    old = {k: v for k, v in saved["vae"].items() if k != "decay_steps"} | {"steps": 1500}
-    vae = C.section_from_dict("vae", old, profile="lite")
-    assert vae.decay_steps == 0 and vae.steps == 1500
+def _format1(folder):
+    """`folder` (a format-2 pipeline) as format 1 wrote it: version 1, no newer VAE fields, no newer buffers."""
+    cfg = json.loads((folder / "config.json").read_text())
+    cfg["format_version"] = 1
+    for k in ("decay_steps", "decoder_arch", "posterior_noise", "finetune_steps", "finetune_decay",
+              "finetune_cycles", "finetune_balance"):
+        cfg["vae"].pop(k)
+    (folder / "config.json").write_text(json.dumps(cfg))
+    for name, drop in (("vae", ("feature_mean", "feature_std", "latent_scale", "has_feature_stats")),
+                       ("denoiser", ("dash_center", "dash_whiten", "dash_view_center"))):
+        state = load_file(str(folder / f"{name}.safetensors"))
+        save_file({k: v for k, v in state.items() if k not in drop}, str(folder / f"{name}.safetensors"))
+
+
+def test_an_old_folder_names_itself_and_the_converter(saved, tmp_path):
+    """A format-1 folder stops with one line: the folder, its format and the command; after it, it loads with
+    the values format 1 read (the newer VAE fields at their former behaviour, neutral buffers)."""
+    from motionduet_lite import cli
+    from motionduet_lite import weights as W
+    folder = _copy(saved, tmp_path)
+    _format1(folder)
+    with pytest.raises(WeightsError) as e:
+        MotionDuetPipeline.from_pretrained(folder)
+    assert _one_line(e) == (f"{folder}: weights format 1, this package reads format {W.FORMAT_VERSION}; convert it "
+                            f"with `motionduet-lite convert-weights {folder}`")
+    assert cli.main(["convert-weights", str(tmp_path)]) == 0
+    pipe = MotionDuetPipeline.from_pretrained(folder)
+    assert pipe.vae.cfg.decay_steps == 0 and pipe.vae.cfg.finetune_cycles == 1     # format 1's reading
+    assert float(pipe.vae.latent_scale) == 1.0 and not bool(pipe.vae.has_feature_stats)
+    assert torch.equal(pipe.denoiser.dash_whiten, torch.eye(pipe.denoiser.cfg.video_dim))
+    assert W.convert_weights(tmp_path) == []                       # converted once: nothing left to do
+
+
+def test_conversion_keeps_the_tensor_bytes(saved, tmp_path):
+    """A folder whose files hold every tensor keeps their bytes: only its JSON changes."""
+    from motionduet_lite import weights as W
+    folder = _copy(saved, tmp_path)
+    cfg = json.loads((folder / "config.json").read_text())
+    cfg["format_version"] = 1
+    cfg["vae"].pop("finetune_balance")
+    (folder / "config.json").write_text(json.dumps(cfg))
+    before = {f.name: f.read_bytes() for f in folder.glob("*.safetensors")}
+    assert [what for _, what in W.convert_weights(folder)] == ["pipeline"]
+    assert {f.name: f.read_bytes() for f in folder.glob("*.safetensors")} == before
+    assert json.loads((folder / "config.json").read_text())["vae"]["finetune_balance"] == 0.0

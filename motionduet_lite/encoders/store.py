@@ -1,6 +1,7 @@
 """Saving and loading trained encoders with their architecture, so a checkpoint always rebuilds itself.
 
-    save_encoder(folder, encoder, meta)   folder/model.safetensors + folder/config.json {"arch", "meta", "sha256"}
+    save_encoder(folder, encoder, meta)   folder/model.safetensors + folder/config.json {"format_version", "arch",
+                                          "meta", "sha256"}
     load_encoder(folder) -> VideoViT      (eval mode)
 
 Stage folders under stage_dir(profile, "encoders"): pretrained/ (MAE only: "zero-shot"), finetuned/, distilled/.
@@ -13,6 +14,7 @@ from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
 from .. import io as mio
+from .. import weights as W
 from .video import VideoViT
 
 STAGES = ("pretrained", "finetuned", "distilled")   # paper rows: ViT-G frozen / ViT-G fine-tuned / ViT-B distilled
@@ -23,7 +25,7 @@ def save_encoder(folder, encoder: VideoViT, meta: dict | None = None) -> Path:
     data = st_save({k: v.contiguous() for k, v in encoder.state_dict().items()})
     mio.atomic_write_bytes(folder / "model.safetensors", data)
     # config.json is written last: its presence marks the stage as finished.
-    mio.save_json(folder / "config.json", {"arch": encoder.arch, "meta": meta or {},
+    mio.save_json(folder / "config.json", {"format_version": W.FORMAT_VERSION, "arch": encoder.arch, "meta": meta or {},
                                            "sha256": mio.sha256_bytes(data)})
     return folder
 
@@ -35,6 +37,7 @@ def is_done(folder) -> bool:
 def load_encoder(folder) -> VideoViT:
     folder = Path(folder)
     info = mio.load_json(folder / "config.json")
+    W.check_format(folder / "config.json", info, folder)
     path = folder / "model.safetensors"
     if not path.is_file():
         raise FileNotFoundError(f"expected encoder weights {path}")

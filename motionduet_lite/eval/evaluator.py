@@ -229,7 +229,7 @@ def save(model: T2MEvaluator, folder: str | os.PathLike, extra: dict | None = No
     tensors = {f"{p}.{k}": v.detach().contiguous() for p, sd in model.official_state_dict().items()
                for k, v in sd.items()}
     atomic_write_bytes(folder / "evaluator.safetensors", st_save(tensors))
-    save_json(folder / "evaluator.json", {"config": model.cfg, **(extra or {})})
+    save_json(folder / "evaluator.json", {"format_version": W.FORMAT_VERSION, "config": model.cfg, **(extra or {})})
     return folder
 
 
@@ -243,9 +243,8 @@ def load(folder: str | os.PathLike) -> T2MEvaluator:
         raise FileNotFoundError(f"expected evaluator weights at {weights}, found nothing (train the evaluator first)")
     meta_path = folder / "evaluator.json"
     meta = W.read_json(meta_path)
-    saved = W.field(meta_path, meta, "config", dict)
-    known = set(EvalConfig.__dataclass_fields__)
-    cfg = W.config_section(meta_path, {k: v for k, v in saved.items() if k in known}, EvalConfig)
+    W.check_format(meta_path, meta, folder)
+    cfg = W.config_section(meta_path, W.field(meta_path, meta, "config", dict), EvalConfig)
     model = T2MEvaluator(cfg)
     flat = W.read_safetensors(weights)
     W.check_state(weights, flat, {f"{p}.{k}": v for p, sd in model.official_state_dict().items() for k, v in sd.items()},

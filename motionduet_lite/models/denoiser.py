@@ -25,8 +25,6 @@ from .skip_transformer import SkipTransformer, sinusoidal_embedding
 class Denoiser(nn.Module):
     """The latent denoiser. cfg: DenoiserConfig; latent_shape: (n, d) from the VAE."""
 
-    OPTIONAL_BUFFERS = ("dash_center", "dash_whiten", "dash_view_center")   # absent in older weights
-
     def __init__(self, cfg, latent_shape: tuple[int, int]):
         super().__init__()
         self.cfg, self.latent_shape = cfg, tuple(latent_shape)
@@ -49,15 +47,12 @@ class Denoiser(nn.Module):
         self.register_buffer("dash_center", torch.zeros(cfg.video_dim))     # DASH reading statistics
         self.register_buffer("dash_whiten", torch.eye(cfg.video_dim))
         self.register_buffer("dash_view_center", torch.zeros(0, cfg.video_dim))   # (cameras, Dv)
-        self._register_load_state_dict_pre_hook(self._fill_missing_buffers)
+        self._register_load_state_dict_pre_hook(self._size_view_centres)
 
-    def _fill_missing_buffers(self, state, prefix, *args, **kwargs):
-        """Weights written before the DASH statistics existed load with the neutral ones (0, identity, none);
-        the per-camera centres take the saved number of cameras."""
-        for name in ("dash_center", "dash_whiten", "dash_view_center"):
-            state.setdefault(prefix + name, getattr(self, name).detach().clone())
-        saved = state[prefix + "dash_view_center"]
-        if saved.shape != self.dash_view_center.shape:
+    def _size_view_centres(self, state, prefix, *args, **kwargs):
+        """The per-camera centres have one row per camera of the training bank: take the saved number of rows."""
+        saved = state.get(prefix + "dash_view_center")
+        if saved is not None and saved.shape != self.dash_view_center.shape:
             self.dash_view_center = torch.zeros_like(saved)
 
     def set_dash_stats(self, center: Tensor, whiten: Tensor, view_center: Tensor | None = None) -> "Denoiser":
@@ -77,7 +72,7 @@ class Denoiser(nn.Module):
 
         view: (N,) camera index of each feature, needed by the view_centred reading.
         """
-        reading = getattr(self.cfg, "dash_reading", "paper")
+        reading = self.cfg.dash_reading
         if reading == "paper":
             return v
         if reading == "view_centred":

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from torch import Tensor, nn
 
+from ..config_checks import FUSION_NAMES
 from .duet import FusionModule
 
-# name -> (combine, mixer, branches, dmm)
-FUSIONS: dict[str, tuple | None] = {
+# name -> (combine, mixer, branches, dmm); the names and their order are config_checks.FUSION_NAMES
+_SPECS: dict[str, tuple | None] = {
     "none": None,
     "concat": ("concat", None, (), False),
     "concat+cross_attn": ("concat", "cross_attn", (), False),
@@ -37,6 +38,10 @@ FUSIONS: dict[str, tuple | None] = {
     "add+dmm+fft+identity": ("add", None, ("fft", "identity"), True),
     "duet": ("add", None, ("fft", "conv", "identity"), True),
 }
+if set(_SPECS) != set(FUSION_NAMES):
+    raise ImportError(f"models.fusion: the modules {sorted(set(_SPECS) ^ set(FUSION_NAMES))} are named in only one "
+                      "of config_checks.FUSION_NAMES and models.fusion")
+FUSIONS: dict[str, tuple | None] = {name: _SPECS[name] for name in FUSION_NAMES}
 
 
 class TextOnly(nn.Module):

@@ -37,17 +37,11 @@ N_FEATS = 263  # HumanML3D feature width
 KL_REDUCTIONS = ("mean", "sum")
 DECODER_ARCHS = ("cross_attention", "all_encoder", "film")
 PRECISIONS = ("fp32", "bf16")
-# buffers (not trained) and the values they take in weights saved before they existed
-_BUFFER_DEFAULTS = {"feature_mean": 0.0, "feature_std": 1.0, "latent_scale": 1.0, "has_feature_stats": False}
-
-
 class MotionVAE(nn.Module):
     """Transformer VAE with skip connections and padding masks.
 
     encode(x (B, T, 263), lengths (B,)) -> z (B, n, d), mu, logvar;  decode(z (B, n, d), lengths) -> (B, T, 263).
     """
-
-    OPTIONAL_BUFFERS = tuple(_BUFFER_DEFAULTS)   # weights.load_module accepts files without them
 
     def __init__(self, cfg, n_feats: int = N_FEATS):
         super().__init__()
@@ -58,7 +52,7 @@ class MotionVAE(nn.Module):
         self.encoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout)
         self.to_latent = nn.Linear(D, cfg.latent_dim)
         self.from_latent = nn.Linear(cfg.latent_dim, D)
-        self.decoder_arch = getattr(cfg, "decoder_arch", "cross_attention")
+        self.decoder_arch = cfg.decoder_arch
         if self.decoder_arch not in DECODER_ARCHS:
             raise ValueError(f"vae.decoder_arch must be one of {DECODER_ARCHS}, got {self.decoder_arch!r}")
         self.decoder = SkipTransformer(cfg.n_layers, D, cfg.n_heads, cfg.ff_dim, cfg.dropout,
@@ -72,13 +66,6 @@ class MotionVAE(nn.Module):
         self.register_buffer("feature_std", torch.ones(n_feats))
         self.register_buffer("latent_scale", torch.ones(()))              # z_diffusion = mu x latent_scale
         self.register_buffer("has_feature_stats", torch.zeros((), dtype=torch.bool))
-        self._register_load_state_dict_pre_hook(self._fill_missing_buffers)
-
-    def _fill_missing_buffers(self, state, prefix, *args, **kwargs):
-        """Weights written before the buffers existed load with their neutral values (0, 1, 1)."""
-        for name, value in _BUFFER_DEFAULTS.items():
-            if prefix + name not in state:
-                state[prefix + name] = torch.full_like(getattr(self, name), value)
 
     def set_feature_stats(self, mean, std) -> "MotionVAE":
         """Store the feature Mean/Std (263,) the VAE is trained on (used to rebuild joints for the joint loss)."""
@@ -128,7 +115,7 @@ class MotionVAE(nn.Module):
         if not sample:
             return mu, mu, logvar
         eps = torch.randn(mu.shape, generator=generator, device=mu.device, dtype=mu.dtype)
-        eps = eps * getattr(self.cfg, "posterior_noise", 1.0)                   # 1: a VAE, 0: the posterior mean
+        eps = eps * self.cfg.posterior_noise                # 1: a VAE, 0: the posterior mean
         return mu + torch.exp(0.5 * logvar) * eps, mu, logvar                   # reparameterisation
 
     def decode(self, z: Tensor, lengths: Tensor, max_len: int | None = None) -> Tensor:
@@ -211,12 +198,12 @@ def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | 
         raise ValueError("vae_training_step: the batch needs 'motion' (B, T, 263) and 'lengths' (B,)")
     x, lengths = batch["motion"], torch.as_tensor(batch["lengths"] if "lengths" in batch else batch["length"])
     cfg = vae.cfg
-    precision = getattr(cfg, "precision", "fp32")
+    precision = cfg.precision
     if precision not in PRECISIONS:
         raise ValueError(f"vae.precision must be one of {PRECISIONS}, got {precision!r}")
     with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
         recon, mu, logvar = vae(x, lengths, generator=generator)
-    joint_weight = getattr(cfg, "joint_weight", 0.0)
+    joint_weight = cfg.joint_weight
     if "mean" in batch and "std" in batch:
         mean, std = (torch.as_tensor(batch[k], dtype=torch.float32) for k in ("mean", "std"))
     elif bool(vae.has_feature_stats):
@@ -227,5 +214,5 @@ def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | 
             warnings.warn("vae_training_step: joint term off, the VAE has no feature stats (call "
                           "vae.set_feature_stats(mean, std) or pass batch 'mean'/'std')", stacklevel=2)
             joint_weight = 0.0
-    return vae_loss(recon, x, lengths, mu, logvar, cfg.kl_weight, getattr(cfg, "kl_reduction", "mean"),
+    return vae_loss(recon, x, lengths, mu, logvar, cfg.kl_weight, cfg.kl_reduction,
                     joint_weight, mean, std)

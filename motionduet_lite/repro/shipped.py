@@ -1,6 +1,7 @@
 """Video encoders shipped with the repository, reused when they were trained on exactly this run's inputs.
 
-    weights/<profile>/encoders/shipped.json            {"inputs": {...}, "seconds": {stage: s}, "note": ...}
+    weights/<profile>/encoders/shipped.json            {"format_version", "inputs": {...}, "seconds": {stage: s},
+                                                        "note": ...}
     weights/<profile>/encoders/<stage>/model.safetensors, config.json, history.json
         stage = pretrained (the MAE's encoder; the pixel decoder is not shipped), finetuned, distilled
 
@@ -23,6 +24,7 @@ from pathlib import Path
 
 from .. import io as mio
 from .. import paths
+from .. import weights as W
 from ..encoders import store
 from ..render.job import videos_digest
 from .common import root_hash
@@ -56,8 +58,10 @@ def find(cfg, render_root: Path, data_root: Path, source: Path | None = None) ->
     missing = [s for s in store.STAGES if not store.is_done(source / s)]
     if missing:
         return None, f"{source} lacks {', '.join(missing)}"
+    shipped = W.read_json(meta)
+    W.check_format(meta, shipped, source)
     want = inputs_key(cfg, render_root, data_root)
-    have = mio.load_json(meta).get("inputs", {})
+    have = shipped.get("inputs", {})
     if want is None:
         return None, f"{render_root} has no manifest.json"
     diff = sorted(k for k in set(want) | set(have) if want.get(k) != have.get(k))
@@ -108,7 +112,7 @@ def ship(cfg, out: Path, render_root: Path, data_root: Path, dest: Path | None =
             if (out / stage / name).is_file():
                 mio.atomic_write_bytes(dest / stage / name, (out / stage / name).read_bytes())
         seconds[stage] = round(float(store.encoder_info(out / stage).get("meta", {}).get("seconds", 0.0)), 1)
-    mio.save_json(dest / MARK, {"inputs": key, "seconds": seconds,
+    mio.save_json(dest / MARK, {"format_version": W.FORMAT_VERSION, "inputs": key, "seconds": seconds,
                                 "note": "reused by `reproduce` when the inputs match; `--retrain encoders` "
                                         "trains them again"})
     return dest

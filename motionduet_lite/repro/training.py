@@ -13,6 +13,7 @@ import torch
 from .. import config as C
 from .. import io as mio
 from .. import paths
+from .. import weights as W
 from ..dataset import HumanML3D, collate, dataloader
 from ..diffusion import Diffusion
 from ..eval import evaluator as E
@@ -141,13 +142,15 @@ def copy_checkpoint(src: Path, dst: Path, config=None, extra: dict | None = None
 def shipped_vae(cfg: C.Config, root: Path) -> Path | None:
     """The VAE checkpoint shipped in weights/<profile>/vae/ckpt (the profile's VAE), or in another shipped
     weights/<profile>/vae-<name>/ckpt (a VAE of other settings, e.g. one selected with --set), trained with
-    exactly this VAE config on exactly this data (config hash and data hash in its config.json), else None."""
+    exactly this VAE config on exactly this data (config hash over every field and data hash in its config.json),
+    else None. A shipped folder of an older weights format stops with the command that converts it."""
     here = SHIPPED / cfg.profile
     for folder in [here / "vae", *sorted(here.glob("vae-*"))]:
         meta = folder / "config.json"
         if not meta.is_file() or not (folder / "ckpt" / "state.json").is_file():
             continue
-        m = mio.load_json(meta)
+        m = W.read_json(meta)
+        W.check_format(meta, m, folder)
         if m.get("config_hash") == mio.config_hash(cfg.vae) and m.get("data") == root_hash(root):
             return folder / "ckpt"
     return None
@@ -196,7 +199,7 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
         seconds += mio.load_json(Path(prev) / "state.json")["history"]["seconds"]
         shutil.copyfile(Path(prev) / "losses.csv", dst / ("first_cycle_losses.csv" if k == 1 else f"cycle{k}_losses.csv"))
     steps = v.steps + v.finetune_steps * (v.finetune_cycles if v.finetune_steps else 0)
-    mio.save_json(dst / "config.json", {"vae": v, "config_hash": mio.config_hash(v),
+    mio.save_json(dst / "config.json", {"format_version": W.FORMAT_VERSION, "vae": v, "config_hash": mio.config_hash(v),
                                         "data": root_hash(data_root(cfg)), "steps": steps,
                                         "train_seconds": round(seconds, 1), **(extra or {})})
     return dst
@@ -433,7 +436,7 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
     """Train (or resume, or load) one run's denoiser; returns (MotionDuetPipeline, folder, video bank or None)."""
     den_cfg, folder, (vid_rows, vid), stats = plan_run(cfg, run, bank)
     if (folder / "pipeline" / "config.json").is_file():
-        return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
+        return MotionDuetPipeline.from_pretrained(folder / "pipeline"), folder, (vid_rows, vid)
     seed = cfg.data.seed + 7919 * run.seed
     torch.manual_seed(seed)                                           # the same init in any process
     den = Denoiser(den_cfg, vae.latent_shape)
@@ -445,6 +448,6 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
     if rank() == 0:
         pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, bank.mean, bank.std,
                                   profile=cfg.profile, max_frames=cfg.data.max_frames)
-        pipe.save(folder / "pipeline")
+        pipe.save_pretrained(folder / "pipeline")
     barrier()
-    return MotionDuetPipeline.load(folder / "pipeline"), folder, (vid_rows, vid)
+    return MotionDuetPipeline.from_pretrained(folder / "pipeline"), folder, (vid_rows, vid)
