@@ -171,7 +171,7 @@ def denoiser_training_step(denoiser, diffusion, batch: dict, generator: torch.Ge
     step), all but loss detached.
     """
     cfg = denoiser.cfg
-    reading = getattr(cfg, "dash_reading", "paper")
+    reading = cfg.dash_reading
     if reading not in DASH_READINGS:
         raise ValueError(f"dash_reading must be one of {DASH_READINGS}, got {reading!r}")
     z0, text = batch["latent"], batch["text"]
@@ -237,5 +237,5 @@ def dash_report(denoiser, diffusion, latent: Tensor, text: Tensor, video: Tensor
     denoiser.train(was)
     return {"token": tok, "pair": pair, "head_pairwise_cos": zcos,
             "constant_head_token": float(c["token"]), "constant_head_pair": float(c["pair"]),
-            "reading": getattr(cfg, "dash_reading", "paper"), "m_cos": cfg.m_cos, "m_pair": cfg.m_pair,
+            "reading": cfg.dash_reading, "m_cos": cfg.m_cos, "m_pair": cfg.m_pair,
             "n": int(latent.shape[0]), "timesteps": list(timesteps)}

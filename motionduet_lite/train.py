@@ -107,7 +107,7 @@ def load_weights(model: nn.Module, path: str | Path, strict: bool = True) -> nn.
         raise FileNotFoundError(f"no weights at {path} (expected a .safetensors file written by save_weights)")
     state = W.read_safetensors(path)
     if strict:
-        W.check_state(path, state, _bare(model).state_dict(), optional=W.optional_keys(_bare(model)))
+        W.check_state(path, state, _bare(model).state_dict())
     _bare(model).load_state_dict(state, strict=strict)
     return model
 
@@ -184,7 +184,7 @@ def check_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Op
                                             for x in v):
             raise W.WeightsError(f"{spath}: field 'history.{k}' must be {len(logged)} numbers (one per logged step)")
     mpath = ckpt_dir / "model.safetensors"
-    W.check_state(mpath, W.read_safetensors(mpath), _bare(model).state_dict(), optional=W.optional_keys(_bare(model)))
+    W.check_state(mpath, W.read_safetensors(mpath), _bare(model).state_dict())
     if opt is not None:
         meta = W.field(spath, state, "optimizer", dict)
         groups = W.field(spath, meta, "param_groups", list, "optimizer")

@@ -54,26 +54,14 @@ def read_safetensors(path: str | Path) -> dict[str, Tensor]:
                            "copy it again or retrain") from None
 
 
-def optional_keys(module: nn.Module) -> set[str]:
-    """State names a file may lack: buffers a module declares in `OPTIONAL_BUFFERS` (no module does: in format 2
-    every buffer is saved)."""
-    keys = set()
-    for prefix, sub in module.named_modules():
-        for name in getattr(sub, "OPTIONAL_BUFFERS", ()):
-            keys.add(f"{prefix}.{name}" if prefix else name)
-    return keys
-
-
 def _shape_fits(shape: tuple, ref: tuple) -> bool:
     """Same shape; a 0 in the model's shape is a size that training sets (e.g. one row per camera)."""
     return len(shape) == len(ref) and all(r == 0 or a == r for a, r in zip(shape, ref))
 
 
-def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, Tensor], what: str = "",
-                optional: set[str] = frozenset()) -> None:
-    """`state` must hold exactly the tensors of `expected` (those in `optional` may be absent), with the same
-    shapes, finite where floating."""
-    missing = [k for k in expected if k not in state and k not in optional]
+def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, Tensor], what: str = "") -> None:
+    """`state` must hold exactly the tensors of `expected`, with the same shapes, finite where floating."""
+    missing = [k for k in expected if k not in state]
     extra = [k for k in state if k not in expected]
     hint = f" ({what})" if what else ""
     if missing:
@@ -96,7 +84,7 @@ def check_state(path: str | Path, state: dict[str, Tensor], expected: dict[str, 
 def load_module(module: nn.Module, path: str | Path, what: str = "") -> nn.Module:
     """Load a module's weights from a safetensors file after `check_state` (strict: same names and shapes)."""
     state = read_safetensors(path)
-    check_state(path, state, module.state_dict(), what, optional_keys(module))
+    check_state(path, state, module.state_dict(), what)
     module.load_state_dict(state, strict=True)
     return module
 

@@ -147,7 +147,7 @@ def test_new_readings_skip_fully_dropped_conditions_and_report_the_share():
     assert float(outs["centred"]["dash_share"]) == 0.0
 
 
-def test_dash_target_uses_the_stored_statistics_and_old_weights_load():
+def test_dash_target_uses_the_stored_statistics_and_every_buffer_is_required():
     den, cfg = _dash_den("whitened")
     Dv = cfg.denoiser.video_dim
     v = torch.randn(5, Dv)
@@ -157,8 +157,8 @@ def test_dash_target_uses_the_stored_statistics_and_old_weights_load():
     paper, _ = _dash_den("paper")
     assert torch.equal(paper.dash_target(v), v)
     old = {k: t for k, t in den.state_dict().items() if not k.startswith("dash_center") and k != "dash_whiten"}
-    paper.load_state_dict(old)                                          # weights from before the statistics
-    assert torch.equal(paper.dash_whiten, torch.eye(Dv))
+    with pytest.raises(RuntimeError, match="dash_whiten"):              # no back-fill: convert-weights adds them
+        paper.load_state_dict(old)
     fresh, _ = _dash_den("whitened")
     fresh.load_state_dict(den.state_dict())
     assert torch.equal(fresh.dash_center, center)

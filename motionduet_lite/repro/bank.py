@@ -82,7 +82,7 @@ def build_bank(cfg: C.Config, vae, vae_folder: Path, progress: bool = True) -> B
             x[k, :len(m)] = torch.from_numpy((m - ds.mean) / ds.std)
         latent[torch.as_tensor(idx)] = vae.encode(x, torch.as_tensor([lengths[i] for i in idx]), sample=False)[0]
     raw_std = float(latent.std())
-    scale = vae.set_latent_scale(latent) if getattr(vae.cfg, "scale_latents", False) else 1.0
+    scale = vae.set_latent_scale(latent) if vae.cfg.scale_latents else 1.0
     latent = vae.to_diffusion(latent)                                 # what the denoiser trains on
     texts = sorted({c.text for d in (ds, test) for _, _, caps in d.items for c in caps})
     row = {t: i for i, t in enumerate(texts)}

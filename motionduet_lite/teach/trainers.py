@@ -73,7 +73,7 @@ def tiny_pipeline(cfg, data: dict, vae, den_steps: int, lr: float = 1e-3, batch_
                            "steps": [den_steps, lr, batch_size], **_data_key(data)})
     folder = stage_dir(cfg.profile, "runs") / tag / key
     if cache and (folder / "config.json").is_file() and (folder / "history.json").is_file():
-        return MotionDuetPipeline.load(folder), mio.load_json(folder / "history.json")
+        return MotionDuetPipeline.from_pretrained(folder), mio.load_json(folder / "history.json")
     with torch.no_grad():
         latent = vae.eval().encode(data["motion"], data["lengths"], sample=False)[0]       # (N, n, d) = mu
     den = Denoiser(cfg.denoiser, vae.latent_shape)
@@ -89,7 +89,7 @@ def tiny_pipeline(cfg, data: dict, vae, den_steps: int, lr: float = 1e-3, batch_
     history = train(den, step_loss, den_steps, lr, progress=progress, desc="denoiser")
     pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, data["mean"], data["std"])
     if cache:
-        pipe.save(folder)
+        pipe.save_pretrained(folder)
         mio.save_json(folder / "history.json", history)
     return pipe, history
 
