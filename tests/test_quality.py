@@ -29,7 +29,7 @@ def test_quality_ladder_smoke(tmp_path, monkeypatch):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     cfg = C.load("smoke")
     run = tmp_path / "smoke" / "runs" / "denoisers" / "baseline-0123456789ab" / "pipeline"
-    MotionDuetPipeline.from_config(cfg).save(run)                      # an (untrained) run folder to be found
+    MotionDuetPipeline.from_config(cfg).save_pretrained(run)                      # an (untrained) run folder to be found
     out = tmp_path / "quality.json"
     res = Q.build("smoke", [], out=out, progress=False)
     assert mio.load_json(out)["rows"].keys() == res["rows"].keys() and set(res) >= {"config", "attribute_checks"}
@@ -54,7 +54,7 @@ def test_test_clip_rows_of_a_text_only_model_have_no_video_row(tmp_path):
     from motionduet_lite import paths
     cfg = C.load("smoke", ["denoiser.fusion=none"])
     folder = tmp_path / "text_only"
-    MotionDuetPipeline.from_config(cfg).save(folder)
+    MotionDuetPipeline.from_config(cfg).save_pretrained(folder)
     import json
     from safetensors import safe_open
     from safetensors.torch import save_file

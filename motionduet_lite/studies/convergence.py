@@ -67,8 +67,8 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
         folder, den_cfg = _folder(cfg, name)
         if prev is not None:
             _seed_from(prev, folder, den_cfg)
-        key = RunKey.of(name, overrides, n)
-        print(f"[convergence] {key.label} in {folder.name}", flush=True)
+        stage = RunKey.of(name, overrides, n)
+        print(f"[convergence] {stage.label} in {folder.name}", flush=True)
         out = X.run_task(cfg, name)
         run, _ = find_run(cfg, name)
         rows = {}
@@ -77,7 +77,7 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
             rows[key.key] = {m: {"mean": res["metrics"][m]["mean"], "interval": res["metrics"][m]["interval"]}
                              for m in METRICS if m in res["metrics"]}
         data = mio.load_json(out_file) if out_file.is_file() else {"rows": {}}   # another study may have written
-        data["rows"][key.key] = {
+        data["rows"][stage.key] = {
             "run": name, "overrides": overrides, "steps": n, "folder": folder.name,
             "training": training_summary(folder), "trained_s": out.get("trained_s"), "rows": rows}
         mio.save_json(out_file, _summarise(data))

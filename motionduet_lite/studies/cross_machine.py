@@ -56,15 +56,18 @@ def _row(path: Path) -> dict:
     return {k: m[k]["mean"] for k in METRICS if k in m}
 
 
-def compare(runs: list[str], profile: str = "lite") -> dict:
-    committed = REPO / "results" / profile
+def compare(runs: list[str], profile: str = "lite", committed: Path | None = None,
+            shipped_vae: Path | None = None) -> dict:
+    """This cache's stages against the committed files (default results/<profile>/ and the shipped VAE's
+    weights/<profile>/vae/config.json), stage by stage (see the module docstring)."""
+    committed = Path(committed) if committed else REPO / "results" / profile
     cache = paths.cache_root() / profile
     cfg = C.load(profile)
     here = machine()
     out = {"machine": {"cpu": here["cpu"], "torch": here["torch"]},
            "committed_machine": "not recorded by the committed runs' logs"}
     data_hash = root_hash(X.data_root(cfg))
-    shipped_vae = json.loads((REPO / "weights" / profile / "vae" / "config.json").read_text())
+    shipped_vae = json.loads(Path(shipped_vae or REPO / "weights" / profile / "vae" / "config.json").read_text())
     out["data"] = {"hash": data_hash, "identical": data_hash == shipped_vae["data"],
                    "of": "split lists and Mean/Std, against the data hash the shipped VAE was trained on"}
     digest = videos_digest(cache / "renders")
@@ -151,10 +154,13 @@ def add_arguments(ap) -> None:
     ap.add_argument("--profile", default="lite")
     ap.add_argument("--runs", default="fusion:add", help="comma-separated runs retrained at their committed seed")
     ap.add_argument("--out", default="", help="default results/<profile>/cross_machine.json")
+    ap.add_argument("--committed", default="", help="the committed files to compare with (default results/<profile>)")
+    ap.add_argument("--shipped-vae", default="", help="the shipped VAE's config.json, whose data hash is compared "
+                                                      "(default weights/<profile>/vae/config.json)")
 
 
 def run(a) -> int:
-    d = compare([r for r in a.runs.split(",") if r], a.profile)
+    d = compare([r for r in a.runs.split(",") if r], a.profile, a.committed or None, a.shipped_vae or None)
     out = Path(a.out) if a.out else REPO / "results" / a.profile / "cross_machine.json"
     mio.save_json(out, d)
     print(readme_sentence(d))

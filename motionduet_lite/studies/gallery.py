@@ -99,8 +99,8 @@ def run(a) -> int:
     caps = [c["caption"] for c in chosen]
     real = [load_joints(root / "new_joints" / f"{c['id']}.npy")[:cfg.data.max_frames] for c in chosen]
     lengths = [len(j) for j in real]
-    base = MotionDuetPipeline.load(REPO / a.baseline)
-    ours = MotionDuetPipeline.load(REPO / a.ours)
+    base = MotionDuetPipeline.from_pretrained(REPO / a.baseline)
+    ours = MotionDuetPipeline.from_pretrained(REPO / a.ours)
     vid_rows, feats, tag = video_features(cfg, a.encoder)
     rows = video_rows(vid_rows, [c["id"] for c in chosen])
     if (rows < 0).any():

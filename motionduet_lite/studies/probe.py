@@ -62,7 +62,7 @@ def run(args) -> int:
 def probe(weights: str, clips: str, steps: list[int]) -> dict:
     """The probe's JSON for the pipeline in `weights` on the shipped test clips `clips` (each relative to the
     repository or absolute; stored as given), the gaps averaged over the timesteps `steps`."""
-    pipe = MotionDuetPipeline.load(REPO / weights)
+    pipe = MotionDuetPipeline.from_pretrained(REPO / weights)
     den, vae = pipe.denoiser.eval(), pipe.vae.eval()
     with safe_open(str(REPO / clips), "pt") as f:
         meta = f.metadata()

@@ -318,7 +318,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     rows, timing = {}, {}
 
     # ---- real and VAE reconstruction ----
-    vae_pipe = MotionDuetPipeline.load(vae_folder)
+    vae_pipe = MotionDuetPipeline.from_pretrained(vae_folder)
     recon = VAEReconstruction(vae_pipe, mean, std)
     t0 = time.perf_counter()
     rows["real"], rows["vae_reconstruction"] = {}, {}
@@ -348,7 +348,7 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
     for name, folder in models.items():
         t0 = time.perf_counter()
         say(f"[quality] model: {name} ({_rel(folder)})")
-        pipe = MotionDuetPipeline.load(folder)
+        pipe = MotionDuetPipeline.from_pretrained(folder)
         gen = TextGenerator(pipe, mean, std, _seed(name), cfg.exp.sample_steps)
         row = _protocol_row(evaluate({name: gen}, loader, evaluator, cfg.eval, include_real=False)["rows"][name]) \
             if protocol else {}
@@ -398,7 +398,7 @@ def _test_clip_rows(shipped: Path, clips: Path, meta: dict, mean, std, checks, n
     single = [len(meta.get(i, {}).get("segments", [None, None])) == 1 for i in ids]
     views = torch.tensor([view_of(i, video.shape[1]) for i in ids])
     v = video[torch.arange(len(ids)), views]
-    pipe = MotionDuetPipeline.load(shipped)
+    pipe = MotionDuetPipeline.from_pretrained(shipped)
     rows = {}
     c = pipe.denoiser.cfg
     takes_video = c.fusion != "none" and tuple(v.shape[1:]) == (c.video_tokens, c.video_dim)

@@ -59,7 +59,7 @@ def ship(key: str, out: Path | None = None, notes: str = "", results: Path = CON
     src = paths.cache_root() / "lite" / "runs" / "denoisers" / row["folder"] / "pipeline"
     if not (src / "config.json").is_file():
         raise FileNotFoundError(f"{src}: no trained pipeline (run `motionduet-lite study convergence` first)")
-    pipe = MotionDuetPipeline.load(src)
+    pipe = MotionDuetPipeline.from_pretrained(src)
     pipe.card = {}
     return pipe.save_pretrained(out or paths.weights_dir() / "lite" / row["run"], card(key, row, notes))
 

@@ -149,7 +149,7 @@ def run(a) -> int:
     cached = np.load(paths.stage_dir(a.profile, "renders") / "videos" / f"{ids[0]}.npy")
     frames = {"seen": cached[views[0], cached.shape[1] // 2], **frames}
 
-    pipe = MotionDuetPipeline.load(REPO / a.ours)
+    pipe = MotionDuetPipeline.from_pretrained(REPO / a.ours)
     evaluator, _ = train_or_load_evaluator(cfg, progress=False)
     evaluator.eval()
 

@@ -1,0 +1,214 @@
+"""Every study of motionduet_lite/studies has one shape and runs its real code path on tiny data: the session's
+smoke reproduction (tiny data, tiny models, a few steps), copied into a temporary cache where a study writes."""
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motionduet_lite import cli, paths
+from motionduet_lite import studies
+from motionduet_lite.studies import cli as study_cli
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_every_study_has_one_shape_and_one_command(capsys):
+    assert sorted(p.name for p in (REPO / "scripts").iterdir()) == ["setup.sh", "test.sh"]
+    modules = {p.stem for p in (REPO / "motionduet_lite" / "studies").glob("*.py")} - {"__init__", "cli", "recorded"}
+    assert {m for m, _ in studies.STUDIES.values()} == modules
+    for name in studies.STUDIES:
+        mod = studies.module(name)
+        assert mod.__doc__ and callable(mod.add_arguments) and callable(mod.run), name
+        assert f"motionduet-lite study {name}" in mod.__doc__, name          # its docstring names its command
+        study_cli.parser(name)
+    capsys.readouterr()
+    assert cli.main(["study"]) == 0
+    listed = capsys.readouterr().out
+    assert all(n in listed for n in studies.STUDIES)
+    assert cli.main(["study", "nope"]) == 2 and "expected one of vae, " in capsys.readouterr().err
+    assert not {"clean-study", "quality"} & {c for c, _, _ in cli.COMMANDS}
+
+
+@pytest.fixture(scope="module")
+def cache(smoke_reproduction, tmp_path_factory):
+    """A copy of the smoke reproduction's cache (data, renders, encoders, VAE, evaluator, one run of each kind)
+    that the studies may write into; (cache root, {run name: its pipeline folder})."""
+    src, _ = smoke_reproduction
+    dst = tmp_path_factory.mktemp("studies-cache")
+    shutil.copytree(src / "smoke", dst / "smoke", ignore=shutil.ignore_patterns("ckpt"))
+    runs = {}
+    for folder in sorted((dst / "smoke" / "runs" / "denoisers").glob("*/pipeline")):
+        runs.setdefault(json.loads((folder.parent / "run.json").read_text())["name"]
+                        if (folder.parent / "run.json").is_file() else folder.parent.name.rsplit("-", 1)[0], folder)
+    return dst, runs
+
+
+def _checks(tmp_path) -> Path:
+    from motionduet_lite.repro import attributes as A
+    path = tmp_path / "attribute_checks.json"
+    path.write_text(json.dumps({"kept": list(A.KEYS)}))
+    return path
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch):
+    from motionduet_lite.repro import training
+    from motionduet_lite.studies import vae
+    root, _ = cache
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(root))
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    steps = ["--set", "vae.steps=2"]
+    assert cli.main(["study", "vae", "train", "tiny", "--profile", "smoke", "--max-steps", "2", "--chunk", "1",
+                     *steps]) == 0
+    assert cli.main(["study", "vae", "train", "tiny", "--profile", "smoke", "--max-steps", "2", *steps]) == 0  # resumed
+    assert cli.main(["study", "vae", "eval", "tiny", "--profile", "smoke"]) == 0
+    row = json.loads(vae.results_file("smoke").read_text())["rows"]["tiny"]
+    assert row["steps"] == 2 and row["n_clips"] > 0 and np.isfinite(row["mpjpe_mm"]) and row["overrides"] == steps[1:]
+    assert cli.main(["study", "vae", "export", "tiny", "--profile", "smoke", *steps]) == 0
+    shipped = json.loads((tmp_path / "weights" / "smoke" / "vae" / "config.json").read_text())
+    assert shipped["study_run"] == "tiny" and shipped["scores"]["mpjpe_mm"] == row["mpjpe_mm"]
+    ckpt = str(vae.study_dir("tiny", "smoke") / "ckpt")
+    fig = tmp_path / "stride.png"
+    try:
+        got = cli.main(["study", "vae", "stride-figure", "--profile", "smoke", "--ckpt", f"tiny={ckpt}",
+                        "--out", str(fig)])
+    except ValueError:
+        got = None
+    assert got == 2 or (got == 0 and fig.stat().st_size > 0)    # 2: the smoke test split may hold no lone walk
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_ship_study_saves_a_convergence_rows_pipeline_with_its_card(cache, tmp_path, monkeypatch):
+    from motionduet_lite.studies import ship
+    root, runs = cache
+    key = "baseline[vae.finetune_steps=6000]@20"
+    lite = tmp_path / "cache" / "lite" / "runs" / "denoisers" / "baseline-x"
+    lite.mkdir(parents=True)
+    shutil.copytree(runs["baseline"], lite / "pipeline")
+    res = {"FID": {"mean": 1.0, "interval": 0.1}}
+    conv = tmp_path / "convergence.json"
+    conv.write_text(json.dumps({"rows": {key: {"run": "baseline", "overrides": ["vae.finetune_steps=6000"],
+                                               "steps": 20, "folder": "baseline-x",
+                                               "rows": {"baseline": res, "baseline_auto": res}}}}))
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "cache"))
+    out = ship.ship(key, tmp_path / "shipped", "smoke test", results=conv)
+    card = json.loads((out / "config.json").read_text())["card"]
+    assert card["quality_row"] == key and card["quality_source"] == ship.SOURCE and card["notes"] == "smoke test"
+    with pytest.raises(ValueError, match="no row"):
+        ship.ship("baseline@20", tmp_path / "x", results=conv)
+    with pytest.raises(ValueError, match="run key"):
+        ship.ship("baseline[nope]@20", tmp_path / "x", results=conv)
+
+
+def test_dash_share_study_writes_its_json_and_figure(tmp_path):
+    from motionduet_lite.studies import dash_share
+    curves = tmp_path / "curves"
+    curves.mkdir()
+    steps = np.arange(200)
+    with open(curves / "ours.csv", "w") as f:
+        f.write("step,loss,mld,dash\n" + "".join(f"{s},{0.5 + 0.1 / (1 + s)},0.5,{1 / (1 + s)}\n" for s in steps))
+    out, fig = tmp_path / "share.json", tmp_path / "share.png"
+    assert cli.main(["study", "dash_share", "--curves", str(curves), "--out", str(out), "--figure", str(fig)]) == 0
+    data = json.loads(out.read_text())
+    assert list(data["runs"]) == ["ours"] and data["runs"]["ours"]["lambda"] == pytest.approx(0.1)
+    assert fig.stat().st_size > 0 and "ours" in dash_share.readme_sentence(data, runs=("ours",))
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_probe_study_on_a_smoke_pipeline(cache, tmp_path):
+    """The probe on the smoke `ours` pipeline and test clips made like the shipped ones (video features of 3
+    smoke test clips, their captions and joints)."""
+    import torch
+    from safetensors.torch import save_file
+
+    from motionduet_lite import config as C
+    from motionduet_lite.repro.bank import video_features
+    from motionduet_lite.studies import probe
+    root, runs = cache
+    mp = pytest.MonkeyPatch()
+    mp.setenv("MOTIONDUET_CACHE", str(root))
+    try:
+        cfg = C.load("smoke")
+        rows, feats, tag = video_features(cfg, "finetuned")
+    finally:
+        mp.undo()
+    data = root / "smoke" / "data"
+    ids = [i for i in (data / "test.txt").read_text().split() if i in rows][:3]
+    joints = torch.zeros(len(ids), 40, 22, 3)
+    lengths = []
+    for k, i in enumerate(ids):
+        j = np.load(data / "new_joints" / f"{i}.npy")[:40]
+        joints[k, :len(j)] = torch.from_numpy(j)
+        lengths.append(len(j))
+    caps = [(data / "texts" / f"{i}.txt").read_text().split("\n")[0].split("#")[0] for i in ids]
+    clips = tmp_path / "clips.safetensors"
+    save_file({"video": feats[[rows[i] for i in ids]].contiguous(), "lengths": torch.tensor(lengths), "joints": joints},
+              str(clips), metadata={"ids": json.dumps(ids), "captions": json.dumps(caps), "tag": tag})
+    out = tmp_path / "probe.json"
+    assert cli.main(["study", "probe", "--weights", str(runs["ours"]), "--clips", str(clips), "--timesteps", "3",
+                     "--out", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["n_clips"] == len(ids) and {"cfg_null", "dropout:0.05@H", "dropout:0.4@tokens"} <= set(res["guidance_gap"])
+    assert probe.readme_sentence(res).startswith("dropout 5% moves the prediction by")
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_gallery_and_unseen_appearance_on_smoke_pipelines(cache, tmp_path, monkeypatch):
+    from motionduet_lite.studies import gallery, unseen_appearance
+    root, runs = cache
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(root))
+    checks = _checks(tmp_path)
+    data = root / "smoke" / "data"
+    found = []                                   # the categories the smoke test split has a clip for
+    for cat in gallery.CATEGORIES:
+        monkeypatch.setattr(gallery, "CATEGORIES", (cat,))
+        try:
+            gallery.pick(data, json.loads(checks.read_text())["kept"])
+            found.append(cat)
+        except ValueError:
+            pass
+    if found:
+        monkeypatch.setattr(gallery, "CATEGORIES", tuple(found[:2]))
+        out = tmp_path / "gallery.json"
+        assert cli.main(["study", "gallery", "--profile", "smoke", "--baseline", str(runs["baseline"]),
+                         "--ours", str(runs["ours"]), "--checks", str(checks), "--png", str(tmp_path / "g.png"),
+                         "--gif", "", "--out", str(out)]) == 0
+        res = json.loads(out.read_text())
+        assert len(res["prompts"]) == len(found[:2]) and set(res["checks_passed"]) == set(gallery.COLUMNS)
+    out = tmp_path / "unseen.json"
+    assert cli.main(["study", "unseen_appearance", "--profile", "smoke", "--ours", str(runs["ours"]),
+                     "--checks", str(checks), "--clips", "2", "--batch", "2", "--out", str(out),
+                     "--png", str(tmp_path / "u.png")]) == 0
+    res = json.loads(out.read_text())
+    assert set(res["rows"]) == {"text_only", "seen", *unseen_appearance.VARIANTS} and res["clips"] == 2
+    assert (tmp_path / "u.png").stat().st_size > 0
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_collect_then_cross_machine_finds_a_cache_identical_to_what_it_collected(cache, tmp_path, monkeypatch):
+    """`motionduet-lite collect` copies the smoke cache's small outputs; the cross-machine study then compares
+    the same cache with them: every stage identical, the evaluator's loss never differing."""
+    from motionduet_lite.repro import collect, training
+    from motionduet_lite.studies import cross_machine
+    root, _ = cache
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(root))
+    monkeypatch.setattr(collect, "REPO", tmp_path)
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    monkeypatch.setattr(paths, "weights_dir", lambda: tmp_path / "weights")
+    assert collect.run(argparse.Namespace(profile="smoke", card_only=False, stage_log="")) == 0
+    committed = tmp_path / "results" / "smoke"
+    assert (committed / "clean" / "kept.txt").is_file() and list((committed / "runs" / "results").glob("*.json"))
+    vae = tmp_path / "vae.json"
+    from motionduet_lite import config as C
+    from motionduet_lite.repro.common import data_root, root_hash
+    vae.write_text(json.dumps({"data": root_hash(data_root(C.load("smoke")))}))
+    out = tmp_path / "cross.json"
+    assert cli.main(["study", "cross_machine", "--profile", "smoke", "--runs", "", "--committed", str(committed),
+                     "--shipped-vae", str(vae), "--out", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["data"]["identical"] and d["renders"]["identical"] and d["cleaning"]["kept.txt"]
+    assert d["evaluator"]["loss"]["first_differing_step"] is None
+    assert cross_machine.readme_sentence(d).startswith("On another machine")
