@@ -4,8 +4,9 @@
     landmarks.py    landmark sources: skeleton projected through the camera, the skinned mesh, MediaPipe
     pose_worker.py  MediaPipe Pose in its own environment (numpy<2), run as a subprocess
     score.py        `motionduet-lite clean`: precision / recall per rule, source and anomaly type; the split
-    study.py        `motionduet-lite clean-study`: anomalies aimed at each rule, what each rule can see by
-                    construction, counts, lift over the clean rejection rate, the window x rho ceiling
+
+The study that scores the rules on anomalies aimed at each of them is `motionduet-lite study clean_rules`
+(studies/clean_rules.py); the control for "filtering helps" is `study filter_control`.
 
 Walkthrough: notebooks/03_cleaning_geometry.ipynb
 """

@@ -1,6 +1,6 @@
 """The reproduction machinery: every stage of `motionduet-lite reproduce`, the grid behind the paper's tables,
-its result files, the tables and the claim verdicts. The method itself (models, diffusion, guidance, losses,
-pipeline) sits below this package and never imports it.
+its result files, every table of the paper (Sec. 4, App. D) and the claim verdicts. The method itself
+(models, diffusion, guidance, losses, pipeline) sits below this package and never imports it.
 
     motionduet-lite reproduce --profile lite --only vae evaluator denoisers tables
 

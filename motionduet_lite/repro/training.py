@@ -104,7 +104,7 @@ def action_weights(root: Path, items, balance: float) -> np.ndarray:
 
 def vae_buckets(cfg: C.Config, root: Path, ds) -> LengthBuckets:
     """The VAE's batches over the training items of `ds`: by length, and by action when vae.finetune_balance is set
-    (action_weights). Shared by the reproduce stage and scripts/vae_study.py."""
+    (action_weights). Shared by the reproduce stage and the VAE study (studies/vae.py)."""
     weights = action_weights(root, ds.items, cfg.vae.finetune_balance) if cfg.vae.finetune_balance else None
     return LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed, weights=weights)
 

@@ -117,5 +117,5 @@ def probe(weights: str, clips: str, steps: list[int]) -> dict:
     print("dash", json.dumps(dash), json.dumps(dash_vc), flush=True)
     return {"about": __doc__.split("\n\n")[0], "weights": weights, "clips": clips, "n_clips": N, "n_views": V,
            "timesteps": steps, "prediction": pipe.diffusion_cfg.prediction,
-           "trained_reading": getattr(den.cfg, "dash_reading", "paper"), "guidance_gap": gaps,
+           "trained_reading": den.cfg.dash_reading, "guidance_gap": gaps,
            "dash_heldout": dash, "dash_heldout_view_centred": dash_vc, "video_statistics_heldout": stats}
