@@ -7,10 +7,17 @@ frame: left limbs red, right limbs blue, chest light and back dark, a skin-colou
 
     body = build_body()          # Body(vertices (V, 3), faces (Fc, 3), colors (V, 3) uint8, part (V,), ...)
 
+The same body on every processor: trimesh builds the primitives with numpy's sines and cosines and BLAS
+products, whose last bits depend on the CPU (numpy's AVX-512 kernels, OpenBLAS's per-core kernels), so the
+finished vertices and normals are snapped to a 2^-20 grid (`snap`, about a micrometre); the rest skeleton and
+the bone segments use only + - * / and sqrt, which IEEE arithmetic rounds the same way everywhere
+(docs/reproducibility.md#renders-across-processors).
+
 Walkthrough: notebooks/02_render_skinned_videos.ipynb
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +52,24 @@ BACK = np.array([70, 70, 80], np.uint8)
 SKIN = np.array([235, 190, 150], np.uint8)
 HAIR = np.array([60, 40, 30], np.uint8)
 PELVIS = np.array([120, 120, 135], np.uint8)
+BODY_GRID = 2.0 ** -20   # metres (unit vectors for normals): the rest mesh is snapped to this grid
+
+
+def snap(x: np.ndarray, step: float) -> np.ndarray:
+    """x rounded to the nearest multiple of `step` (a power of two, so the scaling is exact), float64.
+
+    Two processors whose arithmetic differs in the last bits of x give the same snapped value unless x lies
+    within that difference of a half-step: with differences of ~1e-16 and steps of ~1e-6 about once in 1e10.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    return np.round(x / step) * step
+
+
+def _length(d: np.ndarray) -> float:
+    """Euclidean length of a 3-vector with IEEE operations in a fixed order (np.linalg.norm of a 1-D array
+    goes through BLAS's dot product, whose kernel depends on the processor)."""
+    x, y, z = (float(c) for c in d)
+    return math.sqrt(x * x + y * y + z * z)
 
 
 def rest_joints(bone_lengths: np.ndarray = sk.BONE_LENGTHS, floor_clearance: float = 0.0) -> np.ndarray:
@@ -55,7 +80,7 @@ def rest_joints(bone_lengths: np.ndarray = sk.BONE_LENGTHS, floor_clearance: flo
     joints = np.zeros((sk.N_JOINTS, 3))
     for j in range(1, sk.N_JOINTS):   # PARENTS[j] < j for the HumanML3D ordering
         d = np.asarray(_REST_DIRS[j], dtype=np.float64)
-        joints[j] = joints[sk.PARENTS[j]] + bone_lengths[j] * d / np.linalg.norm(d)
+        joints[j] = joints[sk.PARENTS[j]] + bone_lengths[j] * d / _length(d)
     joints[:, 1] -= joints[:, 1].min() - floor_clearance
     return joints
 
@@ -69,7 +94,7 @@ def bone_segments(rest: np.ndarray) -> np.ndarray:
             seg[j, 1] = rest[PRIMARY_CHILD[j]]
         else:   # leaf: continue the parent bone's direction
             d = rest[j] - rest[sk.PARENTS[j]]
-            seg[j, 1] = rest[j] + LEAF_LENGTH[j] * d / np.linalg.norm(d)
+            seg[j, 1] = rest[j] + LEAF_LENGTH[j] * d / _length(d)
     return seg
 
 
@@ -160,12 +185,12 @@ def build_body(bone_lengths: np.ndarray = sk.BONE_LENGTHS) -> Body:
 
     parts = [p for p, _ in pieces]
     meshes = [m for _, m in pieces]
-    vertices = np.concatenate([m.vertices for m in meshes]).astype(np.float64)
+    vertices = snap(np.concatenate([m.vertices for m in meshes]), BODY_GRID)
     offsets = np.cumsum([0] + [len(m.vertices) for m in meshes])
     faces = np.concatenate([m.faces + o for m, o in zip(meshes, offsets[:-1])]).astype(np.int64)
     part = np.concatenate([np.full(len(m.vertices), i) for i, m in enumerate(meshes)])
     colors = _colors(vertices, part, parts, head_c, r)
-    normals = np.asarray(trimesh.Trimesh(vertices, faces, process=False).vertex_normals, dtype=np.float64)
+    normals = snap(trimesh.Trimesh(vertices, faces, process=False).vertex_normals, BODY_GRID)
     return Body(vertices, faces, colors, part, parts, r, normals)
 
 

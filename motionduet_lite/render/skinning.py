@@ -22,6 +22,12 @@ neighbours, so rotations are computed directly:
   * leaves (head, hands, toes): their parent's rotation.
 At the rest pose every R_j is the identity, so skinning reproduces the rest mesh exactly.
 
+The same numbers on every processor: everything here is + - * / and sqrt in a fixed order (IEEE rounds those
+identically on every CPU) plus numpy's einsum, whose loops are not dispatched by CPU feature. Matrix products
+of the 3 x 3 rotations are written out (`matmul3`) instead of `@`, which goes through BLAS and so through
+OpenBLAS's per-core kernels, and the weights' exponential is a fixed polynomial (`exp_nonpositive`) instead of
+np.exp, which has its own AVX-512 kernel (docs/reproducibility.md#renders-across-processors).
+
 Walkthrough: notebooks/02_render_skinned_videos.ipynb
 """
 from __future__ import annotations
@@ -29,7 +35,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import skeleton as sk
-from ..quaternion import swing_matrix
 from .body import PRIMARY_CHILD, Body, bone_segments
 
 SIGMA = 0.05   # metres: width of the blend zone around each joint
@@ -38,6 +43,34 @@ MIRROR[list(sk.LEFT_JOINTS + sk.RIGHT_JOINTS)] = list(sk.RIGHT_JOINTS + sk.LEFT_
 LIMB_CHAINS = {("arm", "left"): (13, 16, 18, 20), ("arm", "right"): (14, 17, 19, 21),
                ("leg", "left"): (1, 4, 7, 10), ("leg", "right"): (2, 5, 8, 11)}
 SKINNING_KINDS = ("swap", "invert", "collapse")
+_LN2_HI = 6.93147180369123816490e-01     # ln 2 split in two (fdlibm's constants): k * _LN2_HI is exact
+_LN2_LO = 1.90821492927058770002e-10
+_EXP_TERMS = 14                          # Taylor terms of exp on |r| <= ln 2 / 2: truncation < 1e-17 relative
+
+
+def exp_nonpositive(x: np.ndarray) -> np.ndarray:
+    """exp(x) for x <= 0 with IEEE + - * and an exact power-of-two scaling only, so every processor gives the
+    same bits (np.exp dispatches to a processor-specific kernel). Accurate to a few ulp; x < -700 -> exp(-700)."""
+    x = np.maximum(np.asarray(x, dtype=np.float64), -700.0)
+    k = np.round(x / _LN2_HI)
+    r = (x - k * _LN2_HI) - k * _LN2_LO                             # |r| <= ~0.347
+    p = np.ones_like(r)
+    for n in range(_EXP_TERMS, 0, -1):                              # Horner: 1 + r/1 (1 + r/2 (1 + ...))
+        p = 1.0 + p * r / n
+    return np.ldexp(p, k.astype(np.int64))
+
+
+def matmul3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b for stacks of 3 x 3 matrices (a (..., 3, 3), b (..., 3, n)), written out as three products summed
+    in a fixed order: the same bits on every processor, unlike `@` (BLAS)."""
+    return a[..., :, 0, None] * b[..., None, 0, :] + a[..., :, 1, None] * b[..., None, 1, :] + \
+        a[..., :, 2, None] * b[..., None, 2, :]
+
+
+def matvec3(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """a @ v for 3 x 3 matrices (..., 3, 3) and vectors (..., 3), in a fixed order (see matmul3)."""
+    v = np.asarray(v)[..., None, :]
+    return a[..., 0] * v[..., 0] + a[..., 1] * v[..., 1] + a[..., 2] * v[..., 2]
 
 
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -46,7 +79,7 @@ def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.n
     t = np.einsum("vkc,kc->vk", p[:, None] - a[None], ab) / np.maximum((ab * ab).sum(-1), 1e-12)
     t = np.clip(t, 0.0, 1.0)
     closest = a[None] + t[..., None] * ab[None]                    # (V, K, 3)
-    return np.linalg.norm(p[:, None] - closest, axis=-1)
+    return _norm(p[:, None] - closest)[..., 0]
 
 
 def skinning_weights(body: Body, sigma: float = SIGMA) -> np.ndarray:
@@ -58,13 +91,18 @@ def skinning_weights(body: Body, sigma: float = SIGMA) -> np.ndarray:
         bones = np.array(p.bones)
         d = _point_segment_distance(body.vertices[m], seg[bones, 0], seg[bones, 1])  # (Vp, K)
         logits = -(d ** 2 - (d ** 2).min(1, keepdims=True)) / sigma ** 2
-        w = np.exp(logits)
+        w = exp_nonpositive(logits)
         W[m[:, None], bones[None]] = w / w.sum(1, keepdims=True)
     return W
 
 
-def _normalize(v: np.ndarray) -> np.ndarray:
-    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-9)
+def _norm(v: np.ndarray) -> np.ndarray:
+    """Length of 3-vectors (..., 3) -> (..., 1), with + * sqrt in a fixed order."""
+    return np.sqrt(v[..., 0:1] * v[..., 0:1] + v[..., 1:2] * v[..., 1:2] + v[..., 2:3] * v[..., 2:3])
+
+
+def _normalize(v: np.ndarray, eps: float = 1e-9) -> np.ndarray:
+    return v / np.maximum(_norm(v), eps)
 
 
 def _frame(across: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -74,7 +112,25 @@ def _frame(across: np.ndarray, up: np.ndarray) -> np.ndarray:
     return np.stack([x, y, np.cross(x, y)], axis=-1)
 
 
-swing = swing_matrix   # minimal rotation a -> b; lives in quaternion.py (bvh.py uses it too)
+def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Minimal rotation matrices (..., 3, 3) taking directions a onto b (..., 3) (Rodrigues), as
+    quaternion.swing_matrix computes them but with the products written out (matmul3), so the same bits
+    on every processor. When b = -a: a half turn about an axis perpendicular to a."""
+    a, b = _normalize(a, 1e-12), _normalize(b, 1e-12)
+    v = np.cross(a, b)
+    c = a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    R = np.eye(3) + K + matmul3(K, K) / np.maximum(1 + c, 1e-8)[..., None, None]
+    anti = c < -1 + 1e-8
+    if anti.any():
+        alt = np.cross(a[anti], np.array([1.0, 0.0, 0.0]))
+        small = _norm(alt)[..., 0] < 1e-6
+        alt[small] = np.cross(a[anti][small], np.array([0.0, 1.0, 0.0]))
+        axis = alt / _norm(alt)
+        R[anti] = 2 * axis[..., :, None] * axis[..., None, :] - np.eye(3)
+    return R
 
 
 def bone_rotations(joints: np.ndarray, rest: np.ndarray) -> np.ndarray:
@@ -85,7 +141,7 @@ def bone_rotations(joints: np.ndarray, rest: np.ndarray) -> np.ndarray:
     R = np.zeros((F, sk.N_JOINTS, 3, 3))
 
     def frame_rot(posed_across, posed_up, rest_across, rest_up):
-        return _frame(posed_across, posed_up) @ _frame(rest_across, rest_up).T
+        return matmul3(_frame(posed_across, posed_up), _frame(rest_across, rest_up).T)
 
     hips, hips0 = j[:, 1] - j[:, 2], rest[1] - rest[2]
     coll, coll0 = j[:, 13] - j[:, 14], rest[13] - rest[14]
@@ -103,15 +159,15 @@ def bone_rotations(joints: np.ndarray, rest: np.ndarray) -> np.ndarray:
             R[:, k] = Rp
             continue
         c = PRIMARY_CHILD[k]
-        rest_dir = np.einsum("fab,b->fa", Rp, rest[c] - rest[k])
-        R[:, k] = swing(rest_dir, j[:, c] - j[:, k]) @ Rp
+        rest_dir = matvec3(Rp, rest[c] - rest[k])
+        R[:, k] = matmul3(swing(rest_dir, j[:, c] - j[:, k]), Rp)
     return R
 
 
 def transforms(joints: np.ndarray, rest: np.ndarray) -> np.ndarray:
     """Per-bone affine transforms A (F, 22, 3, 4) with v' = A @ [v; 1] = R (v - r) + p."""
     R = bone_rotations(joints, rest)
-    t = np.asarray(joints, np.float64) - np.einsum("fjab,jb->fja", R, rest)
+    t = np.asarray(joints, np.float64) - matvec3(R, rest)
     return np.concatenate([R, t[..., None]], axis=-1)
 
 
@@ -127,7 +183,7 @@ def skin(body: Body, weights: np.ndarray, A: np.ndarray, normals: bool = False):
     if not normals:
         return verts
     n = np.einsum("fvab,vb->fva", M[..., :3], body.normals)
-    return verts, n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-9)
+    return verts, _normalize(n)
 
 
 def check_tag(tag: dict) -> tuple[str, str, str]:
@@ -164,21 +220,21 @@ def corrupt(body: Body, weights: np.ndarray, A: np.ndarray, rest: np.ndarray, ta
         weights[in_limb] = 0.0
         weights[in_limb, anchor] = 1.0
     else:   # invert: FK down the chain with transposed local rotations, starting from the true chain root
-        R, p = A[..., :3], A[..., 3] + np.einsum("fjab,jb->fja", A[..., :3], rest)   # world rot, posed joints
+        R, p = A[..., :3], A[..., 3] + matvec3(A[..., :3], rest)   # world rot, posed joints
         # chain[0] (collar / thigh) also moves torso or pelvis skin near the joint: it stays correct, the
         # inversion starts at the next bone (upper arm / shin)
         chain = chain[1:]
         parent = sk.PARENTS[chain[0]]
         R_new, pos = R.copy(), p.copy()
         for a, b in zip(chain[:-1], chain[1:]):
-            R_loc = np.swapaxes(R[:, parent], -1, -2) @ R[:, a]
-            R_new[:, a] = R_new[:, parent] @ np.swapaxes(R_loc, -1, -2)
-            pos[:, b] = pos[:, a] + np.einsum("fab,b->fa", R_new[:, a], rest[b] - rest[a])
+            R_loc = matmul3(np.swapaxes(R[:, parent], -1, -2), R[:, a])
+            R_new[:, a] = matmul3(R_new[:, parent], np.swapaxes(R_loc, -1, -2))
+            pos[:, b] = pos[:, a] + matvec3(R_new[:, a], rest[b] - rest[a])
             parent = a
         R_new[:, chain[-1]] = R_new[:, chain[-2]]
         for k in chain:
             A[:, k, :, :3] = R_new[:, k]
-            A[:, k, :, 3] = pos[:, k] - R_new[:, k] @ rest[k]
+            A[:, k, :, 3] = pos[:, k] - matvec3(R_new[:, k], rest[k])
     return weights, A
 
 
