@@ -32,10 +32,10 @@ def bare_loop(resolution: int, n_images: int) -> tuple[float, float]:
     """(wall, CPU) images/s of the plainest pyvista loop on the same scene: move points and normals, render,
     screenshot; one fixed camera, no skinning, no file writes. Checks that the body is really drawn."""
     from motionduet_lite.render.body import build_body
-    from motionduet_lite.render.renderer import BACKGROUND, floor_mesh, floor_texture, headless
+    from motionduet_lite.render.renderer import BACKGROUND, floor_mesh, floor_texture, headless, pin_llvmpipe
     from motionduet_lite.render.skinning import skin_motion, skinning_weights
     headless("egl")
-    os.environ.setdefault("LP_NUM_THREADS", "1")
+    pin_llvmpipe()                           # the llvmpipe settings the job renders with
     import pyvista as pv
     body = build_body()
     verts, normals = skin_motion(body, skinning_weights(body), teach.swing_motion(16), normals=True)

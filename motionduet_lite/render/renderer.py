@@ -8,6 +8,13 @@ floor gives depth and ground contact. Off-screen OpenGL comes from EGL (Mesa llv
     r = Renderer(body, resolution=64)
     frames = r.render_clip(vertices (F, V, 3), cams)       # (C, F, H, W, 3) uint8
 
+The same pixels on every processor (docs/reproducibility.md#renders-across-processors): the posed vertices and
+normals are snapped to a 2^-16 grid (15 micrometres, a two-thousandth of a 64 px pixel) before VTK turns them
+into float32, so last-bit differences in the float64 maths upstream cannot tip a float32 rounding; and
+llvmpipe, which compiles its shaders for the processor it runs on, is told to use no instruction set beyond
+AVX2 + FMA (`LLVMPIPE_ENV`, set before the first GL context), so an AVX-512 machine runs the code an AVX2
+machine runs.
+
 Walkthrough: notebooks/02_render_skinned_videos.ipynb
 """
 from __future__ import annotations
@@ -18,12 +25,20 @@ import sys
 
 import numpy as np
 
-from .body import Body
+from .body import Body, snap
 from .cameras import Cameras
 
 BACKENDS = {"egl": "vtkEGLRenderWindow", "osmesa": "vtkOSOpenGLRenderWindow", "xvfb": "vtkXOpenGLRenderWindow"}
 _LIBS = {"egl": ("EGL",), "osmesa": ("OSMesa",), "xvfb": ("X11", "GL")}
 BACKGROUND = (0.16, 0.17, 0.2)
+VERTEX_GRID = 2.0 ** -16     # metres: posed vertices are snapped to this grid before VTK casts them to float32
+NORMAL_GRID = 2.0 ** -16     # the same for the unit normals
+# Mesa reads these when its first GL context starts. GALLIUM_OVERRIDE_CPU_CAPS=avx hides AVX-512 from llvmpipe
+# (AVX2 and FMA stay): llvmpipe's pixels depend on the instruction set it compiles for (on this project's AMD
+# machine, "sse4.1", i.e. no AVX/FMA, changed the pixels of 40 of 48 smoke clips). "sse4.1" would give the same
+# pixels on every x86-64 processor but costs ~25% more time per clip there, so hosts without AVX2 + FMA
+# (before Haswell / Zen) render other bytes. A value already in the environment is overridden.
+LLVMPIPE_ENV = {"GALLIUM_OVERRIDE_CPU_CAPS": "avx"}
 
 
 class HeadlessGLError(RuntimeError):
@@ -51,6 +66,17 @@ def headless(backend: str = "egl") -> None:
     os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = wanted
 
 
+def pin_llvmpipe() -> None:
+    """Put LLVMPIPE_ENV into this process's environment (before the first GL context, or it has no effect).
+
+    llvmpipe's own raster threads (LP_NUM_THREADS) only add synchronisation for 64 px frames (one thread was
+    faster in benchmarks/bench_render.py-style runs here) and do not change the pixels, so that one stays a
+    default: parallelism comes from worker processes instead.
+    """
+    os.environ.update(LLVMPIPE_ENV)
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+
+
 def floor_texture(pv, n: int = 48):
     """A grey checkerboard texture (n x n tiles, one texel each, no interpolation)."""
     light = (np.indices((n, n)).sum(0) % 2 == 0)[..., None]
@@ -72,9 +98,7 @@ class Renderer:
         if resolution < 8:
             raise ValueError(f"resolution: expected >= 8 pixels, got {resolution}")
         headless(backend)
-        # llvmpipe's own raster threads only add synchronisation for 64 px frames (one thread was faster in
-        # benchmarks/bench_render.py-style runs here); parallelism comes from worker processes instead
-        os.environ.setdefault("LP_NUM_THREADS", "1")
+        pin_llvmpipe()
         import pyvista as pv  # after headless(): the window class is read when vtk loads
         self.pv, self.body, self.resolution = pv, body, int(resolution)
         self.plotter = pv.Plotter(off_screen=True, window_size=(self.resolution, self.resolution),
@@ -98,6 +122,12 @@ class Renderer:
             raise HeadlessGLError(f"off-screen OpenGL returned {None if img is None else img.shape}, expected "
                                   f"({self.resolution}, {self.resolution}, 3)")
 
+    @property
+    def gl_renderer(self) -> str:
+        """The OpenGL renderer string, e.g. 'llvmpipe (LLVM 15.0.6, 256 bits)' (the vector width llvmpipe uses)."""
+        lines = self.plotter.render_window.ReportCapabilities().splitlines()
+        return next((ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("OpenGL renderer string")), "")
+
     def set_floor(self, y: float) -> None:
         """Move the floor to height y (the lowest point of the clip's joints minus a sole's thickness)."""
         pts = self.floor.points
@@ -106,10 +136,11 @@ class Renderer:
 
     def render_views(self, vertices: np.ndarray, positions, focals, fov_deg: float,
                      normals: np.ndarray | None = None) -> np.ndarray:
-        """Images (C, H, W, 3) of one posed mesh (V, 3) from C cameras (C, 3); points are moved once, in place."""
-        self.mesh.points[:] = vertices            # the same buffer VTK draws from
+        """Images (C, H, W, 3) of one posed mesh (V, 3) from C cameras (C, 3); points are moved once, in place.
+        Vertices and normals are snapped to VERTEX_GRID / NORMAL_GRID first (the same bits on every processor)."""
+        self.mesh.points[:] = snap(vertices, VERTEX_GRID)            # the same buffer VTK draws from
         if normals is not None:
-            self.mesh.point_data["Normals"][:] = normals
+            self.mesh.point_data["Normals"][:] = snap(normals, NORMAL_GRID)
         self.mesh.Modified()
         out = np.empty((len(positions), self.resolution, self.resolution, 3), np.uint8)
         cam = self.camera
