@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gzip
 import hashlib
 import io as _io
 import json
@@ -160,6 +161,89 @@ def videos_digest(render_root: str | Path) -> dict | None:
     lines = "".join(f"{cid} {c['sha256']} {c['source_sha256']}\n" for cid, c in sorted(clips.items()))
     return {"clips": len(clips), "digest": hashlib.sha256(lines.encode()).hexdigest(),
             "of": "sha256 over sorted lines '<clip id> <video .npy sha256> <joints+anomaly sha256>'"}
+
+
+CLIP_HASH_DIGITS = 12   # hex digits of each video's sha256 kept in a clip hash listing (48 bits: no collisions)
+CLIP_HASHES_OF = "first {digits} hex digits of the sha256 of videos/<clip id>.npy"
+
+
+def _clips_of(manifest) -> dict:
+    """The per-clip records of a manifest dict, a manifest.json path or a render folder holding one."""
+    if isinstance(manifest, dict):
+        return manifest["clips"]
+    path = Path(manifest)
+    return load_json(path / "manifest.json" if path.is_dir() else path)["clips"]
+
+
+def write_clip_hashes(manifest, path: str | Path, digits: int = CLIP_HASH_DIGITS) -> Path:
+    """Write a compact per-clip listing of a render's video hashes: one line '<clip id> <first `digits` hex of
+    the video's sha256>' per clip, sorted by id, after a '#' header line; gzip-compressed (with a fixed
+    timestamp, so the same renders give the same bytes) when `path` ends in .gz. 4,000 clips: ~80 kB plain,
+    ~40 kB gzip. manifest: a manifest dict, a manifest.json path or a render folder. Returns the path.
+
+    Committed next to a render's digest (videos_digest), it says which clips another machine's render
+    changed (compare_clip_hashes), not only that some did."""
+    if not 4 <= digits <= 64:
+        raise ValueError(f"digits: expected 4..64 hex digits of a sha256, got {digits}")
+    clips = _clips_of(manifest)
+    for cid in clips:
+        if not cid or any(c.isspace() for c in cid) or cid.startswith("#"):
+            raise ValueError(f"clip id {cid!r}: a listing line holds an id without spaces, not starting with '#'")
+    lines = [f"# {CLIP_HASHES_OF.format(digits=digits)}\n"]
+    lines += [f"{cid} {clips[cid]['sha256'][:digits]}\n" for cid in sorted(clips)]
+    data = "".join(lines).encode()
+    path = Path(path)
+    if path.name.endswith(".gz"):
+        data = gzip.compress(data, compresslevel=9, mtime=0)
+    return atomic_write_bytes(path, data)
+
+
+def read_clip_hashes(path: str | Path) -> dict[str, str]:
+    """A listing written by write_clip_hashes (plain or .gz): {clip id: hex prefix}."""
+    path = Path(path)
+    data = path.read_bytes()
+    if data[:2] == b"\x1f\x8b":                     # gzip magic, whatever the name says
+        data = gzip.decompress(data)
+    out = {}
+    for n, line in enumerate(data.decode().splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        parts = line.split()
+        if len(parts) != 2 or not all(c in "0123456789abcdef" for c in parts[1]):
+            raise ValueError(f"{path}:{n}: expected '<clip id> <hex>', got {line!r}")
+        out[parts[0]] = parts[1]
+    return out
+
+
+def compare_clip_hashes(a, b, show: int = 20) -> dict:
+    """Which clips two renders rendered differently. a, b: listings (paths written by write_clip_hashes or
+    {id: hex} dicts), manifests (dicts) or render folders. Hashes are compared on their common prefix length.
+
+    Returns {"clips_a", "clips_b", "common", "differing" (count over common clips), "differing_ids" (the first
+    `show`, sorted), "only_a", "only_b" (counts), "identical" (True when every common clip matches and neither
+    side has extra clips)}."""
+    ha, hb = _hash_listing(a), _hash_listing(b)
+    common = sorted(ha.keys() & hb.keys())
+    diff = []
+    for cid in common:
+        n = min(len(ha[cid]), len(hb[cid]))
+        if ha[cid][:n] != hb[cid][:n]:
+            diff.append(cid)
+    only_a, only_b = len(ha.keys() - hb.keys()), len(hb.keys() - ha.keys())
+    return {"clips_a": len(ha), "clips_b": len(hb), "common": len(common), "differing": len(diff),
+            "differing_ids": diff[:show], "only_a": only_a, "only_b": only_b,
+            "identical": not diff and not only_a and not only_b}
+
+
+def _hash_listing(x) -> dict[str, str]:
+    if isinstance(x, dict):
+        if "clips" in x and isinstance(x["clips"], dict):                 # a manifest
+            return {cid: c["sha256"] for cid, c in x["clips"].items()}
+        return dict(x)
+    path = Path(x)
+    if path.is_dir() or path.suffix == ".json":
+        return {cid: c["sha256"] for cid, c in _clips_of(path).items()}
+    return read_clip_hashes(path)
 
 
 def manifest_path(out: Path, shard: tuple[int, int]) -> Path:
