@@ -233,9 +233,9 @@ def test_bad_inputs_give_clear_errors(tmp_path):
     (tmp_path / "full").mkdir()
     (tmp_path / "full" / "f.txt").write_text("x")
     with pytest.raises(ValueError, match="empty or missing folder"):
-        build_dataset(small_cfg(n_base=2), tmp_path / "full", progress=False)
+        build_dataset(small_cfg(), tmp_path / "full", progress=False)
     with pytest.raises(ValueError, match="is a file"):
-        build_dataset(small_cfg(n_base=2), tmp_path / "full" / "f.txt" / "sub", progress=False)
+        build_dataset(small_cfg(), tmp_path / "full" / "f.txt" / "sub", progress=False)
     with pytest.raises(ValueError, match="anomaly_rate"):
         build_dataset(small_cfg(anomaly_rate=1.5), tmp_path / "y", progress=False)
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
