@@ -19,6 +19,11 @@ clips are rendered again; finished clips are kept. Worker processes end with os.
 at interpreter shutdown either.
 
 Skinning-error anomalies (metadata tag type "skinning_error") are applied here, at render time.
+
+The bytes do not depend on the processor (docs/reproducibility.md#renders-across-processors). To see which
+clips two machines rendered differently, not only that the digest differs: `write_clip_hashes(manifest,
+"videos_sha256.txt.gz")` writes one '<clip id> <12 hex of the video sha256>' line per clip, and
+`compare_clip_hashes(a, b)` counts and names the clips that differ.
 Walkthrough: notebooks/02_render_skinned_videos.ipynb
 """
 from __future__ import annotations
@@ -51,6 +56,10 @@ from .renderer import Renderer, headless
 from .skinning import skin_motion, skinning_weights
 
 RESUMES = True   # an interrupted job skips the clips already in its manifest (cli.py's Ctrl-C message)
+# Bumped whenever the render code changes the bytes of a clip (2: the processor-independent maths of
+# docs/reproducibility.md#renders-across-processors), so a manifest written by older code is not resumed into
+# a mix of old and new videos
+RENDER_CODE_VERSION = 2
 MAX_RESTARTS = 3  # worker deaths in a row, with no clip finished between them, before the job gives up
 log = logging.getLogger(__name__)
 _W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
@@ -253,7 +262,8 @@ def manifest_path(out: Path, shard: tuple[int, int]) -> Path:
 def job_config(cfg, root: Path) -> dict:
     """The settings every video depends on (per-clip inputs are tracked by source_sha256 instead)."""
     render = {k: v for k, v in dataclasses.asdict(cfg.render).items() if k != "workers"}   # bytes don't depend on it
-    return json.loads(json.dumps({"render": render, "data_root": str(root)}))   # as read back (tuples -> lists)
+    return json.loads(json.dumps({"render": render, "data_root": str(root),
+                                  "render_code": RENDER_CODE_VERSION}))   # as read back (tuples -> lists)
 
 
 def current_sources(root: Path, ids: list[str], meta: dict) -> dict[str, str]:
@@ -286,8 +296,8 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
     if mpath.is_file():
         old = load_json(mpath)
         if old.get("config") != jcfg and not force:
-            raise ValueError(f"{mpath} was made with another render config or dataset; rerun with --force to "
-                             f"re-render, or choose another --out")
+            raise ValueError(f"{mpath} was made with another render config, render code version or dataset; "
+                             f"rerun with --force to re-render, or choose another --out")
         if old.get("config") == jcfg:
             manifest["clips"] = old.get("clips", {})
     ids = clip_ids(root)[shard[0]::shard[1]]
