@@ -1,5 +1,6 @@
-"""Shipped video encoders: reused only on exactly their inputs, copied whole, refused when their bytes are wrong;
-and the committed lite encoders name the inputs they were trained on."""
+"""Shipped video encoders: reused on their inputs (settings, sources, splits, data) when this run's renders are
+within the pixel tolerance of theirs, copied whole, refused when their bytes are wrong; and the committed lite
+encoders name the inputs they were trained on."""
 import json
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from motionduet_lite import io as mio
 from motionduet_lite.repro import shipped
 from motionduet_lite.encoders import store
 from motionduet_lite.encoders.video import VideoViT
+from motionduet_lite.render import job
 from motionduet_lite.render.job import videos_digest
 
 
@@ -20,7 +22,14 @@ def world(tmp_path):
     cfg = config.load("smoke")
     renders = tmp_path / "renders"
     renders.mkdir()
-    clips = {f"{i:06d}": {"sha256": f"{i:064x}", "source_sha256": f"{i + 7:064x}"} for i in range(4)}
+    (renders / "videos").mkdir()
+    rng = np.random.default_rng(0)
+    clips = {}
+    for i in range(4):
+        video = rng.integers(0, 256, (4, 2, 8, 8, 3), dtype=np.uint8)          # views, frames, H, W, RGB
+        np.save(renders / "videos" / f"{i:06d}.npy", video)
+        clips[f"{i:06d}"] = {"sha256": mio.sha256_file(renders / "videos" / f"{i:06d}.npy"),
+                             "source_sha256": f"{i + 7:064x}"}
     mio.save_json(renders / "manifest.json", {"config": {}, "clips": clips})
     data = tmp_path / "data"
     data.mkdir()
@@ -51,7 +60,9 @@ def test_ship_find_restore(world):
     cfg, renders, data, out, dest = world
     shipped.ship(cfg, out, renders, data, dest)
     meta = mio.load_json(dest / shipped.MARK)
-    assert set(meta["inputs"]) == {"video", "renders", "splits", "data"} and meta["seconds"]["finetuned"] == 1.5
+    assert set(meta["inputs"]) == {"video", "render", "sources", "splits", "data"}
+    assert meta["seconds"]["finetuned"] == 1.5 and meta["renders"]["digest"] == videos_digest(renders)["digest"]
+    assert (dest / shipped.LISTING).is_file() and (dest / shipped.REFERENCE).is_file()
     source, why = shipped.find(cfg, renders, data, dest)
     assert source == dest and why == ""
     cache = out.parent / "cache"
@@ -64,20 +75,60 @@ def test_ship_find_restore(world):
         shipped.ship(cfg, cache, renders, data, out.parent / "again")
 
 
-@pytest.mark.parametrize("change, field", [("video", "video"), ("renders", "renders"), ("split", "data")])
+@pytest.mark.parametrize("change, field", [("video", "video"), ("sources", "sources"), ("render", "render"),
+                                           ("split", "data")])
 def test_other_inputs_train_here(world, change, field):
     cfg, renders, data, out, dest = world
     shipped.ship(cfg, out, renders, data, dest)
     if change == "video":
         cfg = config.load("smoke", ["video.lr=0.5"])
-    elif change == "renders":
+    elif change == "sources":
         m = mio.load_json(renders / "manifest.json")
         m["clips"]["000001"]["source_sha256"] = "0" * 64
         mio.save_json(renders / "manifest.json", m)
+    elif change == "render":
+        cfg = config.load("smoke", ["render.camera_height=1.2"])
     else:
         (data / "train.txt").write_text("000000\n000001\n")
     source, why = shipped.find(cfg, renders, data, dest)
     assert source is None and field in why and "differ" in why
+
+
+def _touch_pixels(renders, n_values: int, clip: str = "000002"):
+    """Change n_values pixel values of one clip's video (as another processor's rounding would) and its hash."""
+    f = renders / "videos" / f"{clip}.npy"
+    v = np.load(f, allow_pickle=False)
+    flat = v.reshape(-1)
+    flat[:n_values] = 255 - flat[:n_values]
+    np.save(f, v)
+    m = mio.load_json(renders / "manifest.json")
+    m["clips"][clip]["sha256"] = mio.sha256_file(f)
+    mio.save_json(renders / "manifest.json", m)
+
+
+def test_renders_within_the_tolerance_reuse_and_beyond_it_train(world):
+    cfg, renders, data, out, dest = world
+    shipped.ship(cfg, out, renders, data, dest)
+    same = shipped.render_check(renders, dest)
+    assert same["same_bytes"] and same["within_tolerance"] and same["reference"]["pixel_share"] == 0
+    _touch_pixels(renders, 1)                                    # 1 of 4 x 1,536 values: 1.6e-4, inside 1e-3
+    check = shipped.render_check(renders, dest)
+    assert not check["same_bytes"] and check["clips"]["differing"] == 1 and check["clips"]["differing_ids"] == ["000002"]
+    assert 0 < check["reference"]["pixel_share"] <= shipped.PIXEL_TOLERANCE and check["within_tolerance"]
+    assert shipped.find(cfg, renders, data, dest) == (dest, "")
+    _touch_pixels(renders, 40)                                   # 40 values: 6.5e-3, beyond
+    source, why = shipped.find(cfg, renders, data, dest)
+    assert source is None and "tolerance" in why and "pixel values differ" in why
+
+
+def test_a_render_check_line_for_the_stage_log(world):
+    from motionduet_lite.repro import encoder_stage
+    cfg, renders, data, out, dest = world
+    shipped.ship(cfg, out, renders, data, dest)
+    assert encoder_stage._check_line(shipped.render_check(renders, dest)) == "byte for byte the same"
+    _touch_pixels(renders, 1)
+    line = encoder_stage._check_line(shipped.render_check(renders, dest))
+    assert line.startswith("1 of 4 clips' videos differ; ") and "tolerance 0.001" in line and "\n" not in line
 
 
 def test_corrupt_shipped_weights_are_refused(world):
@@ -102,14 +153,15 @@ def test_missing_stage_is_named(world):
 
 
 def test_committed_lite_encoders_name_their_inputs():
-    """weights/lite/encoders: three stages whose bytes match their hashes, trained with the lite video section and
-    on the renders whose digest results/lite/renders/videos_sha256.json records."""
+    """weights/lite/encoders: three stages whose bytes match their hashes, trained with the lite video and render
+    sections, on the renders whose digest results/lite/renders/videos_sha256.json records."""
     root = shipped.shipped_root("lite")
     meta = json.loads((root / shipped.MARK).read_text())
     cfg = config.load("lite")
     assert meta["inputs"]["video"] == mio.config_hash(cfg.video)
+    assert meta["inputs"]["render"] == mio.config_hash(job.render_settings(cfg))
     digest = json.loads((paths.REPO_ROOT / "results" / "lite" / "renders" / "videos_sha256.json").read_text())
-    assert meta["inputs"]["renders"] == digest["digest"]
+    assert meta["renders"]["digest"] == digest["digest"] and meta["renders"]["clips"] == digest["clips"]
     vae = json.loads((paths.weights_dir() / "lite" / "vae" / "config.json").read_text())
     assert meta["inputs"]["data"] == vae["data"]                   # the same dataset the shipped VAE was trained on
     for stage in store.STAGES:

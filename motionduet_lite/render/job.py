@@ -255,6 +255,66 @@ def _hash_listing(x) -> dict[str, str]:
     return read_clip_hashes(path)
 
 
+def sources_digest(render_root: str | Path) -> str | None:
+    """One SHA-256 over what a render was made from: every clip's id and the hash of its joints file and anomaly
+    tag (the manifest's source_sha256), not the video bytes. Two machines rendering the same dataset agree on
+    it whatever their processors' arithmetic; None when render_root has no manifest yet."""
+    manifest = Path(render_root) / "manifest.json"
+    if not manifest.is_file():
+        return None
+    clips = load_json(manifest)["clips"]
+    lines = "".join(f"{cid} {c['source_sha256']}\n" for cid, c in sorted(clips.items()))
+    return hashlib.sha256(lines.encode()).hexdigest()
+
+
+def render_settings(cfg) -> dict:
+    """The render settings a video depends on, without the machine's own (the data folder's path, the worker
+    count) and without the render code's version: what two machines must agree on to share encoders."""
+    return {k: v for k, v in job_config(cfg, Path(".")).items() if k not in ("data_root", "render_code")}
+
+
+REFERENCE_CLIPS = 8     # clips kept as pixels beside shipped encoders, to measure how far another render is
+
+
+def write_reference(render_root: str | Path, path: str | Path, n: int = REFERENCE_CLIPS) -> Path:
+    """A small pixel sample of a render, saved beside weights trained on it: the videos of the first `n` clips
+    by sorted id (uint8, all views and frames; 8 lite clips ~1.6 MB raw, a third of that compressed), as a
+    .npz {"ids", "videos"}. compare_reference measures another render against it."""
+    render_root = Path(render_root)
+    ids = sorted(_clips_of(render_root))[:n]
+    if not ids:
+        raise ValueError(f"{render_root}: no rendered clips to keep as a reference")
+    videos = np.stack([load_npy(render_root / "videos" / f"{cid}.npy") for cid in ids]).astype(np.uint8)
+    buf = _io.BytesIO()
+    np.savez_compressed(buf, ids=np.array(ids), videos=videos)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def compare_reference(render_root: str | Path, reference: str | Path) -> dict:
+    """How far a render's pixels are from a reference sample (write_reference), clip for clip:
+    {"clips": n compared, "missing": clips of the reference this render lacks, "pixel_share": share of pixel
+    values (channels) that differ, "max_abs_diff": the largest difference (0-255), "clips_differing": n}."""
+    render_root = Path(render_root)
+    with np.load(reference, allow_pickle=False) as z:
+        ids, ref = [str(i) for i in z["ids"]], z["videos"]
+    n_diff, n_all, worst, clips_diff, missing = 0, 0, 0, 0, []
+    for cid, r in zip(ids, ref):
+        f = render_root / "videos" / f"{cid}.npy"
+        if not f.is_file():
+            missing.append(cid)
+            continue
+        v = load_npy(f)
+        if v.shape != r.shape:
+            raise ValueError(f"{f}: shape {v.shape}, the reference {reference} holds {r.shape} for {cid}")
+        d = np.abs(v.astype(np.int16) - r.astype(np.int16))
+        n_diff += int((d > 0).sum())
+        n_all += d.size
+        worst = max(worst, int(d.max()))
+        clips_diff += bool(d.any())
+    return {"clips": len(ids) - len(missing), "missing": missing, "pixel_share": n_diff / n_all if n_all else None,
+            "max_abs_diff": worst, "clips_differing": clips_diff}
+
+
 def manifest_path(out: Path, shard: tuple[int, int]) -> Path:
     return out / ("manifest.json" if shard[1] == 1 else f"manifest-{shard[0]}-of-{shard[1]}.json")
 

@@ -25,7 +25,7 @@ from .. import paths
 from ..encoders import store
 from ..io import save_json
 from ..pipeline import MotionDuetPipeline, quality_from_result
-from ..render.job import dataset_root, videos_digest
+from ..render.job import dataset_root, videos_digest, write_clip_hashes
 from . import shipped
 from .bank import video_features
 from .common import data_root
@@ -81,13 +81,17 @@ def run(args) -> int:
 
 def render_digest(profile: str, out: Path) -> int:
     """results/<profile>/renders/videos_sha256.json: one SHA-256 over every clip's video hash (and the joints it
-    was rendered from), so a rerun on another machine can check its renders byte for byte without the videos."""
-    digest = videos_digest(paths.cache_root() / profile / "renders")
+    was rendered from), so a rerun on another machine can check its renders byte for byte without the videos;
+    and videos_sha256.txt.gz beside it, each clip's video hash (render.job.write_clip_hashes), so that it can
+    also say which clips differ."""
+    renders = paths.cache_root() / profile / "renders"
+    digest = videos_digest(renders)
     if digest is None:
         print("  missing (not run yet): renders/manifest.json")
         return 0
     save_json(out / "renders" / "videos_sha256.json", digest)
-    return 1
+    write_clip_hashes(renders, out / "renders" / "videos_sha256.txt.gz")
+    return 2
 
 
 def ship_encoders(profile: str) -> int:

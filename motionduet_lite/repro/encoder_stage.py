@@ -64,6 +64,23 @@ def run(args) -> int:
     return 0
 
 
+def _check_line(check: dict) -> str:
+    """One line of repro.shipped.render_check for the stage log."""
+    if check["same_bytes"]:
+        return "byte for byte the same"
+    parts = []
+    if "clips" in check:
+        c = check["clips"]
+        parts.append(f"{c['differing']} of {c['common']} clips' videos differ")
+    ref = check.get("reference")
+    if ref:
+        parts.append(f"{ref['pixel_share']:.2e} of the reference clips' pixel values differ (largest "
+                     f"{ref['max_abs_diff']}; tolerance {check['tolerance']:g})")
+    else:
+        parts.append("no reference pixels shipped, so not measured")
+    return "; ".join(parts)
+
+
 def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=None, limit: int = 0,
                  threads: int = 0, shipped: bool = True) -> Path:
     """Run one step (or all) for a Config (or a profile name); returns the output folder.
@@ -112,8 +129,12 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
         if shipped and not limit:
             source, why = ship_mod.find(cfg, render_root, root)
             copied = ship_mod.restore(source, out) if source is not None else []
+            if source is not None:
+                check = ship_mod.render_check(render_root, source)
+                mio.save_json(out / "render_check.json", check)
+                print(f"[encoders] renders against the shipped encoders' render: {_check_line(check)}", flush=True)
             if copied:
-                print(f"[encoders] reusing the shipped {', '.join(copied)} from {source} (trained on these exact "
+                print(f"[encoders] reusing the shipped {', '.join(copied)} from {source} (trained on these "
                       f"inputs; --retrain encoders trains them here)", flush=True)
             elif why:
                 print(f"[encoders] training here: {why}", flush=True)

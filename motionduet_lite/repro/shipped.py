@@ -1,20 +1,27 @@
-"""Video encoders shipped with the repository, reused when they were trained on exactly this run's inputs.
+"""Video encoders shipped with the repository, reused when they were trained on this run's inputs.
 
     weights/<profile>/encoders/shipped.json            {"format_version", "inputs": {...}, "seconds": {stage: s},
-                                                        "note": ...}
+                                                        "renders": {"digest", "clips"}, "note": ...}
     weights/<profile>/encoders/<stage>/model.safetensors, config.json, history.json
         stage = pretrained (the MAE's encoder; the pixel decoder is not shipped), finetuned, distilled
+    weights/<profile>/encoders/videos_sha256.txt.gz    the render's per-clip video hashes (render.job listing)
+    weights/<profile>/encoders/renders_reference.npz   the pixels of a few of its clips (render.job.write_reference)
 
 The three stages take about an hour on two CPU cores, and a fresh machine has no cache, so `reproduce` copies
-the shipped stages into the encoders cache instead of training them, when the inputs match exactly:
+the shipped stages into the encoders cache instead of training them, when the inputs match:
 
     inputs = {"video":   hash of the video section (architecture, steps, learning rates, seed),
-              "renders": the digest of every rendered clip (render.job.videos_digest: video bytes + sources),
+              "render":  hash of the render settings (render.job.render_settings: resolution, frames, cameras...),
+              "sources": what was rendered: every clip's joints and anomaly tag (render.job.sources_digest),
               "splits":  hash of train.txt + test.txt,
               "data":    hash of the split lists and Mean/Std (repro.common.root_hash)}
 
-Any other input (another video setting, other renders, a user's own HumanML3D) trains as before. The features
-and probes are always computed from the renders of this run. `reproduce --retrain encoders` (or removing the
+The rendered bytes are not an input: processors round differently (docs/reproducibility.md). They are compared
+instead (render_check): which clips' videos differ from the shipped render's listing, and on the reference clips
+the share of pixel values that differ and the largest difference. The shipped encoders are reused when that
+share is at most PIXEL_TOLERANCE; beyond it they are trained here. Any other input (another video or render
+setting, a user's own HumanML3D) trains as before. The features and probes are always computed from the renders
+of this run. `reproduce --retrain encoders` (or removing the
 cache folder and passing shipped=False to cli.run_encoders) trains all three stages from scratch; since every
 stage is seeded, the result is the shipped bytes when the machine's arithmetic is the same (README).
 """
@@ -26,11 +33,26 @@ from .. import io as mio
 from .. import paths
 from .. import weights as W
 from ..encoders import store
-from ..render.job import videos_digest
+from ..render.job import (
+    compare_clip_hashes,
+    compare_reference,
+    render_settings,
+    sources_digest,
+    videos_digest,
+    write_clip_hashes,
+    write_reference,
+)
 from .common import root_hash
 from .training import copy_checkpoint
 
 MARK = "shipped.json"        # <cache stage folder>/shipped.json: {"source": the folder it was copied from}
+LISTING = "videos_sha256.txt.gz"
+REFERENCE = "renders_reference.npz"
+# Renders count as the same when at most this share of the reference clips' pixel values differ. Measured here:
+# llvmpipe compiled for another instruction set (SSE4.1 or SSE2 instead of AVX2, the nearest a machine can get to
+# another processor) changed 20 of 24 smoke clips but 4.2e-6 of their pixel values (largest difference 43 of
+# 255, on edges): docs/reproducibility.md. The tolerance is about 240 times that.
+PIXEL_TOLERANCE = 1e-3
 
 
 def shipped_root(profile: str) -> Path:
@@ -38,14 +60,38 @@ def shipped_root(profile: str) -> Path:
 
 
 def inputs_key(cfg, render_root: Path, data_root: Path) -> dict | None:
-    """What decides the encoders' bytes (module docstring); None when the renders have no manifest."""
-    digest = videos_digest(render_root)
-    if digest is None:
+    """What decides the encoders (module docstring); None when the renders have no manifest."""
+    sources = sources_digest(render_root)
+    if sources is None:
         return None
     split_bytes = b"".join((Path(data_root) / f"{s}.txt").read_bytes() for s in ("train", "test")
                            if (Path(data_root) / f"{s}.txt").is_file())
-    return {"video": mio.config_hash(cfg.video), "renders": digest["digest"],
-            "splits": mio.sha256_bytes(split_bytes)[:12], "data": root_hash(Path(data_root))}
+    return {"video": mio.config_hash(cfg.video), "render": mio.config_hash(render_settings(cfg)),
+            "sources": sources[:16], "splits": mio.sha256_bytes(split_bytes)[:12], "data": root_hash(Path(data_root))}
+
+
+def render_check(render_root: Path, source: Path) -> dict:
+    """How this run's renders compare with the render the shipped encoders were trained on: the per-clip listing
+    (clips whose video bytes differ) and, on the reference clips, the share of differing pixel values and the
+    largest difference; "within_tolerance" says whether the share is at most PIXEL_TOLERANCE (None when the
+    shipped folder keeps no reference pixels, so nothing could be measured)."""
+    source = Path(source)
+    out: dict = {"tolerance": PIXEL_TOLERANCE}
+    digest = videos_digest(render_root)
+    shipped = W.read_json(source / MARK).get("renders", {})
+    out["digest"] = digest["digest"] if digest else None
+    out["same_bytes"] = bool(digest and shipped.get("digest") == digest["digest"])
+    if (source / LISTING).is_file():
+        c = compare_clip_hashes(render_root, source / LISTING, show=10)
+        out["clips"] = {k: c[k] for k in ("common", "differing", "differing_ids", "only_a", "only_b")}
+    if (source / REFERENCE).is_file():
+        ref = compare_reference(render_root, source / REFERENCE)
+        out["reference"] = ref
+        out["within_tolerance"] = (not ref["missing"] and ref["pixel_share"] is not None
+                                   and ref["pixel_share"] <= PIXEL_TOLERANCE)
+    else:
+        out["within_tolerance"] = None
+    return out
 
 
 def find(cfg, render_root: Path, data_root: Path, source: Path | None = None) -> tuple[Path | None, str]:
@@ -67,6 +113,12 @@ def find(cfg, render_root: Path, data_root: Path, source: Path | None = None) ->
     diff = sorted(k for k in set(want) | set(have) if want.get(k) != have.get(k))
     if diff:
         return None, f"the shipped encoders were trained on other inputs ({', '.join(diff)} differ)"
+    check = render_check(render_root, source)
+    if check["within_tolerance"] is False:
+        ref = check["reference"]
+        return None, (f"this run's renders are further from the shipped encoders' than the tolerance allows "
+                      f"({ref['pixel_share']:.2e} of the reference clips' pixel values differ, at most "
+                      f"{PIXEL_TOLERANCE:g} allowed; largest difference {ref['max_abs_diff']})")
     return source, ""
 
 
@@ -112,7 +164,11 @@ def ship(cfg, out: Path, render_root: Path, data_root: Path, dest: Path | None =
             if (out / stage / name).is_file():
                 mio.atomic_write_bytes(dest / stage / name, (out / stage / name).read_bytes())
         seconds[stage] = round(float(store.encoder_info(out / stage).get("meta", {}).get("seconds", 0.0)), 1)
+    digest = videos_digest(render_root)
+    write_clip_hashes(render_root, dest / LISTING)
+    write_reference(render_root, dest / REFERENCE)
     mio.save_json(dest / MARK, {"format_version": W.FORMAT_VERSION, "inputs": key, "seconds": seconds,
-                                "note": "reused by `reproduce` when the inputs match; `--retrain encoders` "
-                                        "trains them again"})
+                                "renders": {"digest": digest["digest"], "clips": digest["clips"]},
+                                "note": "reused by `reproduce` when the inputs match and the renders are within "
+                                        "the pixel tolerance; `--retrain encoders` trains them again"})
     return dest

@@ -26,7 +26,7 @@ from .. import io as mio
 from .. import paths
 from .. import repro as X
 from ..eval.protocol import evaluate
-from ..render.job import videos_digest
+from ..render.job import compare_clip_hashes, videos_digest
 from ..repro.common import root_hash
 from ..repro.reproduce import machine
 
@@ -74,6 +74,11 @@ def compare(runs: list[str], profile: str = "lite", committed: Path | None = Non
     want = json.loads((committed / "renders" / "videos_sha256.json").read_text())
     out["renders"] = {"clips": digest["clips"] if digest else 0,
                       "identical": bool(digest) and digest["digest"] == want["digest"]}
+    listing = committed / "renders" / "videos_sha256.txt.gz"
+    if digest and listing.is_file():              # which clips differ, where the committed run kept its listing
+        c = compare_clip_hashes(cache / "renders", listing)
+        out["renders"].update(differing=c["differing"], differing_ids=c["differing_ids"], only_here=c["only_a"],
+                              only_committed=c["only_b"])
     clean = {}
     for f in ("kept.txt", "train_filtered.txt"):
         clean[f] = (cache / "clean" / f).read_bytes() == (committed / "clean" / f).read_bytes()
