@@ -14,7 +14,9 @@ def test_reproduce_smoke_runs_every_stage_and_resumes(smoke_reproduction, monkey
     monkeypatch.setenv("MOTIONDUET_CACHE", str(cache))
     assert list(log) == ["data", "render", "clean", "encoders", "vae", "evaluator", "denoisers", "extras", "tables"]
     assert log["data"]["summary"]["clips"] == log["render"]["summary"]["clips"] > 0
-    assert all(set(e["machine"]) == {"cpu", "cores", "torch"} for e in log.values())
+    base = {"cpu", "cores", "torch", "numpy", "cpu_flags", "blas"}
+    assert all(set(e["machine"]) == base | ({"gl"} if k == "render" else set()) for k, e in log.items())
+    assert set(log["render"]["machine"]["gl"]) == {"renderer", "mesa", "cpu_caps_override"}
     assert 0 < log["clean"]["summary"]["kept_fraction"] <= 1
     assert set(log["encoders"]["summary"]) == {"pretrained", "finetuned", "distilled", "shipped"}
     assert log["encoders"]["summary"]["shipped"] == []          # no smoke encoders are shipped: trained here

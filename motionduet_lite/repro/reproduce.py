@@ -6,22 +6,30 @@
     motionduet-lite reproduce --profile lite --set data.root=/path/to/HumanML3D
     motionduet-lite reproduce --profile lite --retrain vae   # train the VAE too, not the shipped one
     motionduet-lite reproduce --profile lite --retrain vae encoders evaluator   # train every shipped stage
+    motionduet-lite reproduce --profile lite --shard 3/8     # one machine's part of the denoiser grid
+    motionduet-lite reproduce --profile lite --shard auto    # SLURM array task / torchrun rank as the shard
+    motionduet-lite reproduce --profile lite --merge         # check and collect the shards, then extras, tables
 
 The configuration is parsed and checked once (config.load) and the Config object goes to every stage; the module
 that owns the work decides itself what is already done (caches are keyed by config sections and by input hashes)
 and the stage returns a small summary. Stage wall times go to
-<cache>/<profile>/reproduce/stages.json, so the cost of a lite run is measured, not guessed.
+<cache>/<profile>/reproduce/stages.json, so the cost of a lite run is measured, not guessed, each with the machine
+it ran on (machine()). Several machines: docs/reproduce.md, Running the grid on several machines.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import os
 import platform
+import re
+import subprocess
 import time
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import torch
 
 from .. import config as C
@@ -32,7 +40,7 @@ from ..dataset import check_folder
 from ..encoders import store
 from ..render import job
 from ..render.job import clip_ids
-from . import encoder_stage, regenerate, shipped
+from . import encoder_stage, evaluation, regenerate, shipped
 
 
 def stage_data(cfg: C.Config) -> dict:
@@ -129,11 +137,50 @@ def check_data_root(cfg: C.Config) -> None:
 RETRAINABLE = ("vae", "encoders", "evaluator")   # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
 
 
+AFTER_GRID = ("extras", "tables")   # stages that read the whole grid's results: skipped in a shard, run by the merge
+
+
+def parse_shard(text: str | None, env=None) -> tuple[int, int] | None:
+    """--shard: "i/n" (0 <= i < n), or "auto": the scheduler's task index and count, from a SLURM job array
+    (SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of SLURM_ARRAY_TASK_COUNT) or a torchrun launch (RANK of
+    WORLD_SIZE). None: no shard (the whole grid)."""
+    if text is None:
+        return None
+    env = os.environ if env is None else env
+    if text == "auto":
+        if "SLURM_ARRAY_TASK_ID" in env:
+            lo = int(env.get("SLURM_ARRAY_TASK_MIN", 0))
+            count = env.get("SLURM_ARRAY_TASK_COUNT") or str(int(env["SLURM_ARRAY_TASK_MAX"]) - lo + 1)
+            i, n = int(env["SLURM_ARRAY_TASK_ID"]) - lo, int(count)
+            where = "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT"
+        elif "RANK" in env and "WORLD_SIZE" in env:
+            i, n, where = int(env["RANK"]), int(env["WORLD_SIZE"]), "RANK/WORLD_SIZE"
+        else:
+            raise ValueError("--shard auto: no scheduler found (SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT of a "
+                             "SLURM job array, or RANK and WORLD_SIZE of torchrun); give --shard i/n")
+        if not 0 <= i < n:
+            raise ValueError(f"--shard auto: {where} give shard {i} of {n}, expected 0 <= i < n")
+        return i, n
+    try:
+        i, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise ValueError(f"--shard: expected i/n with 0 <= i < n (e.g. 0/4) or auto; got {text!r}") from None
+    if not 0 <= i < n:
+        raise ValueError(f"--shard: expected i/n with 0 <= i < n, got {text!r}")
+    return i, n
+
+
 def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: list[str] | None = None,
-               retrain: list[str] | None = None) -> dict:
+               retrain: list[str] | None = None, shard: tuple[int, int] | None = None, merge: bool = False,
+               shard_dir: str | Path | None = None) -> dict:
     """Run the stages (all, or `only`) in order with one Config: `cfg` itself, or load(profile, overrides),
     parsed and checked here once; every stage gets that object. `retrain` names stages of RETRAINABLE that
-    train from scratch instead of starting from the weights shipped for exactly their config and data."""
+    train from scratch instead of starting from the weights shipped for exactly their config and data.
+
+    shard=(i, n): the stages before the denoisers as usual, the denoisers stage on shard i's runs of the grid
+    (evaluation.stage_denoisers), written to <shard_dir>/shard-<i>-of-<n>/; AFTER_GRID stages are skipped and the
+    log goes to stages-shard-<i>-of-<n>.json (shards may share a cache). merge=True: the denoisers stage checks
+    and copies every shard's results instead of training (evaluation.merge_shards), then the rest runs."""
     overrides = list(overrides or [])
     cfg = C.resolve(cfg, overrides)                 # fails fast on a bad profile or override
     profile = cfg.profile
@@ -143,19 +190,37 @@ def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: li
     bad = set(retrain or []) - set(RETRAINABLE)
     if bad:
         raise ValueError(f"--retrain: {sorted(bad)} ship no weights; stages that do: {', '.join(RETRAINABLE)}")
+    if shard is not None and merge:
+        raise ValueError("--shard and --merge: a shard trains its part of the grid, the merge collects them; "
+                         "give one")
+    if shard is not None:
+        shard = parse_shard(f"{shard[0]}/{shard[1]}")
     check_stage_rules(cfg, [s for s in STAGES if not only or s in only])
     check_data_root(cfg)
-    log_path = paths.stage_dir(profile, "reproduce") / "stages.json"
+    log_name = "stages.json" if shard is None else f"stages-shard-{shard[0]}-of-{shard[1]}.json"
+    log_path = paths.stage_dir(profile, "reproduce") / log_name
     log = mio.load_json(log_path) if log_path.is_file() else {}
     for name, fn in STAGES.items():
         if only and name not in only:
             continue
-        print(f"[reproduce] stage {name} ({profile})", flush=True)
+        if shard is not None and name in AFTER_GRID:
+            print(f"[reproduce] stage {name} skipped: shard {shard[0]}/{shard[1]} (the merge runs it)", flush=True)
+            continue
+        what = "merge shards" if merge and name == "denoisers" else \
+            f"shard {shard[0]}/{shard[1]}" if shard is not None and name == "denoisers" else ""
+        print(f"[reproduce] stage {name} ({profile}{', ' + what if what else ''})", flush=True)
         t0 = time.perf_counter()
-        summary = (fn(cfg, retrain=name in (retrain or [])) if name in RETRAINABLE else fn(cfg)) or {}
+        if name == "denoisers" and merge:
+            summary = evaluation.merge_shards(cfg, shard_dir)
+        elif name == "denoisers" and shard is not None:
+            summary = evaluation.stage_denoisers(cfg, shard=shard, shard_root=shard_dir)
+        else:
+            summary = (fn(cfg, retrain=name in (retrain or [])) if name in RETRAINABLE else fn(cfg)) or {}
         seconds = time.perf_counter() - t0
         log[name] = {"seconds": round(seconds, 2), "overrides": overrides, "config": C.section_hash(cfg, *_SECTIONS),
-                     "machine": machine(), "summary": summary}
+                     "machine": machine(rendered=name == "render"), "summary": summary}
+        if shard is not None or (merge and name == "denoisers"):
+            log[name]["shard" if shard is not None else "merge"] = f"{shard[0]}/{shard[1]}" if shard else True
         mio.save_json(log_path, log)
         print(f"[reproduce] stage {name} done in {seconds:.1f} s", flush=True)
     return log
@@ -164,16 +229,93 @@ def run_stages(cfg: C.Config | str, overrides: list[str] | None = None, only: li
 _SECTIONS = tuple(f.name for f in dataclasses.fields(C.Config) if f.name != "profile")
 
 
-def machine() -> dict:
-    """The CPU model, core count and torch build a stage ran on: trained bytes follow the CPU's arithmetic (a
-    rerun on another CPU model differs from the first steps on, README), so the stage log records it."""
+# the CPU flags that change which code paths numpy, BLAS, torch and llvmpipe take (the rest are summarised by a hash)
+_FLAGS = ("sse4_2", "avx", "avx2", "fma", "f16c", "avx512f", "avx512bw", "avx512vl", "avx512_vnni", "avx512_bf16",
+          "avx512_fp16", "amx_tile", "amx_bf16", "neon", "asimd", "sve")
 
-    cpu = platform.processor() or "unknown"
+
+@functools.lru_cache(maxsize=None)
+def _machine_base() -> tuple:
+    cpu, flags = platform.processor() or "unknown", []
     try:
-        cpu = next(ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name"))
-    except (OSError, StopIteration):
+        with open("/proc/cpuinfo") as f:
+            info = f.read().splitlines()
+        cpu = next((ln.split(":", 1)[1].strip() for ln in info if ln.startswith("model name")), cpu)
+        flags = next((ln.split(":", 1)[1].split() for ln in info if ln.split(":")[0].strip() in ("flags", "Features")),
+                     [])
+    except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "torch": torch.__version__}
+    out = {"cpu": cpu, "cores": os.cpu_count(), "torch": torch.__version__,
+           "cpu_flags": {"arch": platform.machine(), "simd": [f for f in _FLAGS if f in flags],
+                         "all_sha256": mio.sha256_bytes(" ".join(sorted(flags)).encode())[:12] if flags else "unknown"},
+           "numpy": np.__version__, "blas": _blas()}
+    return tuple(out.items())
+
+
+def _blas() -> dict:
+    """torch's BLAS (its build configuration and the CPU capability it dispatches to) and numpy's (its build
+    configuration, and the library loaded at run time with the core type it picked, from threadpoolctl)."""
+    out = {}
+    try:
+        conf = torch.__config__.show()
+        out["torch"] = {"blas": (re.findall(r"BLAS_INFO=(\w+)", conf) or ["unknown"])[0],
+                        "cpu_capability": torch.backends.cpu.get_cpu_capability()}
+    except Exception:                                     # noqa: BLE001 - a record, never a failure
+        out["torch"] = "unknown"
+    try:
+        dep = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        out["numpy"] = {"name": dep.get("name"), "version": dep.get("version")}
+    except Exception:                                     # noqa: BLE001
+        out["numpy"] = "unknown"
+    try:
+        import threadpoolctl
+        out["loaded"] = [{k: i.get(k) for k in ("internal_api", "version", "architecture")}
+                         for i in threadpoolctl.threadpool_info() if i.get("user_api") == "blas"]
+    except Exception:                                     # noqa: BLE001
+        pass
+    return out
+
+
+def gl_info() -> dict:
+    """The OpenGL renderer and the Mesa version, read cheaply: the renderer string of a renderer already open in
+    this process (render workers are other processes, so usually none), the Mesa version from the libraries this
+    process has loaded (libgallium-<version>.so), or else from the system's package list; "unknown" otherwise."""
+    renderer = "unknown"
+    r = job._W.get("renderer")
+    if r is not None:
+        try:
+            renderer = r.gl_renderer or renderer
+        except Exception:                                 # noqa: BLE001
+            pass
+    mesa = "unknown"
+    try:
+        with open("/proc/self/maps") as f:
+            found = re.findall(r"libgallium-([\w.~+-]+?)\.so", f.read())
+        if found:
+            mesa = found[0]
+    except OSError:
+        pass
+    if mesa == "unknown":
+        try:
+            res = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "libegl-mesa0"], capture_output=True,
+                                 text=True, timeout=5)
+            mesa = res.stdout.strip() if res.returncode == 0 and res.stdout.strip() else mesa
+        except (OSError, subprocess.SubprocessError):
+            pass
+    return {"renderer": renderer, "mesa": mesa,
+            "cpu_caps_override": os.environ.get("GALLIUM_OVERRIDE_CPU_CAPS", "")}
+
+
+def machine(rendered: bool = False) -> dict:
+    """The machine a stage ran on: CPU model, a summary of its instruction-set flags, core count, torch and numpy
+    versions and their BLAS, and (rendered=True: the render stage) the OpenGL renderer / Mesa version. Trained
+    bytes follow the CPU's arithmetic (a rerun on another CPU model differs from the first steps on, README), so
+    the stage log records it."""
+    out = dict(_machine_base())
+    out["blas"] = dict(out["blas"])
+    if rendered:
+        out["gl"] = gl_info()
+    return out
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -183,8 +325,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--retrain", nargs="*", default=[], metavar="STAGE", choices=RETRAINABLE,
                    help="train these stages from scratch instead of reusing the weights shipped for their exact "
                         "config and data (weights/<profile>/vae/, encoders/, evaluator/; see README, Stage times)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--shard", default=None, metavar="i/n",
+                   help="train and evaluate only shard i of n of the denoiser grid (the stages before it as usual, "
+                        "extras and tables skipped); 'auto': the index and count of a SLURM job array or a torchrun "
+                        "launch (docs/reproduce.md)")
+    g.add_argument("--merge", action="store_true",
+                   help="instead of training the grid, check and copy every shard's results, then run the rest")
+    p.add_argument("--shard-dir", default=None, metavar="DIR",
+                   help="where shard folders are written (--shard) and read (--merge); default "
+                        "<cache>/<profile>/shards")
 
 
 def run(args) -> int:
-    run_stages(args.profile, args.set, args.only, args.retrain)               # parsed and checked once, there
+    shard = parse_shard(getattr(args, "shard", None))
+    run_stages(args.profile, args.set, args.only, args.retrain, shard=shard, merge=getattr(args, "merge", False),
+               shard_dir=getattr(args, "shard_dir", None))               # parsed and checked once, there
     return 0

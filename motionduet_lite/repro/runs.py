@@ -209,3 +209,43 @@ def kept_ids(cfg: C.Config) -> set[str]:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: the filtered test set needs the cleaning stage (motionduet-lite clean)")
     return set(path.read_text().split())
+
+
+# ---- shards: the grid split over machines (`reproduce --shard i/n`, evaluation.stage_denoisers) ----
+def run_cost(cfg: C.Config, run: Run) -> float:
+    """A rough cost of one run in denoiser forward passes, only to balance shards: training (steps x batch,
+    x3 for the backward; none for a run that evaluates another's weights) plus each row's sampling (replications
+    x test items x sample steps, x2 with guidance). Not a prediction of seconds."""
+    den = dataclasses.replace(cfg.denoiser, **{k: v for k, v in run.denoiser.items()
+                                               if k in {f.name for f in dataclasses.fields(C.DenoiserConfig)}})
+    train = 0 if run.train_from else 3 * den.steps * den.batch_size
+    items = cfg.exp.test_items if cfg.exp.test_items > 0 else 256
+    rows = sum((2 if st.get("mode", "none") != "none" else 1) for _, st in run.rows) + (run.real_key is not None)
+    return float(train + rows * cfg.eval.replications * items * cfg.exp.sample_steps)
+
+
+def assign_shards(cfg: C.Config, runs: list[Run], count: int) -> dict[str, int]:
+    """{run name: shard} for `count` shards: a pure function of the grid and the count (every machine computes
+    the same). Runs that read the same weights (a guidance sweep and the run it samples, `train_from`) form one
+    group and go to one shard, so no run is trained twice; groups go, costliest first (run_cost; ties by name),
+    to the shard with the least cost so far (ties: the lowest index)."""
+    if count < 1:
+        raise ValueError(f"shards: expected a count >= 1, got {count}")
+    groups: dict[str, list[Run]] = {}
+    for r in sorted(runs, key=lambda r: r.name):
+        groups.setdefault(r.train_from or r.name, []).append(r)
+    order = sorted(groups.items(), key=lambda kv: (-sum(run_cost(cfg, r) for r in kv[1]), kv[0]))
+    load, out = [0.0] * count, {}
+    for _, members in order:
+        k = min(range(count), key=lambda i: (load[i], i))
+        load[k] += sum(run_cost(cfg, r) for r in members)
+        out.update({r.name: k for r in members})
+    return out
+
+
+def shard_runs(cfg: C.Config, runs: list[Run], index: int, count: int) -> list[Run]:
+    """The runs of `runs` (grid order kept) that shard `index` of `count` trains and evaluates (assign_shards)."""
+    if not 0 <= index < count:
+        raise ValueError(f"shard: expected i/n with 0 <= i < n, got {index}/{count}")
+    where = assign_shards(cfg, runs, count)
+    return [r for r in runs if where[r.name] == index]
