@@ -36,7 +36,9 @@ def run(args) -> int:
         torchrun --nproc_per_node=2 -m motionduet_lite.cli train ours_filtered --profile lite
 
     Each process takes its share of every batch (gradients averaged by train.py), rank 0 writes the
-    checkpoints. The run's results are not evaluated here (`reproduce --only denoisers` does that).
+    checkpoints. The run's results are not evaluated here (`reproduce --only denoisers` does that). To spread
+    the whole grid over machines instead (one run per process, each evaluated), use `reproduce --shard auto`
+    under torchrun or a SLURM array, then `reproduce --merge` (docs/reproduce.md).
     """
     C.check_option("--threads", args.threads, 1)
     cfg = C.load(args.profile, args.set)                              # parsed and checked once, here
