@@ -1,5 +1,7 @@
 """Claims judged on the interval of the difference: over training seeds when there are several, else one seed."""
+import json
 import math
+from pathlib import Path
 
 import pytest
 from scipy import stats as st
@@ -126,3 +128,97 @@ def test_basis_kind_reads_every_seed_basis():
     assert basis_kind(v("paired over 5 seeds", "5 seeds of a vs 1 of b")) == "partly"
     assert basis_kind(v("single seed", "single seed")) == "single seed"
     assert basis_kind(v("same run")) == "none"
+
+
+# ---- the headline claims ---------------------------------------------------------------------------------------
+def test_p_values_read_off_the_intervals_are_the_t_tests():
+    duet, ours = [0.40, 1.2, 0.7, 0.9], [0.30, 1.05, 0.62, 0.86]
+    c = claims.compare(R(*seeded("fusion:duet", duet), *seeded("ours_filtered", ours)), "ours_filtered",
+                       "fusion:duet", "FID")
+    assert claims.p_value(c.diff) == pytest.approx(st.ttest_rel(ours, duet).pvalue, rel=1e-9)
+    assert (claims.p_value(c.diff) < claims.ALPHA) == c.diff.excludes_zero()
+    a = [row("fusion:duet", 0.5)] + [row(f"fusion:duet@seed{k}", f) for k, f in ((1, 0.6), (2, 0.55))]
+    b = [row("fusion:add", 0.9)] + [row(f"fusion:add@seed{k}", f) for k, f in ((3, 1.0), (4, 0.95))]
+    w = claims.compare(R(*a, *b), "fusion:duet", "fusion:add", "FID")
+    assert claims.p_value(w.diff) == pytest.approx(
+        st.ttest_ind([0.5, 0.6, 0.55], [0.9, 1.0, 0.95], equal_var=False).pvalue, rel=1e-9)
+    assert claims.p_value(None) is None and claims.p_value(claims.stats.Interval(0.3, None, 1)) is None
+
+
+def test_holm_step_down():
+    assert claims.holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert claims.holm([0.2, None, 0.01]) == [pytest.approx(0.2), None, pytest.approx(0.02)]   # m = 2
+    assert claims.holm([0.6, 0.7]) == pytest.approx([1.0, 1.0])
+
+
+def test_every_headline_claim_maps_onto_detailed_claims():
+    assert [h.tag for h in claims.HEADLINES] == list("abcdef")
+    for h in claims.HEADLINES:
+        assert all(name in claims.CLAIM_BY_NAME for name in h.claims), h.tag
+        assert (h.not_judged is None) == bool(h.claims) == (h.primary is not None), h.tag
+    out = claims.evaluate_headline({})
+    assert all(c["not_run"] and c["verdict"] == "inconclusive" for c in out["claims"] if c["tag"] != "f")
+    assert out["claims"][-1]["verdict"] == "not judged" and out["m"] == 0
+
+
+def test_a_comparison_two_detailed_claims_share_counts_once():
+    res = R(*seeded("fusion:duet", [0.50, 1.50, 0.90, 1.20], r3=0.70, mm=3.2),
+            *seeded("ours_filtered", [0.40, 1.41, 0.79, 1.12], r3=0.70, mm=3.2))
+    dash = claims.evaluate_headline(res)["claims"][2]
+    assert dash["tag"] == "c" and [x["metric"] for x in dash["comparisons"]] == ["FID", "R_precision_top3", "MM_Dist"]
+    # FID: reproduced (always lower); R@3 and MM Dist: no difference at all (half 0, mean 0) -> inconclusive
+    assert dash["counts"] == {"reproduced": 1, "not reproduced": 0, "inconclusive": 2}
+    assert dash["verdict"] == "inconclusive" and dash["primary"]["metric"] == "FID"
+    t = st.ttest_rel([0.40, 1.41, 0.79, 1.12], [0.50, 1.50, 0.90, 1.20])
+    assert dash["primary"]["p"] == pytest.approx(t.pvalue)
+
+
+COMMITTED = Path(__file__).resolve().parent.parent / "results" / "lite" / "runs" / "results"
+FIGURES = Path(__file__).resolve().parent.parent / "figures"
+
+
+@pytest.fixture(scope="module")
+def committed():
+    return tables.load_results(COMMITTED)
+
+
+def test_committed_headline_counts_each_comparison_once_and_holm_is_stricter(committed):
+    h = claims.evaluate_headline(committed)
+    ids = [(c["tag"], claims._canon(committed, x["a"]), claims._canon(committed, x["b"]), x["metric"])
+           for c in h["claims"] for x in c["comparisons"]]
+    assert len({i[1:] for i in ids}) == len(ids) == h["m"]              # one comparison, one claim, once
+    dash = [i for i in ids if i[1:] == ("ours_filtered", "fusion:duet", "FID")]
+    assert dash == [("c", "ours_filtered", "fusion:duet", "FID")]       # DASH claim and Tab. 3 step: counted once
+    detailed = {v["claim"]: v for v in claims.evaluate_claims(committed)}
+    for c in h["claims"]:
+        if c["not_judged"]:
+            continue
+        assert c["verdict"] == claims.combine(detailed[n]["verdict"] for n in c["claims"]), c["tag"]
+        for x in c["comparisons"]:
+            assert x["holm_verdict"] in (x["verdict"], "inconclusive")     # Holm only ever withdraws a verdict
+            assert x["p_holm"] >= x["p"]
+    assert sum(h["counts"].values()) == h["judged"] == 5 and h["alpha"] == 0.05
+
+
+def test_committed_tables_print_what_the_claims_compare(committed):
+    """Every table row of ours is the mean over training seeds, so a claim's paired difference is the difference
+    of the two rows the tables print (Diversity aside: the claims take the distance to Real seed by seed)."""
+    means = {}
+    for path in FIGURES.glob("table_*.json"):
+        for r in json.loads(path.read_text())["rows"]:
+            if r["source"] == "ours" and not r.get("detail") and r.get("interval_over") == "seeds":
+                means.setdefault(r["key"], (r["seeds"], {m: c["mean"] for m, c in r["cells"].items()}))
+    checked = 0
+    for v in json.loads((FIGURES / "claims.json").read_text()):
+        for x in v["comparisons"]:
+            if x["metric"] in ("Diversity", "FID range") or x["a"] not in means or x["b"] not in means:
+                continue
+            (na, a), (nb, b) = means[x["a"]], means[x["b"]]
+            assert x["basis"] == f"paired over {na} seeds" and na == nb
+            assert a[x["metric"]] - b[x["metric"]] == pytest.approx(x["diff"]["mean"], abs=1e-12), (v["claim"], x)
+            checked += 1
+    assert checked >= 30
+    # the example that disagreed when the tables printed seed 0: fine-tuning wins on FID in the table too
+    js = json.loads((FIGURES / "table_video_encoders_full.json").read_text())
+    fid = {r["label"]: r["cells"]["FID"]["mean"] for r in js["rows"] if r["source"] == "ours" and not r["detail"]}
+    assert fid["VIT-G with fine-turing"] < fid["VIT-G without fine-turing"]

@@ -54,6 +54,9 @@ def test_committed_tables_and_claims_regenerate_byte_for_byte(tmp_path):
     summary = regenerate.regenerate_all(RESULTS, tmp_path)
     made = sorted(p.name for p in tmp_path.iterdir())
     assert "tables.md" in made and "claims.json" in made and len(summary["built"]) >= 10
+    assert {"headline.md", "headline.json", "readme_headline.md"} <= set(made)
+    assert summary["headline"]["claims"][2]["tag"] == "c"
+    assert json.loads((tmp_path / "headline.json").read_text())["dash"] is not None   # convergence.json beside
     for name in made:
         assert (tmp_path / name).read_bytes() == (REPO / "figures" / name).read_bytes(), name
 

@@ -14,6 +14,10 @@ RESULTS = REPO / "results" / "lite" / "runs" / "results"
 README = REPO / "README.md"
 
 
+CONVERGENCE = REPO / "results" / "lite" / "convergence.json"
+FINDINGS = REPO / "docs" / "findings.md"
+
+
 @pytest.fixture(scope="module")
 def committed():
     results = tables.load_results(RESULTS)
@@ -22,23 +26,64 @@ def committed():
 
 def test_readme_blocks_are_generated_from_the_committed_results(committed):
     results, verdicts = committed
-    blocks = report.readme_blocks(results, verdicts)
-    assert set(blocks) == {"claims", "protocol"}
+    blocks = report.readme_blocks(results, verdicts, mio.load_json(CONVERGENCE))
+    assert set(blocks) == {"headline", "claims", "protocol"}
     assert report.stale_blocks(README, blocks) == [], \
         "README is stale: run `motionduet-lite tables --profile lite --results results/lite/runs/results`"
     for name, body in blocks.items():
         assert (REPO / "figures" / f"readme_{name}.md").read_text() == body
+    text = README.read_text()                                  # the headline block sits right before the claims
+    assert text.index("<!-- /generated:headline -->\n\n<!-- generated:claims -->") > 0
 
 
-def test_headline_matches_figures_claims_json(committed):
+def test_headline_block_is_the_generated_one_in_the_readme_and_the_findings(committed):
+    results, _ = committed
+    h = claims.evaluate_headline(results)
+    dash = report.dash_reconcile(results, h, mio.load_json(CONVERGENCE))
+    block = report.headline_block(h, dash)
+    assert report.stale_blocks(README, {"headline": block}) == []
+    assert report.stale_blocks(FINDINGS, {"headline": block}) == [], "docs/findings.md is stale: rerun the tables"
+    stored = json.loads((REPO / "figures" / "headline.json").read_text())
+    assert stored == json.loads(json.dumps({**h, "dash": dash, "dash_sentence": report.dash_sentence(dash)}))
+    assert (REPO / "figures" / "headline.md").read_text() == report.headline_doc(h, dash)
+    m = re.search(r"\*\*Headline claims: (\d+) of (\d+) reproduce\*\*, (\d+) do not and (\d+) are inconclusive",
+                  README.read_text())
+    assert m and tuple(map(int, m.groups())) == (h["counts"]["reproduced"], h["judged"],
+                                                 h["counts"]["not reproduced"], h["counts"]["inconclusive"])
+    assert f"Holm's step-down over those {h['m']} comparisons at α = 0.05" in block
+
+
+def test_dash_sentence_is_computed_from_the_grid_and_the_convergence_study(committed):
+    """The DASH sentence quotes the same paired comparison from both committed sources."""
+    from motionduet_lite.studies import convergence as conv
+    results, _ = committed
+    dash = report.dash_reconcile(results, claims.evaluate_headline(results), mio.load_json(CONVERGENCE))
+    grid = claims.compare(results, "ours_filtered", "fusion:duet", "FID")
+    assert dash["grid"]["diff"] == grid.diff.to_dict() and dash["grid"]["steps"] == [2000]
+    data = mio.load_json(CONVERGENCE)
+    on, off = (conv.seed_rows(data, run, THREE_CYCLE, 12000) for run in ("ours_filtered", "fusion:duet"))
+    c = dash["convergence"]
+    assert (c["tag"], c["steps"], c["seeds"]) == (THREE_CYCLE, 12000, [0, 1, 2])
+    by_seed = [on[s]["FID"]["mean"] - off[s]["FID"]["mean"] for s in (0, 1, 2)]
+    assert list(c["by_seed"].values()) == pytest.approx(by_seed)
+    # the convergence study's own sentence quotes the same per-seed differences (2 digits)
+    assert conv._paired(on, off, [0, 1, 2]) == ", ".join(f"{d:+.2f}" for d in by_seed)
+    s = report.dash_sentence(dash)
+    assert f"Δ {grid.diff.text()}" in s and s in README.read_text()
+
+
+def test_detailed_claims_count_matches_figures_claims_json(committed):
     results, verdicts = committed
     stored = json.loads((REPO / "figures" / "claims.json").read_text())
     assert stored == json.loads(json.dumps(verdicts))          # figures/claims.json is current
     h = claims.headline(stored)
     text = README.read_text()
-    m = re.search(r"\*\*(\d+) of (\d+) claims reproduce\*\*, (\d+) do not and (\d+) are inconclusive", text)
-    assert m, "the README has no claims headline"
+    m = re.search(r"\*\*(\d+) of (\d+) detailed claims reproduce\*\*, (\d+) do not and (\d+) are inconclusive",
+                  text)
+    assert m, "the README has no count of the detailed claims"
     assert tuple(map(int, m.groups())) == (h["reproduced"], h["claims"], h["not reproduced"], h["inconclusive"])
+    distinct, shared = claims.distinct_comparisons(results)
+    assert f"{shared} of their {distinct} distinct comparisons" in text
     for v in stored:
         if v["verdict"] == "reproduced":
             assert v["claim"] in text

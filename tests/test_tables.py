@@ -155,7 +155,8 @@ def test_regenerate_all_from_stored_results(tmp_path):
     md = (out / "table_comparison.md").read_text()
     # the paper's numbers exactly as printed, and ours beside them (FID: the t interval of its stored
     # replications 0.276, 0.321, 0.366 = 4.303 * 0.045 / sqrt(3), not the file's "interval")
-    for s in ("0.179 ± 0.024", "0.473 ± 0.013", "9.503 ± 0.000", "1.067 ± 0.024", "0.321 ± 0.112", "ours (n=3)"):
+    for s in ("0.179 ± 0.024", "0.473 ± 0.013", "9.503 ± 0.000", "1.067 ± 0.024", "0.321 ± 0.112",
+              "ours (n=1 seed; sampling, n=3)", "ours (test motions; sampling, n=3)"):
         assert s in md, s
     assert "14.676 ± 0.012" in (out / "table_lambda_dash.md").read_text()
     assert "lambda_dash:1000" in (out / "table_lambda_dash.md").read_text()       # our extra sweep point
@@ -177,6 +178,15 @@ def test_regenerate_all_from_stored_results(tmp_path):
     assert verdicts["DASH lowers FID (DUET + DASH vs DUET)"]["verdict"] == "inconclusive"     # h = 0.2 overlaps
     assert verdicts["large λ_DASH hurts (largest vs smallest λ)"]["verdict"] == "reproduced"
     assert verdicts["auto-guidance (dropout 5%, ω 1.25) beats CFG"]["ours"] == "not run"
+    # the headline claims: one verdict each, written beside the claims; no convergence study here, no DASH sentence
+    head = json.loads((out / "headline.json").read_text())
+    assert [c["tag"] for c in head["claims"]] == list("abcdef") and head["dash"] is None
+    by_tag = {c["tag"]: c for c in head["claims"]}
+    assert by_tag["b"]["verdict"] == "inconclusive"           # DUET beats add, but the concat step is not run
+    assert by_tag["d"]["not_run"] and by_tag["f"]["verdict"] == "not judged"
+    assert "## Every comparison, once" in (out / "headline.md").read_text()
+    assert (out / "readme_headline.md").read_text() in (out / "headline.md").read_text()
+    assert "[headline.md](headline.md)" in index
 
 
 def R(*items):
@@ -241,6 +251,36 @@ def test_seeds_table_gives_the_interval_over_seeds_beside_each_seeds_sampling_in
     assert over.interval == pytest.approx(st.t.ppf(0.975, 2) * np.std([0.4, 0.6, 0.9], ddof=1) / np.sqrt(3))
     assert t.rows[1].cells["FID"].interval == pytest.approx(st.t.ppf(0.975, 2) * 0.01 / np.sqrt(3))   # fid -+ h
     assert tables.seeds_table(R(result("fusion:add", 0.5))) is None
+
+
+def test_our_rows_are_the_mean_over_training_seeds_with_each_seed_in_the_csv_and_json():
+    from scipy import stats as st
+    items = [result("real_filtered", 0.0, 0.78, 2.9, mmod=False), result("fusion:duet", 0.4),
+             result("fusion:duet@seed1", 0.6), result("fusion:duet@seed2", 0.9), result("fusion:add", 0.5)]
+    t = tables.fusion_full_table(R(*items))
+    duet = [r for r in t.rows if r.source == "ours" and r.label == "+ Conv (DUET)"]
+    assert [(r.seeds, r.seed, r.detail, r.interval) for r in duet] == [
+        (3, None, False, "seeds"), (None, 0, True, "sampling"), (None, 1, True, "sampling"),
+        (None, 2, True, "sampling")]
+    mean = duet[0].cells["FID"]
+    assert mean.mean == pytest.approx(np.mean([0.4, 0.6, 0.9]))
+    assert mean.interval == pytest.approx(st.t.ppf(0.975, 2) * np.std([0.4, 0.6, 0.9], ddof=1) / np.sqrt(3))
+    assert [r.key for r in duet[1:]] == ["fusion:duet", "fusion:duet@seed1", "fusion:duet@seed2"]
+    md, tex = tables.to_markdown(t), tables.to_latex(t)
+    assert "| + Conv (DUET) | ours (n=3 seeds) | 0.500 ± 0.000 |" in md                     # R@1 0.5 at every seed
+    assert f"| {mean.mean:.3f} ± {mean.interval:.3f} |" in md
+    assert "seed 1" not in md and "seed 1" not in tex                 # the per-seed lines: CSV and JSON only
+    add = next(r for r in t.rows if r.source == "ours" and r.key == "fusion:add")
+    assert (add.seeds, add.seed, add.interval) == (1, 0, "sampling")
+    assert "| ours (n=1 seed; sampling, n=3) |" in md                   # one seed: its sampling interval, said so
+    rows = list(csv.DictReader(io.StringIO(tables.to_csv(t))))
+    lines = [r for r in rows if r["row"] == "+ Conv (DUET)" and r["source"] == "ours"]
+    assert [(r["seeds"], r["seed"], r["interval_over"]) for r in lines] == [
+        ("3", "", "seeds"), ("", "0", "sampling"), ("", "1", "sampling"), ("", "2", "sampling")]
+    assert float(lines[2]["FID"]) == 0.6
+    js = [r for r in tables.to_json(t)["rows"] if r["label"] == "+ Conv (DUET)" and r["source"] == "ours"]
+    assert [r["detail"] for r in js] == [False, True, True, True] and js[0]["seeds"] == 3
+    assert any(n.startswith("ours: the mean over training seeds") for n in t.notes)
 
 
 def test_claims_on_the_papers_own_numbers():

@@ -23,6 +23,10 @@ else inconclusive. Missing runs, or runs without an interval (1 replication, 1 s
 Diversity is judged by the distance to the Real row's Diversity ("→": closer is better).
 Every claim is also run on the paper's printed numbers ("paper_verdict"), single seed, 20 replications, its
 ± turned into Student-t half-widths (eval/stats.py t_from_t2m): some claims do not hold there either.
+Headline claims (HEADLINES, `evaluate_headline`): the paper's six headline claims, each judged on the comparisons
+of the detailed claims it names, every comparison counted once and in one headline claim only; per claim by the
+rule above, and family-wise by Holm's step-down (`holm`) at α = 0.05 over the two-sided p of every headline
+comparison (`p_value`, read off its interval). Written to figures/headline.md and .json by the tables stage.
 Walkthrough: notebooks/09_ablation_tables.ipynb; the statistics: notebooks/10_metrics.ipynb.
 """
 from __future__ import annotations
@@ -518,3 +522,167 @@ def headline(verdicts: list[dict]) -> dict:
         out[v["verdict"]] += 1
         out["not run"] += v["ours"] == "not run"
     return out
+
+
+# ---- the headline claims: one verdict each, every comparison counted once, Holm over the family ----------------
+ALPHA = 0.05                     # 1 - stats.LEVEL: each comparison's level, and the family-wise level of Holm
+HOLM = "Holm step-down"
+
+
+@dataclass(frozen=True)
+class HeadlineClaim:
+    """One of the paper's headline claims, judged on the comparisons of the detailed CLAIMS it names; a comparison
+    two detailed claims share (DASH lowers FID and the Tab. 3 DASH step, both ours_filtered vs fusion:duet on FID)
+    counts once, and belongs to one headline claim only."""
+    tag: str
+    claim: str
+    where: str
+    claims: tuple[str, ...]                        # names of CLAIMS whose comparisons it takes
+    primary: tuple[str, str, str] | None           # (A, B, metric): the comparison whose effect size is printed
+    not_judged: str | None = None                  # why the grid's results cannot judge it
+
+
+HEADLINES = (
+    HeadlineClaim("a", "video-regularised training improves text-only generation", "Sec. 1 / Tab. 1",
+                  ("text-only inference (Our†) still beats the baseline",), ("ours_text_only", "baseline", "FID")),
+    HeadlineClaim("b", "DUET beats the other fusions", "Tab. 2 / Tab. 3 / App. D.4",
+                  ("DUET has the lowest FID of all fusion strategies", "DUET beats plain element-wise add",
+                   "Tab. 3 step + DUET (DUET vs concat)"), (paper.fusion_key("duet"), paper.fusion_key("add"), "FID")),
+    HeadlineClaim("c", "DASH helps (DUET + DASH vs DUET)", "Tab. 3 / App. D.6",
+                  ("DASH lowers FID (DUET + DASH vs DUET)", "Tab. 3 step + DASH Loss (ours_filtered vs DUET)"),
+                  ("ours_filtered", paper.fusion_key("duet"), "FID")),
+    HeadlineClaim("d", "auto-guidance beats CFG and keeps diversity", "Abstract / Tab. 5 / App. D.2",
+                  ("auto-guidance (dropout 5%, ω 1.25) beats CFG", "auto-guidance keeps diversity where CFG loses it"),
+                  (paper.guidance_key("dropout", 0.05, 1.25), paper.CFG_KEY, "FID")),
+    HeadlineClaim("e", "filtering helps", "Tab. 1 / Tab. 3",
+                  ("filtering helps the baseline (FID, MM Dist)",
+                   "Tab. 3 step + Filtering (baseline_filtered vs baseline)"),
+                  ("baseline_filtered", "baseline", "FID")),
+    HeadlineClaim("f", "motion from videos of unseen appearance", "Figs. 4, 7", (), None,
+                  "not judged here; see the unseen-appearance study (`results/lite/unseen_appearance.json`, "
+                  "`motionduet-lite study unseen_appearance`): one trained model on re-rendered videos, no grid row"),
+)
+CLAIM_BY_NAME = {c.claim: c for c in CLAIMS}
+NOT_JUDGED = "not judged"
+
+
+def p_value(diff: stats.Interval | None) -> float | None:
+    """Two-sided p of "the difference is 0", read off its interval (eval/stats.py): the half-width is
+    t(level, df) * se, so se = half / t(level, df) and p = 2 P(T_df > |mean| / se); the normal quantile where the
+    interval has no df (printed summaries). None where there is no interval. p < 1 - level exactly when the
+    interval excludes 0."""
+    from scipy import stats as st
+    if diff is None or diff.half is None:
+        return None
+    if diff.half == 0:
+        return 0.0 if diff.mean != 0 else 1.0
+    if diff.df is None:
+        z = abs(diff.mean) / (diff.half / float(st.norm.ppf(0.5 + diff.level / 2)))
+        return float(2 * st.norm.sf(z))
+    t = abs(diff.mean) / (diff.half / stats.t_quantile(diff.df, diff.level))
+    return float(2 * st.t.sf(t, diff.df))
+
+
+def holm(pvalues: list[float | None]) -> list[float | None]:
+    """Holm's step-down adjusted p-values (None stays None and is not in the family): sorted p_(1) <= ... <=
+    p_(m), adjusted p_(i) = max over j <= i of min(1, (m - j + 1) p_(j)); reject where adjusted <= alpha."""
+    idx = sorted((i for i, p in enumerate(pvalues) if p is not None), key=lambda i: pvalues[i])
+    m, out, running = len(idx), [None] * len(pvalues), 0.0
+    for rank, i in enumerate(idx):
+        running = max(running, min(1.0, (m - rank) * pvalues[i]))
+        out[i] = running
+    return out
+
+
+def _canon(results: Mapping[str, Result], key: str) -> str:
+    """The run a key stands for (an alias follows its run: loss:dash is ours_filtered)."""
+    r = results.get(key)
+    return r.name if r is not None else key
+
+
+def comparison_id(results: Mapping[str, Result], c: Comparison) -> tuple[str, str, str]:
+    return _canon(results, c.a), _canon(results, c.b), c.metric
+
+
+def _holm_verdict(c: Comparison, p_adj: float | None, alpha: float) -> str:
+    if p_adj is None or p_adj > alpha:
+        return INCONCLUSIVE
+    return REPRODUCED if _direction(c.metric) * c.diff.mean > 0 else NOT_REPRODUCED
+
+
+def _rows_of(comps: list[Comparison]) -> list[str]:
+    return list(dict.fromkeys(k for c in comps for k in (c.a, c.b)))
+
+
+def _judge_headline(results, alpha: float) -> tuple[list[dict], int]:
+    taken: dict[tuple, str] = {}
+    per = []
+    for h in HEADLINES:
+        comps, missing = [], []
+        for name in h.claims:
+            o = _run(CLAIM_BY_NAME[name], results)
+            if o.ours == "not run":
+                missing.append(o.why)
+            for c in o.comparisons:
+                ident = comparison_id(results, c)
+                if ident not in taken:              # counted once: in the first headline claim that takes it
+                    taken[ident] = h.tag
+                    comps.append(c)
+        per.append((h, comps, missing))
+    flat = [c for _, comps, _ in per for c in comps]
+    p_all = [p_value(c.diff) for c in flat]
+    adj, ps = iter(holm(p_all)), iter(p_all)
+    out = []
+    for h, comps, missing in per:
+        rows = []
+        for c in comps:
+            p, pa = next(ps), next(adj)
+            rows.append({**c.to_dict(), "p": p, "p_holm": pa, "holm_verdict": _holm_verdict(c, pa, alpha)})
+        if h.not_judged is not None:
+            verdict = holm_verdict = NOT_JUDGED
+        elif not comps:
+            verdict = holm_verdict = INCONCLUSIVE
+        else:                                       # a detailed claim not run leaves the claim untested in part
+            gap = [INCONCLUSIVE] if missing else []
+            verdict = combine([c.verdict for c in comps] + gap)
+            holm_verdict = combine([r["holm_verdict"] for r in rows] + gap)
+        primary = None
+        if h.primary is not None:
+            want = (_canon(results, h.primary[0]), _canon(results, h.primary[1]), h.primary[2])
+            primary = next((r for c, r in zip(comps, rows) if comparison_id(results, c) == want), None)
+        counts = {v: sum(c.verdict == v for c in comps) for v in (REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE)}
+        out.append({"tag": h.tag, "claim": h.claim, "where": h.where, "claims": list(h.claims),
+                    "verdict": verdict, "holm_verdict": holm_verdict,
+                    "not_run": bool(h.claims) and len(missing) == len(h.claims), "missing": missing,
+                    "not_judged": h.not_judged, "rows": _rows_of(comps), "basis": _basis(comps) if comps else "none",
+                    "counts": counts, "primary": primary, "comparisons": rows})
+    return out, sum(p is not None for p in p_all)
+
+
+def evaluate_headline(results: Mapping[str, Result], alpha: float = ALPHA) -> dict:
+    """The paper's headline claims (HEADLINES), each judged on its detailed claims' comparisons, each comparison
+    counted once: the per-claim verdict (every comparison's 95% interval of the difference, as CLAIMS), and the
+    family-wise one (Holm's step-down at `alpha` over every comparison of the headline claims). Also the
+    per-claim verdict on the paper's own printed numbers."""
+    ours, m = _judge_headline(results, alpha)
+    theirs, _ = _judge_headline(paper_results(), alpha)
+    for o, t in zip(ours, theirs):
+        o["paper_verdict"] = t["verdict"]
+    judged = [o for o in ours if o["not_judged"] is None]
+    count = lambda k: {v: sum(o[k] == v for o in judged) for v in (REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE)}  # noqa: E731
+    return {"alpha": alpha, "level": stats.LEVEL, "method": HOLM, "m": m,
+            "family": "every comparison of the judged headline claims, each once (A - B on one metric, the "
+                      "95% interval of the difference over training seeds where both rows have several)",
+            "claims": ours, "judged": len(judged), "not_judged": len(ours) - len(judged),
+            "counts": count("verdict"), "holm_counts": count("holm_verdict"),
+            "paper_counts": count("paper_verdict")}
+
+
+def distinct_comparisons(results: Mapping[str, Result]) -> tuple[int, int]:
+    """(distinct comparisons over every detailed claim, how many of them two or more claims share)."""
+    seen: dict[tuple, int] = {}
+    for c in CLAIMS:
+        for x in _run(c, results).comparisons:
+            ident = comparison_id(results, x)
+            seen[ident] = seen.get(ident, 0) + 1
+    return len(seen), sum(v > 1 for v in seen.values())
