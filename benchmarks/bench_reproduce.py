@@ -41,14 +41,16 @@ def report(profile: str) -> None:
         ev = json.loads(f.read_text())
         if "seconds" in ev:
             print(f"evaluator {f.parent.name}: trained in {ev['seconds'] / 60:.1f} min")
-    # the denoiser grid: training seconds from each run's checkpoint, evaluation seconds from its result rows
-    train_s, eval_s = {}, 0.0
+    # the denoiser grid: training seconds from each run's checkpoint, evaluation seconds from the grid log (result
+    # files hold no timings, so that a sharded run merges to the same bytes)
+    train_s = {}
     for f in sorted((runs / "results").glob("*.json")):
-        d = json.loads(f.read_text())
-        st = d.get("setting", {})
+        st = json.loads(f.read_text()).get("setting", {})
         if "weights" in st and (Path(st["weights"]) / "ckpt" / "state.json").is_file():
             train_s[st["weights"]] = json.loads((Path(st["weights"]) / "ckpt" / "state.json").read_text())["history"]["seconds"]
-        eval_s += st.get("seconds") or 0.0
+    grid_log = runs / "grid_log.json"
+    log_runs = json.loads(grid_log.read_text()) if grid_log.is_file() else {}
+    eval_s = sum(float(v.get("eval_s") or 0.0) for v in log_runs.values() if isinstance(v, dict))
     if train_s:
         tr = sorted(train_s.values())
         print(f"denoiser grid: {len(tr)} trained runs, {sum(tr) / 60:.1f} core-min of training (median "
