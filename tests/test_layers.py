@@ -45,6 +45,7 @@ LOCAL_OK = {
     "imageio": "video writing only (GIF/MP4 export)",
     "imageio_ffmpeg": "video writing only (MP4 export)",
     "IPython": "notebook display only",
+    "threadpoolctl": "optional: when installed, the stage log names the BLAS library loaded at run time",
 }
 
 

@@ -35,6 +35,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats as st
 
 from ..eval import stats
 from . import paper
@@ -571,7 +572,6 @@ def p_value(diff: stats.Interval | None) -> float | None:
     t(level, df) * se, so se = half / t(level, df) and p = 2 P(T_df > |mean| / se); the normal quantile where the
     interval has no df (printed summaries). None where there is no interval. p < 1 - level exactly when the
     interval excludes 0."""
-    from scipy import stats as st
     if diff is None or diff.half is None:
         return None
     if diff.half == 0:

@@ -24,9 +24,10 @@ from ..train import loss_slope
 from .bank import Bank, build_bank, video_rows, view_of
 from .common import base_id, data_root, threads
 from .keys import ResultKey
+from .machine import machine
 from .results import save_result
 from .runs import RANDOM_DROP, find_run, grid, kept_ids, shard_runs, split_hash
-from .training import train_or_load_evaluator, train_run, train_vae, word_vectorizer
+from .training import copy_checkpoint, train_or_load_evaluator, train_run, train_vae, word_vectorizer
 
 
 def test_loader(cfg: C.Config, split: str, vectorizer):
@@ -246,8 +247,6 @@ def write_shard(cfg: C.Config, shard: tuple[int, int], root, runs, weights: dict
     (pipelines/<run folder>/pipeline) and its manifest.json last (a shard folder with a manifest is complete):
     shard, config hash, the whole grid's run names, per run its result files and their sha256, the cache the
     weights paths in the results point into, and the machine."""
-    from .reproduce import machine                       # reproduce imports this module
-    from .training import copy_checkpoint
     folder = shard_folder(cfg, shard, root)
     res_dir = folder / "results"
     res_dir.mkdir(parents=True, exist_ok=True)
@@ -347,7 +346,6 @@ def merge_shards(cfg: C.Config | str, root: Path | str | None = None, overrides=
     runs/grid_log.json. A result's "weights" (the run folder in the shard's cache) is rewritten to the same folder
     in this cache, so the merged files equal an unsharded run's here byte for byte; files with no such path are
     copied as they are."""
-    from .training import copy_checkpoint
     cfg = C.resolve(cfg, overrides)
     shards = read_shards(cfg, root)
     here = str(paths.cache_root() / cfg.profile)

@@ -281,3 +281,33 @@ class RunKey:
             return cls.from_key(text)
         except ValueError:
             return None
+
+
+# ---- rows stored by a study of trained runs ({"run", "overrides", "steps", "rows": {result key: metrics}}) ----
+def row_key(v: dict) -> RunKey:
+    """The RunKey of a stored row (its run, overrides and steps)."""
+    return RunKey.of(v["run"], v["overrides"], v["steps"])
+
+
+def seed_rows(data: dict, run: str, tag: str, steps: int, row: str | None = None) -> dict[int, dict]:
+    """{training seed: metrics} of `run` and its replicas <run>@seed<k> at `tag` and `steps`; `row`: a result row
+    name without the seed (default: the stage's main_row)."""
+    out = {}
+    for v in data["rows"].values():
+        k = row_key(v)
+        if k.base_run != run or k.tag != tag or k.steps != steps:
+            continue
+        name = main_row(v) if row is None else ResultKey.from_key(row).with_seed(k.seed).key
+        out[k.seed] = v["rows"][name]
+    return dict(sorted(out.items()))
+
+
+def main_row(v: dict) -> str:
+    """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
+    own row (a video run samples with auto-guidance, with video). A seed replica <run>@seed<k> has the same rows,
+    each with @seed<k>."""
+    r = RunKey.of(v["run"]).result
+    if r is None or r.base.key != r.family:       # a sweep, or a fusion / loss / guidance ... key: no _auto row
+        return v["run"]
+    auto = ResultKey.named(f"{r.family}_auto", r.seed).key
+    return auto if auto in v["rows"] else v["run"]

@@ -24,7 +24,7 @@ from .. import config
 from .. import io as mio
 from ..eval import stats
 from . import claims as C
-from .keys import ResultKey
+from .keys import ResultKey, row_key, seed_rows
 from .paper import lambda_key
 from .results import Result
 
@@ -202,15 +202,13 @@ def _primary(c: Mapping) -> str:
 
 def _convergence_pairs(data: Mapping) -> dict[tuple[str, int], dict[str, dict[int, dict]]]:
     """{(tag, steps): {run: {seed: metrics}}} of the convergence study's DASH arms (studies/convergence.py)."""
-    from ..studies import convergence as conv                  # a study module; imported where it is read
-    keys = {(conv.row_key(v).tag, conv.row_key(v).steps) for v in data["rows"].values()}
-    return {k: {run: conv.seed_rows(data, run, k[0], k[1]) for run in (DASH_ON, DASH_OFF)} for k in sorted(keys)}
+    keys = {(row_key(v).tag, row_key(v).steps) for v in data["rows"].values()}
+    return {k: {run: seed_rows(data, run, k[0], k[1]) for run in (DASH_ON, DASH_OFF)} for k in sorted(keys)}
 
 
 def _conv_rows(data: Mapping, run: str, tag: str, steps: int) -> list[dict]:
-    from ..studies import convergence as conv
     return [v for v in data["rows"].values()
-            if (k := conv.row_key(v)).base_run == run and k.tag == tag and k.steps == steps]
+            if (k := row_key(v)).base_run == run and k.tag == tag and k.steps == steps]
 
 
 def dash_reconcile(results: Mapping[str, Result], headline: Mapping, convergence: Mapping | None) -> dict | None:

@@ -27,17 +27,12 @@ from .. import io as mio
 from .. import paths
 from .. import repro as X
 from ..repro.evaluation import training_summary
-from ..repro.keys import ResultKey, RunKey
+from ..repro.keys import ResultKey, RunKey, main_row, row_key, seed_rows
 from ..repro.runs import find_run
 from ..repro.training import copy_checkpoint, plan_run
 
 RESULTS = paths.REPO_ROOT / "results" / "lite" / "convergence.json"
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")
-
-
-def row_key(v: dict) -> RunKey:
-    """The RunKey of a stored row (its run, overrides and steps)."""
-    return RunKey.of(v["run"], v["overrides"], v["steps"])
 
 
 def _folder(cfg: C.Config, name: str):
@@ -113,19 +108,6 @@ def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto
     return "; ".join(out)
 
 
-def seed_rows(data: dict, run: str, tag: str, steps: int, row: str | None = None) -> dict[int, dict]:
-    """{training seed: metrics} of `run` and its replicas <run>@seed<k> at `tag` and `steps`; `row`: a result row
-    name without the seed (default: the stage's main_row)."""
-    out = {}
-    for v in data["rows"].values():
-        k = row_key(v)
-        if k.base_run != run or k.tag != tag or k.steps != steps:
-            continue
-        name = main_row(v) if row is None else ResultKey.from_key(row).with_seed(k.seed).key
-        out[k.seed] = v["rows"][name]
-    return dict(sorted(out.items()))
-
-
 def _by_seed(res: dict, seeds, metric: str = "FID", fmt: str = ".2f") -> str:
     """One metric of seed_rows' result for each of `seeds`, comma-separated."""
     return ", ".join(format(res[k][metric]["mean"], fmt) for k in seeds)
@@ -192,17 +174,6 @@ def vae_sentence(data: dict, before: str, after: str, steps: int,
                      f"{_by_seed(b, common)}, R@3 {r3(a)} → {r3(b)} "
                      f"(FID difference, same seed: {_paired(b, a, common)})")
     return "; ".join(parts)
-
-
-def main_row(v: dict) -> str:
-    """A stage's auto-guided result: <run>_auto for a text-only run (its plain row samples with CFG), else the run's
-    own row (a video run samples with auto-guidance, with video). A seed replica <run>@seed<k> has the same rows,
-    each with @seed<k>."""
-    r = RunKey.of(v["run"]).result
-    if r is None or r.base.key != r.family:       # a sweep, or a fusion / loss / guidance ... key: no _auto row
-        return v["run"]
-    auto = ResultKey.named(f"{r.family}_auto", r.seed).key
-    return auto if auto in v["rows"] else v["run"]
 
 
 def sweep_sentence(data: dict, key: str) -> str:

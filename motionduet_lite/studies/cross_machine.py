@@ -28,7 +28,7 @@ from .. import repro as X
 from ..eval.protocol import evaluate
 from ..render.job import compare_clip_hashes, videos_digest
 from ..repro.common import root_hash
-from ..repro.reproduce import machine
+from ..repro.machine import machine
 
 REPO = paths.REPO_ROOT
 
