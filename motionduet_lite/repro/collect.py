@@ -29,7 +29,8 @@ from ..render.job import dataset_root, videos_digest, write_clip_hashes
 from . import shipped
 from .bank import video_features
 from .common import data_root
-from .training import evaluator_dir, ship_evaluator as ship_evaluator_weights, vae_dir
+from .training import evaluator_dir, vae_dir
+from .training import ship_evaluator as ship_evaluator_weights
 
 REPO = paths.REPO_ROOT
 CONVERGENCE_SOURCE = "results/lite/convergence.json"   # the card's quality_source of a model the convergence study shipped

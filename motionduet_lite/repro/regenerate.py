@@ -17,7 +17,6 @@ from . import claims, report
 from .results import load_results
 from .tables import BUILDERS, LABELS, OURS_NOTE, expected_keys, write_table
 
-
 COMMITTED_CONVERGENCE = paths.REPO_ROOT / "results" / "lite" / "convergence.json"
 FINDINGS = paths.REPO_ROOT / "docs" / "findings.md"
 
