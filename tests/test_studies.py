@@ -212,3 +212,25 @@ def test_collect_then_cross_machine_finds_a_cache_identical_to_what_it_collected
     assert d["data"]["identical"] and d["renders"]["identical"] and d["cleaning"]["kept.txt"]
     assert d["evaluator"]["loss"]["first_differing_step"] is None
     assert cross_machine.readme_sentence(d).startswith("On another machine")
+
+
+@pytest.mark.xdist_group("smoke_reproduction")
+def test_vae_fit_walks_trains_on_training_walks_and_scores_their_steps(cache, monkeypatch, capsys):
+    from motionduet_lite import config, io as mio, repro
+    from motionduet_lite.studies import vae
+    root, _ = cache
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(root))
+    cfg = config.load("smoke")
+    meta = mio.load_json(repro.data_root(cfg) / "metadata.json")["clips"]
+    train = (repro.data_root(cfg) / "train.txt").read_text().split()
+    walks = [c for c in train if c in meta and [s["action"] for s in meta[c]["segments"]] == ["walk"]]
+    if len(walks) < 2:                                            # too few walks to fit: named in one line
+        assert cli.main(["study", "vae", "fit-walks", "tiny", "--profile", "smoke", "--batch", "2"]) == 2
+        assert "single-action walk clips" in capsys.readouterr().err
+        return
+    res = vae.fit_walks("tiny", ["vae.lr=0.001"], n_clips=4, steps=3, batch=2, every=2, profile="smoke")
+    assert [p["step"] for p in res["curve"]] == [2, 3] and res["clips"] == min(4, len(walks))
+    assert all(np.isfinite(p["stride_ratio"]) and p["mpjpe_mm"] > 0 for p in res["curve"])
+    assert res["overrides"] == ["vae.lr=0.001"]
+    assert "fit_walks" not in json.loads(vae.RESULTS.read_text()) or "tiny" not in \
+        json.loads(vae.RESULTS.read_text())["fit_walks"]          # only the lite profile writes the study JSON

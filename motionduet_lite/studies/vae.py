@@ -354,6 +354,78 @@ def generated_strides_sentence(d: dict, names: list[str]) -> str:
             + " (`results/lite/vae_study.json`, `generated-strides`, a step of the VAE study since removed: docs/studies.md).")
 
 
+def _walk_scores(vae, clips, mean: np.ndarray, std: np.ndarray) -> dict:
+    """On clips [(id, features (T, 263))]: the median ratio, reconstruction over source, of the spread of the left
+    ankle's lead over the right along the facing (the root-relative forward positions ANKLE_Z: 1 keeps the steps,
+    0 is a glide), and the root-aligned MPJPE in mm (quality.mpjpe_mm); posterior mean."""
+    m_t, s_t = torch.from_numpy(mean).float(), torch.from_numpy(std).float()
+    ratios, err, n = [], 0.0, 0
+    with torch.no_grad():
+        for _, m in clips:
+            x = ((torch.from_numpy(m).float() - m_t) / s_t)[None]
+            rec, src = _reconstruct(vae, x) * s_t + m_t, x * s_t + m_t
+            swing = [float((f[0, :, ANKLE_Z[0]] - f[0, :, ANKLE_Z[1]]).std()) for f in (src, rec)]
+            if swing[0] > 0:
+                ratios.append(swing[1] / swing[0])
+            j_rec, j_src = (features_to_joints(f, check=False)[0].numpy() for f in (rec, src))
+            err += mpjpe_mm(j_rec, j_src) * len(m)
+            n += len(m)
+    return {"stride_ratio": float(np.median(ratios)) if ratios else None, "mpjpe_mm": err / n if n else None}
+
+
+def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 800, batch: int = 16,
+              every: int = 200, profile: str = "lite") -> dict:
+    """Can a VAE architecture fit walking steps at all, and how soon? A fresh VAE (the profile plus `overrides`)
+    trained on the first `n_clips` single-action walk clips of the training split only (AdamW at vae.lr, batches
+    of `batch` drawn without replacement by a generator seeded from data.seed), scored every `every` steps on
+    those same clips (_walk_scores). A fit test, not a benchmark: the walks are few and seen many times. Written
+    to the study JSON's "fit_walks"[name]."""
+    cfg = C.load(profile, overrides)
+    root = X.data_root(cfg)
+    meta_path = root / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: fit-walks needs the generator's metadata (the embedded data)")
+    meta = mio.load_json(meta_path)["clips"]
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in ds.items
+             if "#" not in cid and cid in meta and [sg["action"] for sg in meta[cid]["segments"]] == ["walk"]][:n_clips]
+    if len(clips) < batch:
+        raise ValueError(f"{meta_path}: {len(clips)} single-action walk clips in the training split; "
+                         f"fit-walks needs at least --batch {batch}")
+    torch.manual_seed(cfg.data.seed)
+    vae = MotionVAE(cfg.vae)
+    vae.set_feature_stats(ds.mean, ds.std)
+    opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae.lr)
+    rng = np.random.default_rng(cfg.data.seed)
+    normed = [torch.from_numpy(((m - ds.mean) / ds.std).astype(np.float32)) for _, m in clips]
+    curve, t0 = [], time.perf_counter()
+    for step in range(1, steps + 1):
+        idx = rng.choice(len(clips), batch, replace=False)
+        T = max(len(normed[i]) for i in idx)
+        x = torch.zeros(batch, T, normed[0].shape[1])
+        for k, i in enumerate(idx):
+            x[k, :len(normed[i])] = normed[i]
+        out = vae_training_step(vae, {"motion": x, "lengths": torch.tensor([len(normed[i]) for i in idx])})
+        opt.zero_grad()
+        out["loss"].backward()
+        opt.step()
+        if step % every == 0 or step == steps:
+            vae.eval()
+            sc = _walk_scores(vae, clips, ds.mean, ds.std)
+            vae.train()
+            curve.append({"step": step, "rec": float(out["rec"]), "joint": float(out["joint"]), **sc})
+            print(f"{name}: step {step}, rec {curve[-1]['rec']:.4f}, stride ratio {sc['stride_ratio']:.3f}, "
+                  f"MPJPE {sc['mpjpe_mm']:.1f} mm", flush=True)
+    res = {"overrides": list(overrides), "clips": len(clips), "steps": steps, "batch": batch,
+           "seconds": round(time.perf_counter() - t0, 1), "curve": curve}
+    if profile == "lite":
+        data = mio.load_json(RESULTS)
+        data.setdefault("fit_walks", {})[name] = res
+        mio.save_json(RESULTS, data)
+    return res
+
+
 def fit_walks_sentence(d: dict, names: list[str]) -> str:
     """The README's account of the fit-walks runs `names` (the study JSON's "fit_walks"), the first the lite
     architecture: each one's stride ratio and MPJPE on its own training walks at its last step."""
@@ -371,7 +443,7 @@ def fit_walks_sentence(d: dict, names: list[str]) -> str:
                 + f"{c[-1]['stride_ratio']:.2f} at step {c[-1]['step']:,} (MPJPE {c[-1]['mpjpe_mm']:.1f} mm)")
     return (f"Trained only on {first['clips']} walk clips of the training split for {first['steps']:,} steps "
             f"(batches of {first['batch']}, each clip seen about {first['steps'] * first['batch'] // first['clips']} "
-            "times; `fit-walks`, a step of the VAE study since removed: docs/studies.md) and scored on those same clips: "
+            "times; `motionduet-lite study vae fit-walks`) and scored on those same clips: "
             + "; ".join(part(n) for n in names) + " (`results/lite/vae_study.json`).")
 
 
@@ -560,6 +632,14 @@ def add_arguments(p) -> None:
     w.add_argument("name")
     w.add_argument("folder")
     w.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    f = sub.add_parser("fit-walks", help="train a fresh VAE on 64 training walks only: how soon do its steps appear?")
+    f.add_argument("name")
+    f.add_argument("--set", nargs="*", default=[], help="config overrides, e.g. vae.decoder_arch=all_encoder")
+    f.add_argument("--steps", type=int, default=800)
+    f.add_argument("--batch", type=int, default=16)
+    f.add_argument("--clips", type=int, default=64)
+    f.add_argument("--every", type=int, default=200)
+    f.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     x = sub.add_parser("export", help="ship a study run's VAE as weights/<profile>/<folder>")
     x.add_argument("name")
     x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
@@ -577,6 +657,10 @@ def run(a) -> int:
         evaluate(a.names, a.profile)
     elif a.cmd == "stride-figure":
         print(stride_figure(dict(c.split("=", 1) for c in a.ckpt), Path(a.out), profile=a.profile))
+    elif a.cmd == "fit-walks":
+        C.check_option("--steps", a.steps, 1)
+        C.check_option("--every", a.every, 1)
+        fit_walks(a.name, a.set, a.clips, a.steps, a.batch, a.every, a.profile)
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder, a.profile)
     else:
