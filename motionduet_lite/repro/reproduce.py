@@ -61,6 +61,10 @@ def stage_encoders(cfg: C.Config, retrain: bool = False) -> dict:
     out = encoder_stage.run_encoders(cfg, "all", shipped=not retrain, threads=1)
     summary = {k: {m: round(v[m], 4) for m in ("r2", "r_at_1")} for k, v in mio.load_json(out / "probe.json").items()}
     summary["shipped"] = [s for s in store.STAGES if shipped.is_shipped(out / s)]
+    if (out / "render_check.json").is_file():       # this run's renders against the shipped encoders' (shipped.py)
+        check = mio.load_json(out / "render_check.json")
+        summary["render_check"] = {k: check.get(k) for k in ("same_bytes", "within_tolerance", "tolerance",
+                                                             "clips", "reference")}
     return summary
 
 
