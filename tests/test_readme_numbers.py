@@ -202,7 +202,7 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
     assert vs.breakdown_sentence(study, "four_cycle") in text
     assert study["breakdown"]["four_cycle"]["source"] == "weights/lite/vae-four-cycle/ckpt"
     assert vs.generated_strides_sentence(study, ["baseline", "ours_filtered"]) in text
-    assert vs.fit_walks_sentence(study, ["base_2000", "film_2000"]) in text
+    assert vs.fit_walks_sentence(study, ["base_2000", "film_2000", "allenc_1200"]) in text
     assert vs.restart_sentence(study, "bal0_3000", "film_r3000") in text
     assert vs.network_sentence(study, ["l5_4000", "w256_4000"]) in text
     assert vs.scratch_sentence(study, "film_4000") in text
