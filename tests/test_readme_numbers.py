@@ -268,3 +268,19 @@ def test_the_later_shipped_vaes_are_selected_by_their_overrides_and_carry_the_st
         if "study_run" in meta:
             row = rows[meta["study_run"]]
             assert meta["scores"] == {k: row[k] for k in meta["scores"]}, folder
+
+
+def test_reproducibility_doc_quotes_the_two_processor_files():
+    """docs/reproducibility.md's two-processor table: each number from the committed files it names."""
+    doc = " ".join((REPO / "docs" / "reproducibility.md").read_text().split())
+    amd = REPO / "results" / "lite" / "cross_machine_amd_epyc_avx2"
+    here, there = (json.loads((d / "probe.json").read_text()) for d in (amd, REPO / "results" / "lite" / "encoders"))
+    for probe in (here, there):
+        assert " / ".join(f"{probe[s]['r2']:.4f}" for s in ("pretrained", "finetuned", "distilled")) in doc
+        assert " / ".join(f"{probe[s]['r_at_1']:.4f}" for s in ("pretrained", "finetuned", "distilled")) in doc
+    assert json.loads((amd / "videos_sha256.json").read_text())["digest"][:8] in doc
+    assert json.loads((REPO / "results" / "lite" / "renders" / "videos_sha256.json").read_text())["digest"][:8] in doc
+    stages = json.loads((amd / "stages.json").read_text())
+    assert f"{stages['encoders']['seconds']:.0f} s" in doc and "avx512f" not in stages["encoders"]["machine"]["cpu_flags"]["simd"]
+    seconds = json.loads((REPO / "weights" / "lite" / "encoders" / "shipped.json").read_text())["seconds"]
+    assert f"{sum(seconds.values()):,.0f}" in doc
