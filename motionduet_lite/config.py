@@ -320,9 +320,9 @@ class ExperimentConfig:
                                 # lite: the paper's four weak models plus dropout 40%, weak enough to show omega (README)
                                 "lite": dict(sweep=("dropout:0.05", "dropout:0.1", "noise:0.05", "noise:0.1",
                                                     "dropout:0.4")),
-                                "paper": dict(workers=1, test_items=0, sample_steps=50,
-                                                              lambdas=(0.3, 0.5, 0.7, 0.9, 1.0, 50.0, 100.0,
-                                                                       200.0, 300.0))}
+                                # paper: one trained model per row, as the paper reports (no seed replicas)
+                                "paper": dict(workers=1, test_items=0, sample_steps=50, seeds=(),
+                                              lambdas=(0.3, 0.5, 0.7, 0.9, 1.0, 50.0, 100.0, 200.0, 300.0))}
 
 
 @dataclass

@@ -162,3 +162,7 @@ def test_split_sizes_follow_the_builder():
 def test_a_data_root_is_not_split_by_n_base():
     """With data.root (a HumanML3D folder) the split lists come from the folder: only the shares are checked."""
     assert config.load("smoke", ["data.root=/some/folder", "data.n_base=1"]).data.n_base == 1
+
+
+def test_the_paper_profile_trains_one_model_per_row_as_the_paper():
+    assert config.load("paper").exp.seeds == () and config.load("lite").exp.seeds

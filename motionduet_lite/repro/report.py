@@ -53,7 +53,8 @@ def protocol_rows(profiles=PROFILES) -> list[tuple[str, list[str]]]:
     return [
         row("sampling replications (protocol)", lambda c: str(c.eval.replications)),
         row("extra training seeds (runs replicated)", lambda c: f"{', '.join(map(str, c.exp.seeds))} "
-            f"({', '.join(c.exp.seed_runs)})" if c.exp.seeds else "none"),
+            f"({', '.join(c.exp.seed_runs)})" if c.exp.seeds else
+            ("none (one trained model per row, as the paper)" if c.profile == "paper" else "none")),
         row("test set", lambda c: "all test items" if c.exp.test_items == 0
             else f"fixed subset of {c.exp.test_items} items"),
         row("DDIM steps at evaluation", lambda c: str(c.exp.sample_steps)),
@@ -68,8 +69,33 @@ def protocol_rows(profiles=PROFILES) -> list[tuple[str, list[str]]]:
     ]
 
 
-def protocol_table(profiles=PROFILES) -> str:
-    """Markdown: the evaluation protocol of each profile side by side (`paper` = the paper's sizes)."""
+def results_seeds(results: Mapping[str, Result]) -> str:
+    """What the given results hold: how many rows have training-seed replicas, how many seeds each, and whether
+    that is more than the lite profile replicates (an `exp.seeds` override)."""
+    counts, seeds = {}, set()
+    for key, r in results.items():
+        rk = ResultKey.parse(key)
+        if r.kind == "metrics" and rk is not None and not rk.seed:
+            of = C.seeds_of(results, key)
+            if len(of) > 1:
+                counts[key] = len(of)
+                seeds |= set(of)
+    if not counts:
+        return "The results these tables were built from hold one trained model per row."
+    lite = config.load("lite").exp.seeds
+    extra = sorted(seeds - {0})
+    how = (f"training seeds {', '.join(map(str, extra))} beyond each row's own run: more than the lite profile "
+           f"replicates ({', '.join(map(str, lite))}), so they were trained with "
+           f"`--set exp.seeds={','.join(map(str, extra))} exp.seed_runs=claims`") if set(extra) - set(lite) else \
+        f"training seeds {', '.join(map(str, extra))} beyond each row's own run, the lite profile's `exp.seeds`"
+    by_n = sorted(set(counts.values()))
+    return (f"The results these tables were built from hold {' or '.join(map(str, by_n))} trained models of each of "
+            f"{len(counts)} rows ({how}) and one trained model of every other row.")
+
+
+def protocol_table(profiles=PROFILES, results: Mapping[str, Result] | None = None) -> str:
+    """Markdown: the evaluation protocol of each profile side by side (`paper` = the paper's sizes); with
+    `results`, a sentence on the training seeds they hold."""
     head = "| setting | " + " | ".join(f"`{p}` profile" for p in profiles) + " |"
     lines = [head, "|---|" + "---|" * len(profiles)]
     for label, vals in protocol_rows(profiles):
@@ -79,6 +105,9 @@ def protocol_table(profiles=PROFILES) -> str:
                  "its 20 replications). Every profile here prints the Student-t 95% interval of the replications, "
                  "t(0.975, n-1) · s / √n (for n = 3 about 2.7 times wider than T2M's formula), and the claims use "
                  "the interval over training seeds where a row has several (`repro/claims.py`).")
+    if results is not None:
+        lines.append("")
+        lines.append(results_seeds(results))
     return "\n".join(lines) + "\n"
 
 
@@ -374,7 +403,7 @@ def readme_blocks(results: Mapping[str, Result], verdicts: list[dict] | None = N
     verdicts = C.evaluate_claims(results) if verdicts is None else verdicts
     headline = C.evaluate_headline(results) if headline is None else headline
     return {"headline": headline_block(headline, dash_reconcile(results, headline, convergence)),
-            "claims": claims_block(verdicts, results), "protocol": protocol_table()}
+            "claims": claims_block(verdicts, results), "protocol": protocol_table(results=results)}
 
 
 def _pattern(name: str) -> re.Pattern:
