@@ -127,10 +127,9 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
     training = {"pretrain": "pretrained", "finetune": "finetuned", "distill": "distilled"}
     if any(s in training for s in steps):
         if shipped and not limit:
-            source, why = ship_mod.find(cfg, render_root, root)
+            source, why, check = ship_mod.find_with_check(cfg, render_root, root)
             copied = ship_mod.restore(source, out) if source is not None else []
             if source is not None:
-                check = ship_mod.render_check(render_root, source)
                 mio.save_json(out / "render_check.json", check)
                 print(f"[encoders] renders against the shipped encoders' render: {_check_line(check)}", flush=True)
             if copied:

@@ -95,31 +95,38 @@ def render_check(render_root: Path, source: Path) -> dict:
 
 
 def find(cfg, render_root: Path, data_root: Path, source: Path | None = None) -> tuple[Path | None, str]:
-    """(the shipped folder, "") when it holds all three stages trained on exactly these inputs, else
-    (None, why not)."""
+    """(the shipped folder, "") when it holds all three stages trained on these inputs and this run's renders are
+    within the tolerance of theirs, else (None, why not)."""
+    found, why, _ = find_with_check(cfg, render_root, data_root, source)
+    return found, why
+
+
+def find_with_check(cfg, render_root: Path, data_root: Path,
+                    source: Path | None = None) -> tuple[Path | None, str, dict | None]:
+    """find, and the render_check it made (None when it stopped before comparing the renders)."""
     source = Path(source) if source is not None else shipped_root(cfg.profile)
     meta = source / MARK
     if not meta.is_file():
-        return None, f"no shipped encoders in {source}"
+        return None, f"no shipped encoders in {source}", None
     missing = [s for s in store.STAGES if not store.is_done(source / s)]
     if missing:
-        return None, f"{source} lacks {', '.join(missing)}"
+        return None, f"{source} lacks {', '.join(missing)}", None
     shipped = W.read_json(meta)
     W.check_format(meta, shipped, source)
     want = inputs_key(cfg, render_root, data_root)
     have = shipped.get("inputs", {})
     if want is None:
-        return None, f"{render_root} has no manifest.json"
+        return None, f"{render_root} has no manifest.json", None
     diff = sorted(k for k in set(want) | set(have) if want.get(k) != have.get(k))
     if diff:
-        return None, f"the shipped encoders were trained on other inputs ({', '.join(diff)} differ)"
+        return None, f"the shipped encoders were trained on other inputs ({', '.join(diff)} differ)", None
     check = render_check(render_root, source)
     if check["within_tolerance"] is False:
         ref = check["reference"]
         return None, (f"this run's renders are further from the shipped encoders' than the tolerance allows "
                       f"({ref['pixel_share']:.2e} of the reference clips' pixel values differ, at most "
-                      f"{PIXEL_TOLERANCE:g} allowed; largest difference {ref['max_abs_diff']})")
-    return source, ""
+                      f"{PIXEL_TOLERANCE:g} allowed; largest difference {ref['max_abs_diff']})"), check
+    return source, "", check
 
 
 def restore(source: Path, out: Path) -> list[str]:
