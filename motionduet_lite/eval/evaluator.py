@@ -11,7 +11,7 @@ networks/modules.py), so the official evaluator checkpoint (`t2m/text_mot_match/
 
 Trained contrastively (`contrastive_loss`, margin 10) on the training split by eval/training.py, then frozen
 and shared by every experiment. Sizes come from `EvalConfig`; full size = 4.1M + 1.8M + 15.7M parameters with
-300-d words (T2M paper numbers). Walkthrough: notebooks/09_ablation_tables.ipynb.
+300-d words (T2M paper numbers). Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ All functions take numpy arrays of embeddings (N, E) and return floats or small 
                    eval/stats.py's (`student_t_half`, `t2m_half`); these two add the mean
 
 The loop that produces the embeddings (generators, replications, the Real row) is in eval/protocol.py.
-Walkthrough: notebooks/09_ablation_tables.ipynb.
+Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 

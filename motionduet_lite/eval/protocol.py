@@ -14,7 +14,7 @@ Each replication (T2M final_evaluations.py):
      pairs; MultiModality from mm_texts captions x mm_repeats generations, mm_pairs pairs each.
 The "Real" row uses the real test motions as its "generations" (no MultiModality, as in the paper's tables).
 With a deterministic loader the two passes coincide and Real FID is exactly 0; with random crops/captions
-(as T2M's loader) it is small but not 0.  Walkthrough: notebooks/09_ablation_tables.ipynb.
+(as T2M's loader) it is small but not 0.  Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 

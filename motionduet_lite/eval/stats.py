@@ -23,7 +23,7 @@ and the results reader all call them.
 
 Effect sizes: Cohen's d for two groups (difference of means / pooled std, Hedges-corrected) and d_z for
 paired seeds (mean difference / std of the differences), each with an exact 95% interval from the noncentral t
-distribution. Walkthrough: notebooks/10_metrics.ipynb.
+distribution. Walkthrough: notebooks/09_metrics.ipynb.
 """
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ composition with its own BiGRU, as in T2M.
 Users with the official T2M checkpoints use `GloVeVectorizer(glove_folder)` (300-d, word_dim = 300) instead,
 after converting T2M's pickled vocabulary once: `motionduet-lite data convert-glove glove_folder`.
 POS tags follow T2M's `POS_enumerator` (15 classes); words in T2M's "VIP" lists (directions, body parts,
-objects, actions, manner) get their own class. Walkthrough: notebooks/09_ablation_tables.ipynb (evaluator).
+objects, actions, manner) get their own class. Walkthrough: notebooks/10_tables.ipynb (evaluator).
 """
 from __future__ import annotations
 

@@ -41,7 +41,7 @@ Modules, by concern:
 Every function takes a Config (config.load once, at the CLI or in a notebook); the stage_* functions also
 accept a profile name and overrides. Folders are keyed by a hash of everything that shapes them (config
 sections, the data's and the VAE's hashes), so a changed setting trains a new folder instead of reusing a stale one.
-Walkthrough: notebooks/08_training.ipynb (training, resume), notebooks/09_ablation_tables.ipynb (results).
+Walkthrough: notebooks/08_training.ipynb (training, resume), notebooks/10_tables.ipynb (results).
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ Rule for "A beats B" on a metric (eval/stats.py has the intervals):
     the replications where they are stored; from the printed ± otherwise, half-widths added in quadrature).
     When only one arm has >= 2 seeds, its seeds are compared with the other arm's one model (t over those
     seeds; the other arm's own training spread is not covered, so that interval is still too narrow).
-    This interval covers the sampling noise only: retraining moves the lite FID far more (notebook 10).
+    This interval covers the sampling noise only: retraining moves the lite FID far more (notebook 09).
 The difference, in the metric's better direction, whose interval excludes 0: reproduced (better) or not
 reproduced (worse); an interval that contains 0: inconclusive. Each comparison reports the difference with
 its interval and an effect size (d_z for paired seeds, Hedges' g otherwise) with its interval.
@@ -27,7 +27,7 @@ Headline claims (HEADLINES, `evaluate_headline`): the paper's six headline claim
 of the detailed claims it names, every comparison counted once and in one headline claim only; per claim by the
 rule above, and family-wise by Holm's step-down (`holm`) at α = 0.05 over the two-sided p of every headline
 comparison (`p_value`, read off its interval). Written to figures/headline.md and .json by the tables stage.
-Walkthrough: notebooks/09_ablation_tables.ipynb; the statistics: notebooks/10_metrics.ipynb.
+Walkthrough: notebooks/10_tables.ipynb; the statistics: notebooks/09_metrics.ipynb.
 """
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ of ours that reproduces it (None for rows we do not rerun, e.g. other methods), 
 exactly as printed (a "--" cell is simply absent). Metric names are eval/protocol.py's METRICS.
 Nothing here is corrected: where the paper contradicts itself, the numbers stay as printed and PAPER_NOTES
 says so, under the table's name. repro/tables.py puts our results beside these rows.
-Walkthrough: notebooks/09_ablation_tables.ipynb.
+Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 

@@ -5,7 +5,7 @@
 Where a metric stores its replications ("values"), its interval is recomputed from them as the Student-t 95%
 interval (eval/stats.py): files written before that change hold T2M's 1.96 * std / sqrt(n) in "interval".
 Bad input (a missing or unknown metric, NaN, a key claimed twice, broken JSON) is an error naming the file.
-Walkthrough: notebooks/09_ablation_tables.ipynb.
+Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 

@@ -40,7 +40,7 @@ Our rows: the mean over training seeds (a row and its `<key>@seed<k>` replicas, 
 95% interval over those seeds (eval/stats.py seed_summary), Source "ours (n=5 seeds)", so a table's rows differ as
 the claims' paired differences do; a row with one seed prints that model ± its sampling interval, "ours (n=1 seed;
 sampling, n=3)". Each seed's model is a detail row (seed k, its sampling interval) in the CSV and JSON only.
-Walkthrough: notebooks/09_ablation_tables.ipynb.
+Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 

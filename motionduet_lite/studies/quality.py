@@ -20,7 +20,7 @@ The real row is the VAE's ceiling: no model decoded by that VAE should beat its 
 real, vae_reconstruction (posterior mean; the VAE of the shipped weights, or of `--vae`), the shipped model
 weights/<profile>/ours_filtered text-only (and with video on the shipped test clips, weights/<profile>/
 test_clips.safetensors, which carry video features for a few test clips only), and every pipeline folder of
-<cache>/<profile>/runs/denoisers (text-only). Walkthrough: notebooks/09_ablation_tables.ipynb.
+<cache>/<profile>/runs/denoisers (text-only). Walkthrough: notebooks/10_tables.ipynb.
 """
 from __future__ import annotations
 
