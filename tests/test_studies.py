@@ -234,3 +234,14 @@ def test_vae_fit_walks_trains_on_training_walks_and_scores_their_steps(cache, mo
     assert res["overrides"] == ["vae.lr=0.001"]
     assert "fit_walks" not in json.loads(vae.RESULTS.read_text()) or "tiny" not in \
         json.loads(vae.RESULTS.read_text())["fit_walks"]          # only the lite profile writes the study JSON
+
+
+def test_vae_study_until_means_the_next_such_time():
+    import datetime as dt
+    from motionduet_lite.studies.vae import stop_time
+    utc = dt.timezone.utc
+    late = dt.datetime(2026, 12, 23, 23, 40, tzinfo=utc)
+    assert stop_time("02:00", late) == dt.datetime(2026, 12, 24, 2, 0, tzinfo=utc)     # past midnight: tomorrow
+    assert stop_time("23:50", late) == dt.datetime(2026, 12, 23, 23, 50, tzinfo=utc)   # later today
+    with pytest.raises(ValueError, match="--until '2am': expected a UTC time of day HH:MM"):
+        stop_time("2am", late)

@@ -84,6 +84,16 @@ def _cfg_for(name: str, overrides: list[str] | None, profile: str = "lite") -> t
     return C.load(profile, list(overrides)), list(overrides)
 
 
+def stop_time(until: str, now: dt.datetime) -> dt.datetime:
+    """The next UTC moment at `until` ("HH:MM") after `now`: a time of day earlier than now means tomorrow's."""
+    try:
+        h, m = map(int, until.split(":"))
+        stop = now.replace(hour=h, minute=m, second=0, microsecond=0)
+    except ValueError:
+        raise ValueError(f"--until {until!r}: expected a UTC time of day HH:MM, e.g. 07:30") from None
+    return stop if stop > now else stop + dt.timedelta(days=1)
+
+
 def train(name: str, overrides: list[str], until: str | None, max_steps: int, chunk: int,
           init: str | None = None, profile: str = "lite") -> None:
     """Train (or resume) study run NAME of `profile` with `overrides` to `max_steps`, in chunks (module docstring)."""
@@ -115,11 +125,7 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
         b = collate([ds[int(i)] for i in buckets.sample(step)])
         return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
 
-    stop = None
-    if until:
-        h, m = map(int, until.split(":"))
-        now = dt.datetime.now(dt.timezone.utc)
-        stop = now.replace(hour=h, minute=m, second=0, microsecond=0)
+    stop = stop_time(until, dt.datetime.now(dt.timezone.utc)) if until else None
     done = mio.load_json(ckpt / "state.json")["step"] if (ckpt / "state.json").is_file() else 0
     print(f"{name}: {len(ds)} items, {buckets.n_batches} batches an epoch, resuming at step {done}", flush=True)
     while done < max_steps and (stop is None or dt.datetime.now(dt.timezone.utc) < stop):
