@@ -67,6 +67,10 @@ def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch)
     assert cli.main(["study", "vae", "eval", "tiny", "--profile", "smoke"]) == 0
     row = json.loads(vae.results_file("smoke").read_text())["rows"]["tiny"]
     assert row["steps"] == 2 and row["n_clips"] > 0 and np.isfinite(row["mpjpe_mm"]) and row["overrides"] == steps[1:]
+    assert 0 <= row["skate_rec"] <= 1 and 0 <= row["skate_src"] <= 1 and row["n_stepping"] >= 0
+    assert row["stride_ratio"] is None or row["stride_ratio"] >= 0
+    curve = json.loads(vae.results_file("smoke").read_text())["curves"]["tiny"]
+    assert [c["steps"] for c in curve] == [2] and curve[0]["skate_rec"] == row["skate_rec"]   # one entry a step
     assert cli.main(["study", "vae", "export", "tiny", "--profile", "smoke", *steps]) == 0
     shipped = json.loads((tmp_path / "weights" / "smoke" / "vae" / "config.json").read_text())
     assert shipped["study_run"] == "tiny" and shipped["scores"]["mpjpe_mm"] == row["mpjpe_mm"]

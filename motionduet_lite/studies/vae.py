@@ -52,7 +52,9 @@ from ..dataset import HumanML3D, collate
 from ..features import features_to_joints
 from ..models import MotionVAE, vae_training_step
 from ..repro import training
+from ..repro.attributes import stride
 from ..skeleton import LEFT_JOINTS, RIGHT_JOINTS
+from ..synth.checks import foot_skating
 from ..train import load_checkpoint
 from ..train import train as run_train
 from ..viz import save_figure
@@ -154,10 +156,19 @@ def _reconstruct(vae, x: torch.Tensor) -> torch.Tensor:
     return vae.decode(vae.encode(x, lengths, sample=False)[1], lengths, max_len=x.shape[1])
 
 
+STEPPING_M = 0.15      # a test clip counts as stepping when its source's stride (attributes.stride) exceeds this
+
+
 def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dict:
     """rec_mse (normalised), mpjpe_mm (root-aligned), global_mpjpe_mm, root_travel_ratio, side_gain; posterior
-    mean. The joint errors and travel ratios are quality.mpjpe_mm and quality.travel_ratios of each clip."""
+    mean. The joint errors and travel ratios are quality.mpjpe_mm and quality.travel_ratios of each clip.
+    The gait: stride_ratio, the median over stepping clips (source stride > STEPPING_M) of the reconstruction's
+    stride over the source's (attributes.stride: the spread of one ankle's lead over the other along the facing;
+    1 keeps the steps, 0 is a glide); skate_rec and skate_src, the mean foot-skating ratio (synth.checks) of the
+    reconstructions and of the sources over every clip, and contact_speed_rec/_src, the mean speed (m/s) of
+    feet in ground contact."""
     vae.eval()
+    gait = {"ratio": [], "skate_rec": [], "skate_src": [], "speed_rec": [], "speed_src": []}
     order = np.argsort([len(m) for _, m in clips])
     left, right = list(LEFT_JOINTS), list(RIGHT_JOINTS)
     sq, n_el, err, err_g, n_frames, ratios = 0.0, 0, 0.0, 0.0, 0, []
@@ -186,10 +197,26 @@ def score(vae, clips, mean: np.ndarray, std: np.ndarray, batch: int = 64) -> dic
             err_g += 1000.0 * float(np.linalg.norm(r - src, axis=-1).mean()) * L
             n_frames += L
             ratios += travel_ratios([r], [src], TRAVEL_MIN_M).tolist()
+            s_src = stride(src)
+            if s_src > STEPPING_M:
+                gait["ratio"].append(stride(r) / s_src)
+            f_rec, f_src = foot_skating(r), foot_skating(src)
+            gait["skate_rec"].append(f_rec["skate_ratio"])
+            gait["skate_src"].append(f_src["skate_ratio"])
+            gait["speed_rec"].append(f_rec["contact_speed_mean"])
+            gait["speed_src"].append(f_src["contact_speed_mean"])
+    mean_of = {k: float(np.mean(v)) if v else None for k, v in gait.items()}
     return {"rec_mse": sq / n_el, "mpjpe_mm": err / n_frames, "global_mpjpe_mm": err_g / n_frames,
             "root_travel_ratio": float(np.median(ratios)) if ratios else None,
             "side_gain": side_xy / side_xx if side_xx > 0 else None,
-            "n_clips": len(clips), "n_travelling": len(ratios)}
+            "stride_ratio": float(np.median(gait["ratio"])) if gait["ratio"] else None,
+            "skate_rec": mean_of["skate_rec"], "skate_src": mean_of["skate_src"],
+            "contact_speed_rec": mean_of["speed_rec"], "contact_speed_src": mean_of["speed_src"],
+            "n_clips": len(clips), "n_travelling": len(ratios), "n_stepping": len(gait["ratio"])}
+
+
+CURVE_FIELDS = ("steps", "train_seconds", "rec_mse", "mpjpe_mm", "root_travel_ratio", "side_gain", "stride_ratio",
+                "skate_rec", "skate_src", "contact_speed_rec", "contact_speed_src")
 
 
 def _update_results(name: str, row: dict, profile: str = "lite") -> None:
@@ -198,6 +225,10 @@ def _update_results(name: str, row: dict, profile: str = "lite") -> None:
     data["about"] = ("Lite VAE study (motionduet-lite study vae): posterior-mean reconstruction of every whole-clip "
                      f"lite test item; root_travel_ratio over clips whose source travels > {TRAVEL_MIN_M} m")
     data["rows"][name] = row
+    curve = data.setdefault("curves", {}).setdefault(name, [])          # every scoring of a run, by its step
+    curve[:] = [c for c in curve if c["steps"] != row.get("steps")] + [
+        {k: row.get(k) for k in CURVE_FIELDS}]
+    curve.sort(key=lambda c: c["steps"] or 0)
     mio.save_json(out, data)
 
 
@@ -219,7 +250,8 @@ def evaluate(names: list[str], profile: str = "lite") -> None:
                    train_loss_last10pct=float(np.mean(hist["loss"][-tail:])),
                    overrides=overrides, vae_config=cfg.vae, config_hash=mio.config_hash(cfg.vae))
         _update_results(name, row, profile)
-        print(name, json.dumps({k: row[k] for k in ("steps", "rec_mse", "mpjpe_mm", "root_travel_ratio")}))
+        print(name, json.dumps({k: row[k] for k in ("steps", "rec_mse", "mpjpe_mm", "root_travel_ratio",
+                                                     "stride_ratio", "skate_rec", "skate_src")}))
 
 
 def measures_sentence(d: dict, name: str) -> str:
