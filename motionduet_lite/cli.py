@@ -27,6 +27,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("train", "motionduet_lite.repro", "train the VAE and one denoiser run of the grid (works under torchrun)"),
     ("generate", "motionduet_lite.generate", "generate motions from a saved pipeline folder as .npy, .bvh, .gif, .mp4 or .npz"),
     ("study", "motionduet_lite.studies.cli", "run one of the studies behind the README's numbers: motionduet-lite study NAME --help"),
+    ("figures", "motionduet_lite.teach.key_figures", "draw each notebook's key figure from the committed results; --check compares"),
     ("convert-weights", "motionduet_lite.weights", "rewrite weights folders of an older format in the current one (docs/weights_format.md)"),
 ]
 
