@@ -7,7 +7,8 @@
 |---|---|
 | `.npy` | the 263 features (T, 263), de-normalised, HumanML3D `new_joint_vecs` layout (float32) |
 | `.bvh` | the 22 joints as a BVH skeleton + rotations (bvh.py; Blender, MotionBuilder) |
-| `.gif`, `.mp4` | a stick-figure animation (viz.py), plus `<out>.npz` holding the motion itself |
+| `.gif`, `.mp4` | an animation, plus `<out>.npz` holding the motion itself: the stick figure (viz.py), or with `--body skinned` the skinned body beside it (render/preview.py; headless OpenGL) |
+| `.html` | one self-contained page that plays the motion in any browser (player.py: no network, no external file) |
 | `.npz` | every clip in one file: features (B, T, 263), joints (B, T, 22, 3), lengths (B,), texts (B,) |
 
 Every file gets a JSON sidecar `<out>.json`: texts, lengths, seed, guidance, DDIM steps, the saved config, the
@@ -32,9 +33,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import bvh, viz
+from . import bvh, player, viz
 from . import io as mio
 from .motion_files import FORMATS, check_writable, companions, output_paths
+
+OUT_FORMATS = FORMATS + (".html",)      # what --out may name: the motion files `show` reads, and the player page
 from .pipeline import MotionDuetPipeline, weights_hash
 
 
@@ -45,8 +48,10 @@ def _npz_bytes(**arrays) -> bytes:
     return buf.getvalue()
 
 
-def write_outputs(paths: list[Path], out, texts: list[str], meta: dict, max_frames: int = 120) -> list[Path]:
+def write_outputs(paths: list[Path], out, texts: list[str], meta: dict, max_frames: int = 120,
+                  body: str = "stick") -> list[Path]:
     """Write what `paths` ask for from a pipeline output; each file, then its companions, then its sidecar.
+    body: what a .gif / .mp4 draws, "stick" or "skinned" (the skinned body beside the stick figure).
     Returns every file written. On any failure the files written so far are removed and a ValueError names the
     user's path (never a temporary name)."""
     feats = out.features.detach().cpu().float().numpy()                  # (B, T, 263)
@@ -78,8 +83,12 @@ def write_outputs(paths: list[Path], out, texts: list[str], meta: dict, max_fram
                     put(path, lambda p: mio.save_npy(p, f_k.astype(np.float32)))
                 elif kind == ".bvh":
                     put(path, lambda p: bvh.write_bvh(p, j_k))
+                elif kind == ".html":
+                    put(path, lambda p: player.write_html(j_k, p, texts[k], fps=viz.FPS))
                 else:                                                        # .gif / .mp4 + the motion itself
-                    put(path, lambda p: viz.save(viz.animate(j_k, texts[k], max_frames=max_frames), p))
+                    draw = viz.body_animation if body == "skinned" else viz.animate
+                    put(path, lambda p: viz.save(draw(j_k, texts[k], max_frames=max_frames), p))
+                    side["body"] = body
                     put(Path(f"{path}.npz"), lambda p: mio.atomic_write_bytes(p, _npz_bytes(
                         features=f_k[None], joints=j_k[None], lengths=np.asarray([n], np.int64),
                         texts=np.asarray([texts[k]], dtype=np.str_))))
@@ -97,8 +106,9 @@ def write_outputs(paths: list[Path], out, texts: list[str], meta: dict, max_fram
 FORMAT_NOTES = {
     ".npy": "263 HumanML3D features (T, 263), de-normalised, float32 (new_joint_vecs layout)",
     ".bvh": "BVH of the 22 HumanML3D joints, metres, Y up, 20 fps (motionduet_lite.bvh)",
-    ".gif": "stick-figure animation; the motion is in the .npz named by 'motion'",
-    ".mp4": "stick-figure animation; the motion is in the .npz named by 'motion'",
+    ".gif": "animation (stick figure, or the skinned body beside it: 'body'); the motion is in the .npz named by 'motion'",
+    ".mp4": "animation (stick figure, or the skinned body beside it: 'body'); the motion is in the .npz named by 'motion'",
+    ".html": "a self-contained page that plays the motion in a browser (joints embedded as JSON, millimetres)",
     ".npz": "features (B, T, 263) de-normalised, joints (B, T, 22, 3), lengths (B,), texts (B,); zero past each length",
 }
 
@@ -191,14 +201,18 @@ def add_arguments(parser) -> None:
     parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     parser.add_argument("--allow-long", action="store_true",
                         help="allow lengths above the trained maximum (196 frames for HumanML3D-trained weights)")
-    parser.add_argument("--out", required=True, help="output file: " + ", ".join(FORMATS) + " (see below)")
+    parser.add_argument("--out", required=True, help="output file: " + ", ".join(OUT_FORMATS) + " (see below)")
+    parser.add_argument("--body", choices=viz.BODIES, default="stick",
+                        help=".gif/.mp4: the stick figure (default: fast, no OpenGL) or the skinned body beside it "
+                             "(the render stage's body and headless renderer)")
 
 
 def run(args) -> int:
     out = Path(args.out)
-    if out.suffix.lower() not in FORMATS:
+    if out.suffix.lower() not in OUT_FORMATS:
         raise ValueError(f"--out {out}: unknown extension {out.suffix or '(none)'!r}; expected one of "
-                         f"{', '.join(FORMATS)}")
+                         f"{', '.join(OUT_FORMATS)}")
+    viz.check_body(args.body, out)
     texts = list(args.text)
     paths = output_paths(out, len(texts))
     for p in paths:
@@ -241,6 +255,6 @@ def run(args) -> int:
     meta = {"seed": args.seed, "mode": mode, "omega": omega, "steps": steps, "device": str(device),
             "video": str(args.video) or None, "weights": str(args.weights),
             "weights_sha256": weights_hash(args.weights), "config": pipe.config_dict()}
-    written = write_outputs(paths, result, texts, meta)
+    written = write_outputs(paths, result, texts, meta, body=args.body)
     print(f"wrote {', '.join(str(p) for p in written)}: {len(texts)} motion(s), {max(lengths)} frames max")
     return 0

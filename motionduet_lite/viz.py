@@ -8,6 +8,8 @@ Colours: left limbs red, right limbs blue (as on the rendered body), spine and h
     anim = viz.animate(joints, caption="a person walks forward")   # FuncAnimation
     viz.show(anim)                                                 # inline HTML in a notebook
     viz.save(anim, "figures/walk.gif")                             # or .mp4 (imageio-ffmpeg), atomically
+    viz.body_animation(joints, caption)        # the skinned body (render/preview.py), beside the stick figure
+    player.write_html(joints, "walk.html", caption)                # a page that plays it in any browser
 
 Animations are kept light on purpose (at most `max_frames` frames, low dpi) so a notebook full of them still
 runs in about a minute. Walkthrough: notebooks/01_motion_data.ipynb
@@ -26,7 +28,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from . import bvh, synth
+from . import bvh, player, synth
 from . import io as mio
 from . import skeleton as sk
 from .config import check_option
@@ -34,6 +36,8 @@ from .dataset import read_captions
 from .features import FEATURE_GROUPS, N_FEATURES, check_features
 from .io import load_npy
 from .motion_files import FORMATS, check_writable, read_motion
+from .render.preview import PREVIEW_RESOLUTION, PREVIEW_VIEWS, BodyPreview
+from .render.renderer import HeadlessGLError, headless
 
 LEFT, RIGHT, SPINE = "#d62728", "#1f5fbf", "#222222"   # as on the rendered body: left red, right blue
 # KINEMATIC_CHAIN order: right leg, left leg, spine + head, right arm, left arm
@@ -164,6 +168,89 @@ def animate(joints, caption: str = "", fps: float = FPS, max_frames: int | None 
     At most `max_frames` frames are drawn (strided, playback fps lowered to keep real time).
     """
     return gallery([joints], [caption], ncols=1, fps=fps, max_frames=max_frames, panel=size, dpi=dpi)
+
+
+def body_animation(joints, caption: str = "", fps: float = FPS, max_frames: int | None = 60,
+                   beside_stick: bool = True, resolution: int = PREVIEW_RESOLUTION, views=PREVIEW_VIEWS,
+                   size: float = 3.0, dpi: int = 72, preview: BodyPreview | None = None) -> FuncAnimation:
+    """One motion (T, 22, 3) on the skinned body (render/preview.py: the render stage's body, skinning and
+    headless renderer; `views` side by side), beside its stick figure unless beside_stick=False, titled with
+    the caption. At most `max_frames` frames (strided, real time kept). Needs headless OpenGL (EGL)."""
+    j = _check(joints)
+    frames, play_fps = _frame_indices(len(j), max_frames, fps)
+    if preview is None:
+        with BodyPreview(resolution, views) as p:
+            images = p.frames(j, frames)
+    else:
+        images = preview.frames(j, frames)
+    aspect = images.shape[2] / images.shape[1]                       # the views side by side
+    width = size * aspect + (size if beside_stick else 0.0)
+    n_lines = len(textwrap.wrap(caption, int(9 * width), max_lines=3)) if caption else 0
+    title_h = n_lines * 9 * 1.4 / 72 + 0.05
+    fig = _figure((width, size + title_h), dpi)
+    top = size / (size + title_h)
+    stick = None
+    if beside_stick:
+        stick = _Stick(fig.add_axes([0, 0, size / width, top], projection="3d"), j)
+    ax = fig.add_axes([(size if beside_stick else 0.0) / width, 0, size * aspect / width, top])
+    ax.set_axis_off()
+    img = ax.imshow(images[0], interpolation="nearest")
+    if caption:
+        fig.suptitle("\n".join(textwrap.wrap(caption, int(9 * width), max_lines=3, placeholder=" ...")),
+                     fontsize=9, y=1 - 0.02 / (size + title_h))
+
+    def update(k):
+        img.set_data(images[int(k)])
+        out = [img]
+        if stick is not None:
+            out += stick.update(int(frames[int(k)]))
+        return out
+
+    anim = FuncAnimation(fig, update, frames=np.arange(len(frames)), interval=1000.0 / play_fps, blit=False)
+    anim.fps, anim.n_frames = play_fps, len(frames)
+    return anim
+
+
+def body_gallery(motions: Sequence, captions: Sequence[str] | None = None, ncols: int = 4, fps: float = FPS,
+                 max_frames: int | None = 40, resolution: int = 96, views=("east",), panel: float = 1.8,
+                 dpi: int = 60) -> FuncAnimation:
+    """Small multiples on the skinned body: several motions side by side in one animation, like `gallery`
+    (synchronised, real time, shorter clips hold their last pose), each drawn by one headless renderer."""
+    if len(motions) == 0:
+        raise ValueError("body_gallery: expected at least one motion of shape (T, 22, 3), got none")
+    motions = [_check(m, f"motions[{i}]") for i, m in enumerate(motions)]
+    captions = list(captions) if captions is not None else [""] * len(motions)
+    if len(captions) != len(motions):
+        raise ValueError(f"body_gallery: got {len(motions)} motions but {len(captions)} captions")
+    frames, play_fps = _frame_indices(max(len(m) for m in motions), max_frames, fps)
+    with BodyPreview(resolution, views) as p:
+        clips = [p.frames(m, np.minimum(frames, len(m) - 1)) for m in motions]
+    ncols = min(ncols, len(motions))
+    nrows = int(np.ceil(len(motions) / ncols))
+    aspect = clips[0].shape[2] / clips[0].shape[1]
+    pw, fontsize = panel * aspect, 7
+    width = int(10 * pw) + 6
+    n_lines = max(len(textwrap.wrap(c, width, max_lines=3)) for c in captions) if any(captions) else 0
+    title_h = n_lines * fontsize * 1.4 / 72 + 0.05
+    fig = _figure((pw * ncols, nrows * (panel + title_h)), dpi)
+    H = nrows * (panel + title_h)
+    images = []
+    for i, (clip, cap) in enumerate(zip(clips, captions)):
+        r, c = divmod(i, ncols)
+        ax = fig.add_axes([c / ncols, 1 - (r * (panel + title_h) + title_h + panel) / H, 1 / ncols, panel / H])
+        ax.set_axis_off()
+        images.append(ax.imshow(clip[0], interpolation="nearest"))
+        if cap:
+            ax.set_title("\n".join(textwrap.wrap(cap, width, max_lines=3, placeholder=" ...")), fontsize=fontsize)
+
+    def update(k):
+        for im, clip in zip(images, clips):
+            im.set_data(clip[int(k)])
+        return images
+
+    anim = FuncAnimation(fig, update, frames=np.arange(len(frames)), interval=1000.0 / play_fps, blit=False)
+    anim.fps, anim.n_frames = play_fps, len(frames)
+    return anim
 
 
 def show(anim: FuncAnimation):
@@ -336,16 +423,34 @@ def save_figure(fig: Figure, path: str | os.PathLike, dpi: int | None = None) ->
 # ------------------------------------------------------------------------------------------- CLI: `show`
 def add_arguments(parser) -> None:
     parser.description = ("Export one clip of a HumanML3D-layout folder, or a file `generate` wrote (.npy, .npz, .bvh, "
-                          ".gif, .mp4), as an animation, keyframe strip or BVH.")
+                          ".gif, .mp4), as an animation, a page that plays it in a browser, a keyframe strip or BVH.")
     parser.add_argument("clip_id", help="clip ID (e.g. 000001 or M000001), or the path of a generated file")
-    parser.add_argument("--out", required=True, help="output file: .gif or .mp4 (animation), .png (keyframes), .bvh")
+    parser.add_argument("--out", required=True, help="output file: .gif or .mp4 (animation), .html (a self-contained "
+                        "page that plays it in a browser, player.py), .png (keyframes), .bvh")
     parser.add_argument("--profile", default="smoke", help="which embedded data set to read (default smoke)")
     parser.add_argument("--root", default="", help="a HumanML3D-layout folder to read instead (e.g. a real one)")
     parser.add_argument("--index", type=int, default=0, help="which clip of a multi-clip .npz (default 0)")
     parser.add_argument("--max-frames", type=int, default=120, help="animation frames at most (strided)")
+    parser.add_argument("--body", choices=BODIES, default="stick",
+                        help=".gif/.mp4: the stick figure (default) or the skinned body beside it (headless OpenGL)")
 
 
-SHOW_FORMATS = (".gif", ".mp4", ".png", ".bvh")
+SHOW_FORMATS = (".gif", ".mp4", ".png", ".bvh", ".html")
+BODIES = ("stick", "skinned")     # what a .gif / .mp4 draws: the stick figure, or the skinned body beside it
+
+
+def check_body(body: str, out: Path, flag: str = "--out") -> None:
+    """A one-line error now (before any work) when --body skinned cannot be honoured: an output that is not an
+    animation, or no headless OpenGL on this machine."""
+    if body not in BODIES:
+        raise ValueError(f"--body {body}: expected one of {', '.join(BODIES)}")
+    if body == "skinned":
+        if out.suffix.lower() not in (".gif", ".mp4"):
+            raise ValueError(f"--body skinned: draws .gif or .mp4 animations only, got {flag} {out}")
+        try:
+            headless("egl")
+        except HeadlessGLError as e:
+            raise ValueError(f"--body skinned: {e}") from None
 
 
 def run(args) -> int:
@@ -356,6 +461,7 @@ def run(args) -> int:
     check_option("--max-frames", args.max_frames, 1)
     check_option("--index", args.index, 0)
     check_writable(out)
+    check_body(args.body, out)
     source = Path(args.clip_id)
     if source.is_file() and source.suffix.lower() not in FORMATS:       # named at once, before any data is built
         raise ValueError(f"{source}: not a motion file (its extension is {source.suffix or '(none)'!r}); expected "
@@ -377,6 +483,10 @@ def run(args) -> int:
         bvh.write_bvh(out, joints)
     elif kind == ".png":
         save_figure(keyframes(joints, caption=caption), out)
+    elif kind == ".html":
+        player.write_html(joints, out, caption)
+    elif args.body == "skinned":
+        save(body_animation(joints, caption, max_frames=args.max_frames), out)
     else:
         save(animate(joints, caption, max_frames=args.max_frames), out)
     print(f"{name} ({len(joints)} frames, '{caption}') -> {out}")

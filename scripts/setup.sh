@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PY=${PYTHON:-python3}
-APT_PKGS="libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libglib2.0-0 libxrender1"   # MP4 previews use the ffmpeg binary that imageio-ffmpeg ships
+APT_PKGS="libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libglib2.0-0 libxrender1 chromium"   # MP4 previews use the ffmpeg binary that imageio-ffmpeg ships; chromium: the HTML player's test (tests/test_player.py)
 
 if command -v apt-get >/dev/null 2>&1; then
   missing=""
