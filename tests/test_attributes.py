@@ -91,6 +91,7 @@ def test_stride_of_a_walk_and_of_the_same_walk_gliding():
             or "foot" in n]
     glide[:, legs] = j[:1, legs] - j[:1, :1] + j[:, :1]        # frame 0's legs carried along with the pelvis
     assert AT.stride(glide) < 0.05
+    assert AT.check(j, "steps", True) and not AT.check(glide, "steps", True)    # the steps check tells them apart
     with pytest.raises(ValueError, match="joints"):
         AT.stride(np.zeros((5, 21, 3)))
 
@@ -100,10 +101,12 @@ def test_stride_of_a_walk_and_of_the_same_walk_gliding():
     ("the woman is putting her right hand up.", {"wrist_up": "right"}),
     ("a man raised both hands and waved.", {"wrist_up": "both"}),
     ("a person walks forward slowly and turns slightly left.",
-     {"travel": "forward", "speed": "walk:slow", "turn": "left", "turn_angle": "45"}),
-    ("someone runs lightly forward at a fast pace.", {"travel": "forward", "speed": "jog:fast"}),
+     {"travel": "forward", "speed": "walk:slow", "turn": "left", "turn_angle": "45", "steps": True}),
+    ("someone runs lightly forward at a fast pace.", {"travel": "forward", "speed": "jog:fast", "steps": True}),
     ("a guy spins twice clockwise with his arms out.", {"turn": "right", "turn_angle": "720"}),
-    ("the figure walks around in a circle counterclockwise.", {"turn": "left", "turn_angle": "circle"}),
+    ("the figure walks around in a circle counterclockwise.", {"turn": "left", "turn_angle": "circle", "steps": True}),
+    ("a person marches in place.", {"in_place": True}),
+    ("someone walks in place.", {"in_place": True}),
     ("a man sidesteps to the left.", {"travel": "left"}),
     ("this person is hopping on their left leg.", {"lifted_foot": "right"}),
     ("a woman kicks with her right leg high three times.", {"kick_foot": "right", "kick_count": 3}),

@@ -25,6 +25,32 @@ def test_per_item_metrics_on_known_motions():
     assert m == 2.0 and half_ci == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)     # Student-t, 2 df
 
 
+def _walker(speed: float, lead: float, frames: int = 60) -> np.ndarray:
+    """A body facing +Z (hips and shoulders across X) moving at `speed` m/s, its ankles leading each other by
+    +-`lead` m along the facing in a sine over the clip (0: a glide)."""
+    j = np.zeros((frames, 22, 3))
+    j[:, 1, 0], j[:, 2, 0], j[:, 16, 0], j[:, 17, 0] = 0.1, -0.1, 0.2, -0.2   # left at +X: facing +Z
+    j[:, :, 1] = 1.0
+    j[:, [7, 8, 10, 11], 1] = 0.05
+    j[:, :, 2] = speed * np.arange(frames)[:, None] / 20.0
+    swing = lead * np.sin(np.linspace(0, 6 * np.pi, frames))
+    j[:, 7, 2] += swing
+    j[:, 8, 2] -= swing
+    return j
+
+
+def test_gait_metrics_measure_steps_and_pace():
+    walks = [_walker(1.5, 0.3), _walker(0.8, 0.3), _walker(1.5, 0.0), _walker(0.8, 0.3)]
+    caps = ["a person walks forward quickly.", "a person walks forward slowly.", "a person waves.",
+            "a person walks forward slowly."]
+    g = Q.gait_metrics(walks, caps, [True] * 4)
+    assert g["stride_items"] == 3 and g["stride_m"] == pytest.approx(0.6 * np.sqrt(0.5), rel=0.05)   # sd of 2 x 0.3 sin
+    assert g["pace_items"] == [1, 2] and g["pace_ratio"] == pytest.approx(1.5 / 0.8, rel=0.02)
+    glide = Q.gait_metrics([_walker(1.5, 0.0)], ["a person walks forward quickly."], [True])
+    assert glide["stride_m"] < 0.01 and glide["pace_ratio"] is None                       # no slow walk to compare
+    assert Q.gait_metrics(walks, caps, [False] * 4)["stride_items"] == 0                 # compositions not scored
+
+
 def test_quality_ladder_smoke(tmp_path, monkeypatch):
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
     cfg = C.load("smoke")

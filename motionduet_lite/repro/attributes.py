@@ -22,6 +22,8 @@ which direction, how far to turn, how many times. Every stated detail can be mea
     squat_count    1..4                       pelvis dips of > 12 cm below its standing height
     sit            down | up                  pelvis ends (down) / starts (up) > 0.2 m lower than it starts / ends
     in_place       true                       net root displacement < 0.4 m
+    steps          true                       a gait (walk, jog, run) steps: the spread of one ankle's lead over
+                                              the other along the facing (stride) > STEP_M; a glide stays near 0
     lean           left | right               side to which the head leans furthest from the pelvis
     reach_floor    true                       lowest wrist < 0.4 m above the floor
     pick_hand      left | right               which wrist gets lower
@@ -66,10 +68,13 @@ TURN_BANDS = {"45": (15, 75), "90": (60, 150), "ninety": (60, 120), "135": (105,
               "curve": (35, 145)}
 # middle of each gait's speed range between the "slow" and "fast" phrases (synth/captions.py: _speed)
 SPEED_SPLIT = {"walk": (1.0 + 1.45) / 2, "jog": (2.05 + 2.45) / 2, "run": (3.15 + 3.6) / 2}
+# a gait's stride (stride(): sd of the ankles' lead, m) must pass this; every ground-truth gait caption of the
+# lite data does (results/lite/attribute_checks.json, check "steps")
+STEP_M = 0.1
 NUMBER_WORDS = {"once": 1, "twice": 2, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
                 "seven": 7, "eight": 8, "nine": 9}
 KEYS = ("wrist_up", "punch_hand", "kick_foot", "kick_count", "lifted_foot", "travel", "speed", "turn", "turn_angle",
-        "jump_count", "jump_high", "jacks_count", "squat_count", "sit", "in_place", "lean", "reach_floor",
+        "jump_count", "jump_high", "jacks_count", "squat_count", "sit", "in_place", "steps", "lean", "reach_floor",
         "pick_hand")
 
 
@@ -295,6 +300,9 @@ def measure(joints, key: str, value=None):
     if key == "in_place":
         d = net_displacement(j)
         return d < 0.4, d
+    if key == "steps":
+        s = stride(j)
+        return s > STEP_M, s
     if key == "lean":
         r = head_lean(j)
         return _side_of(r, 0.08, 0.3), r
@@ -379,6 +387,9 @@ def parse_caption(text: str) -> dict:
         gait = "run"
     elif re.search(r"\b(?:walk|stroll)\w*\b", t) and not re.search(r"\bwalk\w* (?:backwards?|stealthily)\b", t):
         gait = "walk"
+    stepping = re.search(r"\b(?:walk|stroll|jog|trot|sprint|dash)\w*\b|\b(?:run|runs|running|ran)\b", t)
+    if stepping and not re.search(r"\bin place\b|\bon the spot\b", t):
+        add("steps", True)
     if gait:
         if re.search(r"\bslowly\b|\bat a slow pace\b|\bleisurely\b|\bat an easy pace\b|\bat a moderate pace\b", t):
             add("speed", f"{gait}:slow")
@@ -609,6 +620,8 @@ def attributes_of(action: str, params: Mapping) -> dict:
         out["travel"] = "backward" if action == "walk_backward" else "forward"
     if action == "side_step":
         out["travel"] = p["direction"]
+    if action in ("walk", "jog", "run", "sneak", "walk_backward"):
+        out["steps"] = True
     if action in SPEED_SPLIT:
         v, mid = p["speed_mps"], SPEED_SPLIT[action]
         out["speed"] = f"{action}:{'fast' if v > mid else 'slow'}"

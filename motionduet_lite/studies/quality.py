@@ -13,6 +13,8 @@ unit length, its first caption):
     root_travel_ratio   median of |net root displacement| / the source's, over items whose source travels
                         > 0.5 m (ci: bootstrap)
     skate_ratio         mean foot-skating ratio (synth/checks.py), ci over items
+    stride_m            median stride (repro/attributes.py stride) of items whose caption states a gait
+    pace_ratio          median speed of walks stated fast over walks stated slow (gait_metrics)
     attribute_accuracy  share of the stated attributes the motion shows, on single-action captions, with the
                         checks that pass >= 95% of ground truth (repro/attributes.py); ci: binomial
 
@@ -50,7 +52,7 @@ from ..synth.checks import foot_skating
 PROTOCOL_KEYS = {"R_precision_top1": "r1", "R_precision_top2": "r2", "R_precision_top3": "r3", "FID": "fid",
                  "MM_Dist": "mm_dist", "Diversity": "diversity", "MultiModality": "multimodality"}
 ROW_KEYS = ("r1", "r2", "r3", "fid", "mm_dist", "diversity", "multimodality", "mpjpe_mm", "root_travel_ratio",
-            "skate_ratio", "attribute_accuracy")
+            "skate_ratio", "stride_m", "pace_ratio", "attribute_accuracy")
 TRAVEL_MIN_M = 0.5
 
 
@@ -95,6 +97,28 @@ def mean_ci(x) -> tuple[float, float]:
     return float(x.mean()), float(half)
 
 
+def gait_metrics(motions: list[np.ndarray], captions: list[str], single: list[bool]) -> dict:
+    """Steps and pace, on single-action items: stride_m, the median stride (attributes.stride, m) of the items
+    whose caption states a gait (the `steps` attribute), with its bootstrap interval; pace_ratio, the median
+    cruising speed (attributes.root_speed) of walks stated fast ("quickly", "briskly", ...) over that of walks
+    stated slow (None unless both occur)."""
+    strides, speed = [], {"walk:fast": [], "walk:slow": []}
+    for m, c, s in zip(motions, captions, single):
+        if not s:
+            continue
+        stated = AT.parse_caption(c)
+        if stated.get("steps"):
+            strides.append(AT.stride(m))
+        if stated.get("speed") in speed:
+            speed[stated["speed"]].append(AT.root_speed(m))
+    x = np.asarray(strides)
+    fast, slow = speed["walk:fast"], speed["walk:slow"]
+    return {"stride_m": float(np.median(x)) if len(x) else None,
+            "stride_m_ci": bootstrap_median_ci(x) if len(x) else None, "stride_items": int(len(x)),
+            "pace_ratio": float(np.median(fast) / np.median(slow)) if fast and slow and np.median(slow) > 0 else None,
+            "pace_items": [len(fast), len(slow)]}
+
+
 def item_metrics(motions: list[np.ndarray], sources: list[np.ndarray], captions: list[str], single: list[bool],
                  checks: list[str], reconstruction: bool = False) -> dict:
     """The per-item rows of the ladder for motions (T, 22, 3) generated for (or reconstructed from) sources."""
@@ -107,6 +131,7 @@ def item_metrics(motions: list[np.ndarray], sources: list[np.ndarray], captions:
     row["root_travel_ratio_ci"] = bootstrap_median_ci(ratios) if len(ratios) else None
     row["root_travel_items"] = int(len(ratios))
     row["skate_ratio"], row["skate_ratio_ci"] = mean_ci([foot_skating(m)["skate_ratio"] for m in motions])
+    row.update(gait_metrics(motions, captions, single))
     scored = [AT.score(m, AT.parse_caption(c), checks) for m, c, s in zip(motions, captions, single) if s]
     t = AT.tally(scored)
     row["attribute_accuracy"] = t["overall"]["accuracy"] if t["overall"]["n"] else None
@@ -436,13 +461,15 @@ def markdown_table(result: dict, source: str = "quality.json") -> str:
     """The ladder as a markdown table (one row per row of `source`, its JSON) plus the attribute checks' validation."""
     heads = [("R@1", "r1", 3), ("R@2", "r2", 3), ("R@3", "r3", 3), ("FID", "fid", 3), ("MM-Dist", "mm_dist", 3),
              ("Diversity", "diversity", 3), ("MModality", "multimodality", 3), ("MPJPE (mm)", "mpjpe_mm", 1),
-             ("root travel", "root_travel_ratio", 3), ("skate", "skate_ratio", 3),
-             ("attributes", "attribute_accuracy", 3)]
+             ("root travel", "root_travel_ratio", 3), ("skate", "skate_ratio", 3), ("stride (m)", "stride_m", 3),
+             ("pace fast/slow", "pace_ratio", 2), ("attributes", "attribute_accuracy", 3)]
     lines = ["# Quality ladder", "",
              f"Made by `motionduet-lite quality` from `{source}`. Real test motions, the VAE's reconstruction "
              "of them (posterior mean: the ceiling of every model decoded by that VAE), and each model; "
              "± is the 95% interval. root travel: median net displacement over the source's (items travelling "
-             f"> {TRAVEL_MIN_M} m); attributes: share of stated attributes shown, single-action captions.", "",
+             f"> {TRAVEL_MIN_M} m); stride: median sd of one ankle's lead over the other, items whose caption states "
+             "a gait; pace: median speed of walks stated fast over walks stated slow; attributes: share of stated "
+             "attributes shown, single-action captions.", "",
              "| row | " + " | ".join(h for h, _, _ in heads) + " |",
              "|---|" + "---|" * len(heads)]
     for name, row in result["rows"].items():
