@@ -46,6 +46,6 @@ def test_committed_report_regenerates_from_the_committed_result_files():
 
 def test_readme_quotes_the_committed_control():
     committed = json.loads((control.FOLDER / "control.json").read_text())
-    readme = " ".join((paths.REPO_ROOT / "README.md").read_text().split())
+    readme = " ".join((paths.REPO_ROOT / "docs" / "findings.md").read_text().split())   # the findings quote it
     assert control.readme_sentence(committed) in readme
     assert all(len(seeds) >= 5 for seeds in committed["rows"].values())          # five training seeds per arm

@@ -1,4 +1,4 @@
-"""The README's paper map (section, equation, table per notebook and module) agrees with the code and notebooks.
+"""The paper map (docs/teaching.md: section, equation, table per notebook and module) agrees with code and notebooks.
 
 Each row's references must be cited by its notebook's title cell or by one of its modules' docstrings; a
 section or equation that a notebook's title line or a module's first docstring line cites must be in its row.
@@ -45,7 +45,7 @@ def refs(text: str) -> set[str]:
 
 
 def map_rows() -> list[dict]:
-    text = (REPO / "README.md").read_text()
+    text = (REPO / "docs" / "teaching.md").read_text()          # the paper map lives in the tutors' guide
     table = text.split("## The pipeline, paper section by section", 1)[1].split("\n## ", 1)[0]
     rows = []
     for line in table.splitlines():

@@ -1,4 +1,10 @@
-"""The README's claims headline and the numbers it quotes from results are the ones the committed results give."""
+"""The numbers of the README and of docs/findings.md are the ones the committed files give.
+
+The README carries the short headline table (a generated block) and few other numbers: each one outside a generated
+block is found in a committed file (test_every_number_of_the_readme_comes_from_a_committed_file). docs/findings.md
+carries the generated headline, claims and protocol blocks and the studies' generated sentences, each checked here
+against the committed JSON it comes from; docs/reproduce.md's stage table is checked against the stage log.
+"""
 import importlib
 import json
 import re
@@ -16,6 +22,12 @@ README = REPO / "README.md"
 
 CONVERGENCE = REPO / "results" / "lite" / "convergence.json"
 FINDINGS = REPO / "docs" / "findings.md"
+REPRODUCE = REPO / "docs" / "reproduce.md"
+
+
+def findings() -> str:
+    """docs/findings.md with its whitespace collapsed (sentences wrap across lines there)."""
+    return " ".join(FINDINGS.read_text().split())
 
 
 @pytest.fixture(scope="module")
@@ -27,13 +39,16 @@ def committed():
 def test_readme_blocks_are_generated_from_the_committed_results(committed):
     results, verdicts = committed
     blocks = report.readme_blocks(results, verdicts, mio.load_json(CONVERGENCE))
-    assert set(blocks) == {"headline", "claims", "protocol"}
-    assert report.stale_blocks(README, blocks) == [], \
-        "README is stale: run `motionduet-lite tables --profile lite --results results/lite/runs/results`"
+    assert set(blocks) == {"headline", "verdicts", "claims", "protocol"}
+    rerun = "run `motionduet-lite tables --profile lite --results results/lite/runs/results`"
+    assert report.stale_blocks(README, {"verdicts": blocks["verdicts"]}) == [], f"README is stale: {rerun}"
+    others = {k: v for k, v in blocks.items() if k != "verdicts"}
+    assert report.stale_blocks(FINDINGS, others) == [], f"docs/findings.md is stale: {rerun}"
     for name, body in blocks.items():
         assert (REPO / "figures" / f"readme_{name}.md").read_text() == body
-    text = README.read_text()                                  # the headline block sits right before the claims
-    assert text.index("<!-- /generated:headline -->\n\n<!-- generated:claims -->") > 0
+    text = FINDINGS.read_text()                                # the headline block sits before the claims
+    assert text.index("<!-- /generated:headline -->") < text.index("<!-- generated:claims -->")
+    assert "<!-- generated:claims -->" not in README.read_text()
 
 
 def test_headline_block_is_the_generated_one_in_the_readme_and_the_findings(committed):
@@ -41,8 +56,8 @@ def test_headline_block_is_the_generated_one_in_the_readme_and_the_findings(comm
     h = claims.evaluate_headline(results)
     dash = report.dash_reconcile(results, h, mio.load_json(CONVERGENCE))
     block = report.headline_block(h, dash)
-    assert report.stale_blocks(README, {"headline": block}) == []
     assert report.stale_blocks(FINDINGS, {"headline": block}) == [], "docs/findings.md is stale: rerun the tables"
+    assert report.stale_blocks(README, {"verdicts": report.verdicts_block(h)}) == [], "README is stale"
     stored = json.loads((REPO / "figures" / "headline.json").read_text())
     assert stored == json.loads(json.dumps({**h, "dash": dash, "dash_sentence": report.dash_sentence(dash)}))
     assert (REPO / "figures" / "headline.md").read_text() == report.headline_doc(h, dash)
@@ -69,7 +84,7 @@ def test_dash_sentence_is_computed_from_the_grid_and_the_convergence_study(commi
     # the convergence study's own sentence quotes the same per-seed differences (2 digits)
     assert conv._paired(on, off, [0, 1, 2]) == ", ".join(f"{d:+.2f}" for d in by_seed)
     s = report.dash_sentence(dash)
-    assert f"Δ {grid.diff.text()}" in s and s in README.read_text()
+    assert f"Δ {grid.diff.text()}" in s and s in FINDINGS.read_text()
 
 
 def test_detailed_claims_count_matches_figures_claims_json(committed):
@@ -77,7 +92,7 @@ def test_detailed_claims_count_matches_figures_claims_json(committed):
     stored = json.loads((REPO / "figures" / "claims.json").read_text())
     assert stored == json.loads(json.dumps(verdicts))          # figures/claims.json is current
     h = claims.headline(stored)
-    text = README.read_text()
+    text = FINDINGS.read_text()
     m = re.search(r"\*\*(\d+) of (\d+) detailed claims reproduce\*\*, (\d+) do not and (\d+) are inconclusive",
                   text)
     assert m, "the README has no count of the detailed claims"
@@ -95,7 +110,7 @@ def test_epsilon_prediction_numbers_quoted_in_the_readme():
     gen = [r for r in rows if not r["name"].startswith("real")]
     r3 = [r["metrics"]["R_precision_top3"]["mean"] for r in gen]
     quoted = f"R-precision@3 {min(r3):.3f}-{max(r3):.3f} over its {len(gen)} generated rows"
-    assert quoted in " ".join(README.read_text().split())
+    assert quoted in findings()
     eps_readme = " ".join((folder / "README.md").read_text().split())
     for r in rows:                              # every row of that folder's table, as its file gives it
         res = tables.parse_result(r)
@@ -126,24 +141,24 @@ THREE_CYCLE = TWO_CYCLE + "[vae.finetune_cycles=2]"
 def test_convergence_sentence_is_the_committed_studys():
     conv = _study("convergence")
     data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
-    assert " ".join(conv.readme_sentence(data).split()) in " ".join(README.read_text().split())
+    assert " ".join(conv.readme_sentence(data).split()) in findings()
     for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
         if data["rows"][key]["overrides"] and "vae." in key:
             say = conv.sweep_sentence if key.startswith("sweep:") else conv.row_sentence
-            assert say(data, key) in " ".join(README.read_text().split()), key
+            assert say(data, key) in findings(), key
     # the full model against the baseline, paired by training seed, on the two-cycle VAE
     pairs = conv.seed_sentence(data, TWO_CYCLE, 12000)
-    assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
+    assert "seeds 0, 1" in pairs and pairs in findings()
     # and on the three-cycle VAE, where the shipped models were trained
     pairs = conv.seed_sentence(data, THREE_CYCLE, 12000)
-    assert "seeds 0, 1" in pairs and pairs in " ".join(README.read_text().split())
+    assert "seeds 0, 1" in pairs and pairs in findings()
     # the same runs on the four-cycle VAE, paired by seed with the three-cycle ones
     pairs = conv.vae_sentence(data, THREE_CYCLE, TWO_CYCLE + "[vae.finetune_cycles=3]", 12000)
-    assert pairs.count("seeds 0, 1") == 3 and pairs in " ".join(README.read_text().split())
+    assert pairs.count("seeds 0, 1") == 3 and pairs in findings()
     # DASH at that length: the full model against the same model without the DASH loss, paired by seed
     dash = conv.dash_sentence(data, THREE_CYCLE, 12000)
-    assert "seeds 0, 1" in dash and dash in " ".join(README.read_text().split())
-    assert conv.dash_detail_sentence(data, THREE_CYCLE, 12000) in " ".join(README.read_text().split())
+    assert "seeds 0, 1" in dash and dash in findings()
+    assert conv.dash_detail_sentence(data, THREE_CYCLE, 12000) in findings()
     card = mio.load_json(REPO / "weights" / "lite" / "baseline" / "config.json")["card"]
     row = data["rows"][card["quality_row"]]                                 # the shipped baseline is that run
     assert card["quality"] == row["rows"]["baseline_auto"]
@@ -161,12 +176,12 @@ def test_shipped_vae_is_the_lite_profiles_and_its_scores_are_the_studys():
     assert meta["config_hash"] == mio.config_hash(config.load("lite").vae)
     row = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"][meta["study_run"]]
     assert meta["scores"] == {k: row[k] for k in meta["scores"]}
-    assert f"{meta['train_seconds']:,.0f} s of training" in README.read_text()
+    assert f"{meta['train_seconds']:,.0f} s of training" in REPRODUCE.read_text()      # the generated stage table
 
 
 def test_quality_ladder_sentences_are_the_committed_ladders():
     from motionduet_lite.studies import quality
-    text = " ".join(README.read_text().split())
+    text = findings()
     after = mio.load_json(REPO / "results" / "lite" / "quality.json")
     first = mio.load_json(REPO / "results" / "lite" / "quality_first_denoisers.json")
     before = mio.load_json(REPO / "results" / "lite" / "quality_before.json")
@@ -218,7 +233,7 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
 
 
 def test_first_model_in_both_ladders_is_quoted_from_them():
-    text = " ".join(README.read_text().split())
+    text = findings()
     b, a = (mio.load_json(REPO / "results" / "lite" / f)["rows"]["ours_filtered_text_only"]
             for f in ("quality_before.json", "quality_first_denoisers.json"))
     assert (f"R@3 {b['r3']:.3f} and FID {b['fid']:.2f} before, {a['r3']:.3f} and {a['fid']:.2f} now") in text
@@ -229,16 +244,22 @@ def _duration(seconds: float) -> str:
 
 
 def test_stage_times_are_the_committed_stage_logs():
-    """Each stage row of the README's table quotes the time of the committed stage log (results/lite/reproduce/
-    stages.json), the log of the last lite run, and says when that stage was reused from the cache."""
+    """Each stage row of docs/reproduce.md's table quotes the time of the committed stage log (results/lite/
+    reproduce/stages.json), the log of the last lite run; the README quotes its total; the grid's size is the lite
+    profile's (repro/runs.py)."""
+    from motionduet_lite import config
+    from motionduet_lite.repro import runs
     log = mio.load_json(REPO / "results" / "lite" / "reproduce" / "stages.json")
-    text = README.read_text()
+    text = REPRODUCE.read_text()
     for stage, entry in log.items():
         row = next((ln for ln in text.splitlines() if ln.startswith(f"| `{stage}` |")), None)
-        assert row is not None, f"the README's stage table has no row for {stage}"
+        assert row is not None, f"docs/reproduce.md's stage table has no row for {stage}"
         assert _duration(entry["seconds"]) in row, (stage, _duration(entry["seconds"]), row)
     total = sum(e["seconds"] for e in log.values())
     assert f"{total / 60:.0f} min in all" in text
+    assert f"adds up to {total / 60:.0f} min" in README.read_text()
+    grid = runs.grid(config.load("lite"))
+    assert f"The lite profile's own grid has {len(grid)} runs" in " ".join(text.split())
 
 
 @pytest.mark.parametrize("name, result", [("dash_share", "dash_share.json"), ("dash_share", "dash_share_before.json"),
@@ -250,13 +271,13 @@ def test_stage_times_are_the_committed_stage_logs():
 def test_study_sentences_are_their_committed_results(name, result):
     data = mio.load_json(REPO / "results" / "lite" / result)
     sentence = _study(name).readme_sentence(data)
-    assert sentence and " ".join(sentence.split()) in " ".join(README.read_text().split())
+    assert sentence and " ".join(sentence.split()) in findings()
 
 
 def test_the_removed_seed_grid_studys_sentence_is_its_committed_json():
     from motionduet_lite.studies import recorded
     data = mio.load_json(REPO / "results" / "lite" / "seed_grid.json")
-    assert recorded.seed_grid_sentence(data) in " ".join(README.read_text().split())
+    assert recorded.seed_grid_sentence(data) in findings()
 
 
 def test_the_later_shipped_vaes_are_selected_by_their_overrides_and_carry_the_studys_scores():
@@ -284,3 +305,30 @@ def test_reproducibility_doc_quotes_the_two_processor_files():
     assert f"{stages['encoders']['seconds']:.0f} s" in doc and "avx512f" not in stages["encoders"]["machine"]["cpu_flags"]["simd"]
     seconds = json.loads((REPO / "weights" / "lite" / "encoders" / "shipped.json").read_text())["seconds"]
     assert f"{sum(seconds.values()):,.0f}" in doc
+
+
+# numbers the README may carry outside its generated blocks without a source: paper references, versions,
+# notebook numbers, the plans' length (teach/key_figures.py SESSION_MIN), format names
+_REFS = re.compile(r"(?:Figs?\.|Secs?\.|Eqs?\.|Tabs?\.|App\.)\s*[\d.,\s–-]+|Python 3\.10\+|HumanML3D|\b3D\b|\bT2M\b|"
+                   r"notebooks? \d\d(?:[-–]\d\d)?(?:, \d\d)*|\b\d\d-\d\d\b|\b\d\d_\w+|\bS[123]\b|"
+                   r"\d+ · |\b[Ee]_\w+|\b\d\. |# \d\.|\bH100|\.venv")
+
+
+def _prose(text: str) -> str:
+    """The README without its generated blocks, code, links' targets and HTML tags."""
+    text = re.sub(r"<!-- generated:(\w+) -->.*?<!-- /generated:\1 -->", " ", text, flags=re.S)
+    text = re.sub(r"```.*?```", " ", text, flags=re.S)
+    text = re.sub(r"`[^`]*`", " ", text)
+    text = re.sub(r"\]\([^)]*\)", "]", text)
+    text = re.sub(r"<[^>]+>", " ", text)
+    return _REFS.sub(" ", text)
+
+
+def test_every_number_of_the_readme_comes_from_a_committed_file():
+    """Outside its generated blocks (checked above and in tests/test_key_figures.py) the README states no number
+    but the ones the plans and the committed files give."""
+    from motionduet_lite.teach import key_figures
+    allowed = {str(key_figures.SESSION_MIN)}
+    found = re.findall(r"\d+(?:[.,]\d+)*", _prose(README.read_text()))
+    stray = sorted(set(found) - allowed)
+    assert not stray, f"numbers in README.md without a committed source: {stray}"

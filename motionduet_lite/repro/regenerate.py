@@ -33,8 +33,8 @@ def convergence_file(results_dir, readme=None) -> Path | None:
 def regenerate_all(results_dir, out_dir, readme=None, convergence="beside", docs=None) -> dict:
     """Build every table that has results, the claim verdicts, the headline claims (<out_dir>/headline.md and
     .json) and the index <out_dir>/tables.md; the README's generated blocks go to <out_dir>/readme_<name>.md and,
-    with `readme`, between its markers (repro/report.py), and the headline block into each of `docs` that has
-    its markers (default: docs/findings.md when the README is written).
+    with `readme`, between its markers (repro/report.py), and into each of `docs` that has their markers
+    (default: docs/findings.md when the README is written).
     `convergence`: the convergence study's JSON for the DASH sentence ("beside": `convergence_file`; None: none)."""
     if Path(results_dir).resolve() in (Path(out_dir).resolve(), *Path(out_dir).resolve().parents):
         raise ValueError(f"out_dir {out_dir} must not be inside results_dir {results_dir} (tables would be read "
@@ -68,7 +68,7 @@ def regenerate_all(results_dir, out_dir, readme=None, convergence="beside", docs
     if docs is None:
         docs = (FINDINGS,) if readme is not None and FINDINGS.is_file() else ()
     for doc in docs:
-        report.update_readme(doc, {"headline": blocks["headline"]})
+        report.update_readme(doc, blocks)                   # every block that has its markers there
     unused = sorted(k for k, r in results.items() if r.kind == "metrics" and k not in used)
     src = Path(results_dir).resolve()
     src = src.relative_to(paths.REPO_ROOT) if src.is_relative_to(paths.REPO_ROOT) else src

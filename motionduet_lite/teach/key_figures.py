@@ -26,10 +26,12 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .. import config
 from .. import io as mio
 from .. import paths
 from ..features import FEATURE_GROUPS
 from ..repro import report
+from ..repro import runs as grid_runs
 
 FIGURES = "figures"
 TIMES = "results/notebook_times.tsv"
@@ -644,6 +646,36 @@ def minutes(times: Mapping[str, dict], notebook: str) -> str:
     return "–" if row is None else f"{row['wall_s'] / 60:.1f}"
 
 
+PLANS: dict[str, list[tuple[str, int]]] = {      # (notebook, minutes of the session it gets)
+    "A · the method, text to motion": [("00_quickstart", 10), ("05_duet", 20), ("06_dash", 20),
+                                        ("07_auto_guidance", 20), ("10_tables", 15)],
+    "B · the data, to a verdict": [("01_motion_data", 15), ("02_render_skinned_videos", 15),
+                                   ("03_cleaning_geometry", 20), ("04_video_encoder", 15), ("09_metrics", 20)],
+}
+SESSION_MIN = 90
+
+
+def minutes_block(times: Mapping[str, dict]) -> str:
+    """docs/teaching.md's two 90-minute plans: each notebook's session minutes beside its measured run time."""
+    lines = []
+    for name, plan in PLANS.items():
+        used = sum(m for _, m in plan)
+        run = [times.get(f"notebooks/{nb}.ipynb") for nb, _ in plan]
+        measured = sum(r["wall_s"] for r in run if r) / 60
+        lines += [f"**Plan {name}** ({used} min of notebooks, {SESSION_MIN - used} min to open and close)", "",
+                  "| notebook | session minutes | runs in (smoke, measured) |", "|---|---|---|"]
+        lines += [f"| [{nb}](../notebooks/{nb}.ipynb) | {m} | {minutes(times, nb)} |" for nb, m in plan]
+        missing = sum(r is None for r in run)
+        if missing == len(run):
+            said = "Its notebooks' run times are not measured yet (–)."
+        elif missing:
+            said = f"Its measured notebooks run in {measured:.1f} min in all; {missing} not measured yet (–)."
+        else:
+            said = f"Its notebooks run in {measured:.1f} min in all, of the {used} min they get."
+        lines += ["", said, ""]
+    return "\n".join(lines)
+
+
 def course_block(times: Mapping[str, dict], root: Path | None = None, width: int = 150) -> str:
     """The README's course table: one row per notebook, its idea, paper section, smoke minutes and key figure."""
     figs = {f.notebook: f for f in KEY_FIGURES if f.notebook}
@@ -660,16 +692,148 @@ def figures_block(root: Path | None = None) -> str:
     """The tutor's index of the figures to project (docs/teaching.md)."""
     lines = ["| figure | notebook | what it shows | made by |", "|---|---|---|---|"]
     for f in KEY_FIGURES:
-        lines.append(f"| [`{shown(f, root)}`](../{FIGURES}/{shown(f, root)}) | {f.notebook or '–'} | {f.title} | "
-                     f"`{f.made_by}` |")
+        by = f"`{f.made_by}`" if f.made_by.startswith("motionduet-lite") else f.made_by
+        lines.append(f"| [`{shown(f, root)}`](../{FIGURES}/{shown(f, root)}) | {f.notebook or '–'} | {f.title} | {by} |")
     return "\n".join(lines) + "\n"
+
+
+STAGES_LOG = "results/lite/reproduce/stages.json"
+STAGE_WHAT = {
+    "data": "procedural motions in HumanML3D's format",
+    "render": "the skinned body from four cameras, headless pyvista",
+    "clean": "the cleaning rules on three landmark sources",
+    "encoders": "the video encoders (pretrain, fine-tune, distil), their features and probes",
+    "vae": "the MLD motion VAE",
+    "evaluator": "the T2M evaluator (movement autoencoder, then contrastive)",
+    "denoisers": "the grid's denoisers, each evaluated with the T2M protocol",
+    "extras": "parameter counts, inference time",
+    "tables": "every paper table and the claims' verdicts into `figures/`",
+}
+
+
+def duration(seconds: float) -> str:
+    return f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.1f} s"
+
+
+def _logged_runs(entry: Mapping) -> list[str]:
+    for o in entry.get("overrides", []):
+        if o.startswith("exp.runs="):
+            return [r for r in o[len("exp.runs="):].split(",") if r]
+    return []
+
+
+def main_job(root: Path | None = None) -> dict:
+    """The committed stage log's total and the lite grid's size (repro/runs.py `grid` on the lite profile)."""
+    root = paths.REPO_ROOT if root is None else Path(root)
+    log = _json(root, STAGES_LOG)
+    grid = grid_runs.grid(config.load("lite"))
+    logged = _logged_runs(log.get("denoisers", {}))
+    return {"log": log, "total_s": sum(e["seconds"] for e in log.values()),
+            "grid": len(grid), "grid_sweeps": sum(r.name.startswith("sweep:") for r in grid),
+            "grid_replicas": sum("@seed" in r.name for r in grid),
+            "logged": logged, "logged_sweeps": sum(r.startswith("sweep:") for r in logged)}
+
+
+def main_job_sentence(root: Path | None = None) -> str:
+    """The README's one sentence on what the main job costs, from the committed stage log."""
+    m = main_job(root)
+    machines = {(e["machine"].get("cpu"), e["machine"].get("cores")) for e in m["log"].values() if "machine" in e}
+    on = (", on " + "; ".join(f"{cpu}, {cores} cores" for cpu, cores in sorted(machines, key=str)) if machines
+          else "; that run's log names no machine")
+    return (f"The committed stage log of the last lite run (`{STAGES_LOG}`) adds up to "
+            f"{m['total_s'] / 60:.0f} min{on}.\n")
+
+
+def stages_block(root: Path | None = None) -> str:
+    """docs/reproduce.md's stage table: each stage's time in the committed stage log, and the grid's size."""
+    root = paths.REPO_ROOT if root is None else Path(root)
+    m = main_job(root)
+    vae = _json(root, "weights/lite/vae/config.json")
+    enc = _json(root, "weights/lite/encoders/shipped.json")["seconds"]
+    retrain = {"vae": f"; `--retrain vae`: {vae['train_seconds']:,.0f} s of training (`weights/lite/vae/config.json`)",
+               "encoders": f"; `--retrain encoders`: {sum(enc.values()):,.0f} s of training "
+                           f"(`weights/lite/encoders/shipped.json`)"}
+    lines = ["| stage | what | time in the committed log |", "|---|---|---|"]
+    for stage, entry in m["log"].items():
+        lines.append(f"| `{stage}` | {STAGE_WHAT.get(stage, '')} | {duration(entry['seconds'])}"
+                     f"{retrain.get(stage, '')} |")
+    lines += ["", f"That is {m['total_s'] / 60:.0f} min in all (`{STAGES_LOG}`). "
+              + (f"Its denoisers stage ran {len(m['logged'])} runs of the grid, {m['logged_sweeps']} of them "
+                 f"guidance sweeps that sample another run's weights (`exp.runs` in the log). " if m["logged"] else "")
+              + f"The lite profile's own grid has {m['grid']} runs: {m['grid_replicas']} training-seed replicas "
+              f"and {m['grid_sweeps']} guidance sweeps among them (`repro/runs.py` `grid`)."]
+    return "\n".join(lines) + "\n"
+
+
+def quickstart_block(times: Mapping[str, dict]) -> str:
+    """The README's sentence on what notebook 00 shows and how long it runs (results/notebook_times.tsv)."""
+    m = minutes(times, "00_quickstart")
+    took = (f"One headless run of it took {m} min in the smoke profile (`{TIMES}`)." if m != "–" else
+            f"Its run time is not measured yet (`{TIMES}` has no row for it).")
+    return ("Notebook 00 loads the shipped full model (`weights/lite/ours_filtered`), generates motions from text\n"
+            "prompts on the CPU and shows them as stick figures and keyframes; nothing is trained.\n" + took + "\n")
+
+
+def objectives(notebook: Path) -> list[str]:
+    """The numbered points of a notebook's "What you will learn" cell, each joined onto one line."""
+    nb = json.loads(Path(notebook).read_text())
+    for cell in nb["cells"]:
+        text = "".join(cell["source"]) if cell["cell_type"] == "markdown" else ""
+        if "What you will learn" not in text:
+            continue
+        points, started = [], False
+        for line in text.split("What you will learn", 1)[1].splitlines()[1:]:
+            head = line.strip().split(" ", 1)
+            if head[0][:-1].isdigit() and head[0].endswith(".") and len(head) == 2:
+                points.append(head[1].strip())
+                started = True
+            elif started and line.startswith("   ") and line.strip():
+                points[-1] += " " + line.strip()
+            elif started:
+                break
+        return points
+    return []
+
+
+def objectives_block(root: Path | None = None) -> str:
+    """docs/teaching.md's objectives: each notebook's "What you will learn" points."""
+    root = paths.REPO_ROOT if root is None else Path(root)
+    lines = []
+    for les in COURSE:
+        path = root / "notebooks" / f"{les.notebook}.ipynb"
+        points = objectives(path) if path.is_file() else []
+        lines.append(f"**[{les.notebook}](../notebooks/{les.notebook}.ipynb)**: {les.idea} ({les.paper})")
+        lines += [""] + [f"{k}. {p}" for k, p in enumerate(points, 1)] if points else ["", "(no objectives cell yet)"]
+        lines.append("")
+    return "\n".join(lines)
+
+
+WARMUP = "results/smoke_warmup.json"
+
+
+def warm_block(root: Path | None = None) -> str:
+    """docs/teaching.md's sentence on warming the smoke cache, from the committed measurement."""
+    root = paths.REPO_ROOT if root is None else Path(root)
+    if not (root / WARMUP).is_file():
+        return "Warm it with `.venv/bin/motionduet-lite reproduce --profile smoke` (its time is not measured yet).\n"
+    w = _json(root, WARMUP)
+    return (f"`{w['command']}` builds the smoke data, renders, cleaning, encoders, VAE, evaluator and the tiny "
+            f"grid: from an empty cache it took {w['wall_s'] / 60:.1f} min of wall time and "
+            f"{(w['user_s'] + w['sys_s']) / 60:.1f} CPU-minutes ({w['machine']}; `{WARMUP}`). The tiny models of "
+            f"notebooks 05–07 are trained by those notebooks the first time they run; run the plan's notebooks "
+            f"once before the session (`.venv/bin/python -m pytest -q --nbmake notebooks/05_duet.ipynb ...`) and "
+            f"the \"runs in\" minutes above hold.\n")
 
 
 def blocks(root: Path | None = None) -> dict[str, dict[str, str]]:
     """{file: {block name: text}} of the generated blocks `motionduet-lite figures` writes."""
     root = paths.REPO_ROOT if root is None else Path(root)
-    return {"README.md": {"course": course_block(read_times(root / TIMES), root)},
-            "docs/teaching.md": {"figures": figures_block(root)}}
+    times = read_times(root / TIMES)
+    return {"README.md": {"quickstart": quickstart_block(times), "course": course_block(times, root),
+                          "main_job": main_job_sentence(root)},
+            "docs/reproduce.md": {"stages": stages_block(root)},
+            "docs/teaching.md": {"objectives": objectives_block(root), "minutes": minutes_block(times),
+                                 "warm": warm_block(root), "figures": figures_block(root)}}
 
 
 def stale(root: Path | None = None) -> list[str]:
