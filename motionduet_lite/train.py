@@ -5,7 +5,7 @@
 `step_loss(step)` returns a scalar loss or a dict of losses with a "loss" entry (the one optimised; the others
 are logged). Checkpoints are a folder: `model.safetensors`, `optimizer.safetensors` + the optimiser's scalar
 state in `state.json` (step, loss history, learning-rate schedule), and `config.json`; all written
-atomically, so an interrupted run resumes from its last checkpoint and, because each step reseeds torch's RNG
+atomically (with `ema.safetensors`, the moving average of the weights, when `ema` > 0), so an interrupted run resumes from its last checkpoint and, because each step reseeds torch's RNG
 from (seed, step), continues exactly as an uninterrupted run would. Losses also go to `losses.csv`.
 
 Multi-process training: launch with `torchrun --nproc_per_node=N` (gloo on CPU, nccl on GPUs). `train`
@@ -133,11 +133,14 @@ def _optimizer_from_files(opt: torch.optim.Optimizer, tensors: dict, meta: dict)
 
 
 def save_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Optimizer, step: int,
-                    history: dict, config: Any = None) -> Path:
+                    history: dict, config: Any = None, ema_state: dict | None = None) -> Path:
     ckpt_dir = Path(ckpt_dir)
     ckpt_dir.mkdir(parents=True, exist_ok=True)
     opt_bytes, opt_meta = _optimizer_to_files(opt)
     save_weights(model, ckpt_dir / "model.safetensors")
+    if ema_state is not None:
+        mio.atomic_write_bytes(ckpt_dir / "ema.safetensors",
+                               st_save({k: v.detach().contiguous().clone() for k, v in ema_state.items()}))
     mio.atomic_write_bytes(ckpt_dir / "optimizer.safetensors", opt_bytes)
     if config is not None:
         mio.save_json(ckpt_dir / "config.json", config)
@@ -221,6 +224,28 @@ def check_checkpoint(ckpt_dir: str | Path, model: nn.Module, opt: torch.optim.Op
     return state
 
 
+def ema_start(model: nn.Module, ckpt_dir: Path | None = None) -> dict:
+    """The moving average's starting weights: a copy of the model's floating-point tensors, or the checkpoint's
+    ema.safetensors when one is there (a resumed run), checked against the model like model.safetensors."""
+    state = {k: v for k, v in _bare(model).state_dict().items() if v.dtype.is_floating_point}
+    path = Path(ckpt_dir) / "ema.safetensors" if ckpt_dir is not None else None
+    if path is not None and path.is_file():
+        saved = W.read_safetensors(path)
+        W.check_state(path, saved, state)
+        return {k: saved[k].to(v.dtype).clone() for k, v in state.items()}
+    return {k: v.detach().clone() for k, v in state.items()}
+
+
+@torch.no_grad()
+def ema_update(shadow: dict, model: nn.Module, decay: float, step: int) -> None:
+    """shadow <- d * shadow + (1 - d) * weights, with d = min(decay, (1 + step) / (10 + step)): the average
+    forgets its random start within the first steps (a common warm-up of the decay)."""
+    d = min(decay, (1 + step) / (10 + step))
+    state = _bare(model).state_dict()
+    for k, v in shadow.items():
+        v.lerp_(state[k], 1.0 - d)
+
+
 def _write_csv(path: Path, history: dict) -> None:
     keys = [k for k in history if k != "seconds"]
     buf = io.StringIO()
@@ -235,7 +260,7 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
           weight_decay: float = 0.0, betas: tuple[float, float] = (0.9, 0.999), schedule: str = "constant",
           warmup: int = 0, clip_grad: float | None = 1.0, log_every: int = 1, desc: str = "train",
           params=None, progress: bool = True, on_log: Callable[[int, float], None] | None = None,
-          decay: int = 0, schedule_steps: int | None = None) -> dict:
+          decay: int = 0, schedule_steps: int | None = None, ema: float = 0.0) -> dict:
     """Run optimiser steps [resumed step, steps) of `step_loss`; returns the loss history.
 
     history = {"step": [...], "loss": [...], <other logged losses>: [...], "seconds": float}.
@@ -243,9 +268,14 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
     Stops early and returns the saved history when the checkpoint already reached `steps`.
     decay / schedule_steps: lr_at's linear tail over the last `decay` steps of a run `schedule_steps` long
     (default `steps`; a longer one when the run is trained in chunks).
+    ema > 0: keep an exponential moving average of the weights (ema_update, checkpointed as ema.safetensors) and
+    leave the model holding it when training ends (what sampling uses); the optimiser keeps the raw weights,
+    which the checkpoint's model.safetensors holds.
     """
     if steps < 0:
         raise ValueError(f"steps must be >= 0, got {steps}")
+    if not 0.0 <= ema < 1.0:
+        raise ValueError(f"ema must be in [0, 1) (0: no moving average), got {ema}")
     rank, world = rank_and_world()
     params = [p for p in (params if params is not None else model.parameters()) if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=lr, betas=betas, weight_decay=weight_decay)
@@ -256,6 +286,7 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
     if world > 1:                                        # every rank starts from rank 0's weights
         for p in _bare(model).state_dict().values():
             torch.distributed.broadcast(p.data if isinstance(p, nn.Parameter) else p, src=0)
+    shadow = ema_start(model, ckpt_dir) if ema > 0 else None
     model.train()
     t0 = time.perf_counter() - history["seconds"]
     bar = tqdm(range(start, steps), desc=desc, initial=start, total=steps, leave=False,
@@ -280,6 +311,8 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
         if clip_grad:
             torch.nn.utils.clip_grad_norm_(params, clip_grad)
         opt.step()
+        if shadow is not None:
+            ema_update(shadow, model, ema, step)
         if step % log_every == 0 or step == steps - 1:
             history["step"].append(step)
             for k, v in losses.items():
@@ -291,8 +324,10 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
         done = step + 1
         if ckpt_dir is not None and rank == 0 and (done % save_every == 0 or done == steps):
             history["seconds"] = time.perf_counter() - t0
-            save_checkpoint(ckpt_dir, model, opt, done, history, config)
+            save_checkpoint(ckpt_dir, model, opt, done, history, config, shadow)
             _write_csv(ckpt_dir / "losses.csv", history)
     history["seconds"] = time.perf_counter() - t0
+    if shadow is not None:                               # sample with the average
+        _bare(model).load_state_dict(shadow, strict=False)
     model.eval()
     return history

@@ -129,3 +129,32 @@ def test_linear_decay_tail_anneals_the_last_steps_only():
     from motionduet_lite import config as C
     with pytest.raises(ValueError, match="vae.decay_steps"):
         C.load("smoke", ["vae.decay_steps=30"])                          # more than vae.steps (20)
+
+
+def test_ema_resumes_exactly_and_leaves_the_model_holding_the_average(tmp_path):
+    raw = make_model()
+    T.train(raw, loss_fn(raw), steps=30, lr=1e-2, progress=False)                       # no average
+    full_model = make_model()
+    T.train(full_model, loss_fn(full_model), steps=30, lr=1e-2, progress=False, ema=0.9)
+    assert all(not torch.equal(a, b) for a, b in zip(full_model.parameters(), raw.parameters()))
+    # the same average by hand, from the raw weights of every step
+    by_hand = make_model()
+    shadow = {k: v.clone() for k, v in by_hand.state_dict().items()}
+    step_model = make_model()
+    for n in range(30):
+        T.train(step_model, loss_fn(step_model), steps=n + 1, lr=1e-2, ckpt_dir=tmp_path / "one", progress=False)
+        d = min(0.9, (1 + n) / (10 + n))
+        for k, v in step_model.state_dict().items():
+            shadow[k] = d * shadow[k] + (1 - d) * v
+    for k, v in full_model.state_dict().items():
+        torch.testing.assert_close(v, shadow[k], rtol=1e-5, atol=1e-6)
+    # interrupted at 15 and resumed from disk: the same average as the uninterrupted run
+    m1 = make_model()
+    T.train(m1, loss_fn(m1), steps=15, lr=1e-2, ckpt_dir=tmp_path / "ck", save_every=5, progress=False, ema=0.9)
+    assert (tmp_path / "ck" / "ema.safetensors").is_file()
+    m2 = make_model()
+    T.train(m2, loss_fn(m2), steps=30, lr=1e-2, ckpt_dir=tmp_path / "ck", save_every=5, progress=False, ema=0.9)
+    for a, b in zip(m2.parameters(), full_model.parameters()):
+        torch.testing.assert_close(a, b)
+    with pytest.raises(ValueError, match="ema must be in"):
+        T.train(make_model(), loss_fn(make_model()), steps=1, ema=1.0, progress=False)
