@@ -292,7 +292,8 @@ def guidance_draw(n: Mapping, path: Path) -> None:
         cfg = d[metric]["cfg"]["ours"]
         if cfg:
             ax.axhline(cfg[0], c="k", ls="--", lw=1, label="ours, CFG")
-        ax.set(title=f"auto-guidance: {label} over ω (lite grid; mean over seeds, 95% interval)", xlabel="ω")
+        ax.set_title(f"auto-guidance: {label} over ω\n(lite grid; mean over training seeds, 95% interval)", fontsize=10)
+        ax.set_xlabel("ω")
         if metric == "R_precision_top3":
             for i, (weak, c) in enumerate(sorted(d[metric]["paper"].items())):
                 c = np.array(c, dtype=float)
