@@ -76,6 +76,25 @@ class RenderConfig:
     sole: float = 0.03            # the floor sits this far below the clip's lowest joint (foot mesh thickness)
     workers: int = 2              # render processes (the frames do not depend on it)
     backend: str = "egl"          # egl | osmesa | xvfb
+    # Appearances (render/appearance.py). "fixed": one body colouring, the light kit, the cameras above; the
+    # fields below it are then unused and left out of the render's manifest and settings hash.
+    appearance: str = "fixed"     # fixed | varied (each clip's look drawn from the ranges below, seeded by clip id)
+    held_out: bool = False        # also render the test clips under the held-out appearances into <renders>/held_out/
+    appearance_seed: int = 0      # seeds every clip's draw together with its id (the same on any machine)
+    hue_gap: tuple[float, float] = (0.28, 0.56)      # clothes hues (turns: greens, teals) the draws leave out
+    saturation: tuple[float, float] = (0.15, 0.85)   # clothes saturation
+    value: tuple[float, float] = (0.25, 0.95)        # clothes brightness
+    patterns: tuple[str, ...] = ("solid", "stripes", "checks")   # shirt patterns (trousers: all but checks)
+    pattern_period: tuple[float, float] = (0.06, 0.16)   # metres per stripe or check on the body
+    skin_tone: tuple[float, float] = (0.0, 0.75)     # share of the way from light to dark skin; held-out: 0.85, 1
+    light_elevation_deg: tuple[float, float] = (20.0, 75.0)   # key light above the horizon (any azimuth)
+    light_intensity: tuple[float, float] = (0.55, 1.1)        # key light strength (plus a 0.35 headlight)
+    ambient: tuple[float, float] = (0.15, 0.45)      # the body's ambient share (fixed: 0.25)
+    camera_distance_range: tuple[float, float] = (3.0, 3.6)   # metres to the aim point; held-out: 3.8-4.2
+    camera_elevation_deg: tuple[float, float] = (-5.0, 12.0)  # above the aim point's horizon; held-out: 18-22
+    camera_aim_range: tuple[float, float] = (0.88, 1.0)       # height looked at (camera centres 0.57-1.75 m)
+    floors: tuple[str, ...] = ("plain", "checks")                  # floor kinds drawn from
+    backgrounds: tuple[str, ...] = ("plain", "gradient", "textured")   # background kinds drawn from
     PROFILES: ClassVar[dict] = {
         "smoke": dict(resolution=32, n_frames=8, workers=1),
         "lite": dict(),

@@ -18,9 +18,13 @@ FUSION_NAMES = ("none", "concat", "concat+cross_attn", "concat+fft", "concat+dmm
                 "concat+self_attn+dmm", "hadamard", "hadamard+fft", "hadamard+fft+dmm", "add", "add+fft",
                 "add+dmm", "add+dmm+fft", "add+dmm+fft+identity", "duet")   # models.fusion.FUSIONS' keys, in order
 VIEW_NAMES = ("east", "south", "west", "north")                          # = render.cameras.VIEW_DIRECTIONS
+PATTERN_NAMES = ("solid", "stripes", "checks")                           # = render.appearance.PATTERNS
+FLOOR_NAMES = ("plain", "checks")                                        # = render.appearance.FLOORS
+BACKGROUND_NAMES = ("plain", "gradient", "textured")                     # = render.appearance.BACKGROUNDS
 CLEAN_SOURCES = ("projected", "skinned", "mediapipe")
 CHOICES = {
     "render.backend": ("egl", "osmesa", "xvfb"),
+    "render.appearance": ("fixed", "varied"),                           # = render.appearance.APPEARANCES
     "clean.backface_rule": ("literal", "corrected", "camera"),
     "clean.head_rule": ("literal", "ears"),
     "clean.landmarks": CLEAN_SOURCES,
@@ -139,6 +143,21 @@ def _check_render(c):
     c.range("fov_deg", 0, 180, lo_open=True, hi_open=True)
     c.range("sole", 0)
     c.choice("backend")
+    c.choice("appearance")
+    c.range("appearance_seed", 0)
+    bounds = {"hue_gap": (0, 1), "saturation": (0, 1), "value": (0, 1), "skin_tone": (0, 1), "ambient": (0, 0.9),
+              "pattern_period": (0.01, 1), "light_elevation_deg": (0, 90), "light_intensity": (0, 5),
+              "camera_distance_range": (0.5, 20), "camera_elevation_deg": (-60, 60), "camera_aim_range": (0, 2.5)}
+    for name, (lo, hi) in bounds.items():
+        v = c.val(name)
+        if len(v) != 2 or not lo <= v[0] <= v[1] <= hi:
+            c.fail(name, f"two numbers {lo} <= lo <= hi <= {hi}")
+    g0, g1 = c.val("hue_gap")
+    if g1 - g0 >= 1:
+        c.fail("hue_gap", "a gap shorter than the whole colour circle")
+    c.subset("patterns", PATTERN_NAMES)
+    c.subset("floors", FLOOR_NAMES)
+    c.subset("backgrounds", BACKGROUND_NAMES)
 
 
 def _check_clean(c):

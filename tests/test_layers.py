@@ -25,7 +25,7 @@ PKG = Path(__file__).resolve().parents[1] / "motionduet_lite"
 LAYERS = [
     ("base", ["io", "paths", "quaternion", "rotations", "skeleton", "features", "bvh", "dataset", "config",
               "config_checks", "motion_files"]),
-    ("data", ["synth", "render.body", "render.cameras", "render.skinning", "render.renderer"]),
+    ("data", ["synth", "render.body", "render.cameras", "render.skinning", "render.appearance", "render.renderer"]),
     ("stages", ["render", "render.job", "render.preview", "clean"]),
     ("method", ["models", "diffusion", "guidance", "losses", "train", "weights", "encoders", "eval"]),
     ("pipeline", ["pipeline"]),

@@ -3,11 +3,13 @@
     body.py       trimesh body in an A-pose around the 22-joint skeleton, coloured by side and facing
     skinning.py   linear-blend skinning weights and transforms; the "skinning error" anomalies
     cameras.py    the east / south / west / north cameras and projection through them
+    appearance.py per-clip appearances drawn from seeded ranges (render.appearance="varied"), the held-out set
     renderer.py   headless pyvista (EGL) renderer, one plotter reused for every frame
     job.py        `motionduet-lite render`: all clips x 4 views, sharded, resumable, with a manifest
 
 Output: <stage_dir(profile, "renders")>/videos/<ID>.npy, uint8 (4, F, H, W, 3), views east, south, west, north;
-manifest.json {"config", "clips": {ID: {"sha256", "frames", "shape"}}}.
+manifest.json {"config", "clips": {ID: {"sha256", "frames", "shape"}}}; with render.held_out, the test clips
+again under the held-out appearances in <renders>/held_out/ (the same layout).
 Walkthrough: notebooks/02_render_skinned_videos.ipynb
 """
 from __future__ import annotations

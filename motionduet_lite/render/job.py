@@ -50,6 +50,7 @@ from .. import paths, synth
 from .. import skeleton as sk
 from ..dataset import load_joints
 from ..io import atomic_path, atomic_write_bytes, load_json, load_npy, save_json, sha256_bytes
+from . import appearance as A
 from .body import build_body
 from .cameras import make_cameras
 from .renderer import Renderer, headless
@@ -62,7 +63,11 @@ RESUMES = True   # an interrupted job skips the clips already in its manifest (c
 RENDER_CODE_VERSION = 2
 MAX_RESTARTS = 3  # worker deaths in a row, with no clip finished between them, before the job gives up
 log = logging.getLogger(__name__)
-_W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata
+_W: dict = {}   # per-process worker state: renderer, body, weights, cfg, data root, metadata, appearance set
+APPEARANCE_FIELDS = ("appearance", "held_out", "appearance_seed", "hue_gap", "saturation", "value", "patterns",
+                     "pattern_period", "skin_tone", "light_elevation_deg", "light_intensity", "ambient",
+                     "camera_distance_range", "camera_elevation_deg", "camera_aim_range", "floors", "backgrounds")
+HELD_OUT_DIR = "held_out"   # <renders>/held_out/: the test clips again, under appearance.HELD_OUT
 
 
 def sample_frames(T: int, F: int) -> np.ndarray:
@@ -110,28 +115,70 @@ def parse_shard(text: str | None) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------------------------------------------- worker
-def init_worker(render_cfg: dict, root: str, out: str, subprocess: bool = False) -> None:
+def init_worker(render_cfg: dict, root: str, out: str, subprocess: bool = False, appearances: str = "") -> None:
     """Set up this process's renderer. subprocess=True (a job's worker): Ctrl-C is left to the parent,
-    which stops the job after the clips in flight."""
+    which stops the job after the clips in flight. appearances: "" (the config's render.appearance) or
+    "held_out" (every clip under its appearance.held_out entry)."""
     if subprocess:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     cfg = config_mod.RenderConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in render_cfg.items()})
     body = build_body()
     _W.update(cfg=cfg, body=body, weights=skinning_weights(body), root=Path(root), out=Path(out),
-              meta=load_metadata(Path(root)), renderer=Renderer(body, cfg.resolution, cfg.backend))
+              meta=load_metadata(Path(root)), renderer=Renderer(body, cfg.resolution, cfg.backend),
+              appearances=appearances or cfg.appearance)
 
 
-def render_motion(joints: np.ndarray, anomaly: dict | None = None, state: dict | None = None):
-    """Render one motion (T, 22, 3) with the worker state: returns (video (C, F, H, W, 3) uint8, frames (F,))."""
+def clip_appearance(cfg, clip_id: str, appearances: str | None = None):
+    """The appearance.Appearance a clip is rendered with (None: the fixed one). appearances: "fixed",
+    "varied" (drawn from cfg's ranges by the clip id) or "held_out"; default cfg.appearance."""
+    mode = appearances or cfg.appearance
+    if mode == "fixed":
+        return None
+    if mode == "varied":
+        return A.draw(cfg, clip_id)
+    if mode == "held_out":
+        return A.held_out(cfg, clip_id)
+    raise ValueError(f"appearances: expected fixed, varied or held_out, got {mode!r}")
+
+
+def render_motion(joints: np.ndarray, anomaly: dict | None = None, state: dict | None = None, appearance=None):
+    """Render one motion (T, 22, 3) with the worker state: returns (video (C, F, H, W, 3) uint8, frames (F,)).
+    appearance: an appearance.Appearance (its colours, light, floor, background and cameras), or None for the
+    fixed look and cfg's cameras."""
     s = state or _W
     cfg = s["cfg"]
     sk.check_joints(joints)
     idx = sample_frames(len(joints), cfg.n_frames)
     sub = joints[idx]
     verts, normals = skin_motion(s["body"], s["weights"], sub, anomaly, normals=True)       # (F, V, 3) each
-    cams = make_cameras(sub[:, 0], cfg.views, cfg.camera_distance, cfg.camera_height, cfg.fov_deg, cfg.track_root)
+    if appearance is None:
+        cams = make_cameras(sub[:, 0], cfg.views, cfg.camera_distance, cfg.camera_height, cfg.fov_deg,
+                            cfg.track_root)
+    else:
+        cams = A.appearance_cameras(sub[:, 0], appearance, cfg)
+    s["renderer"].set_appearance(appearance)
     s["renderer"].set_floor(float(joints[..., 1].min()) - cfg.sole)
     return s["renderer"].render_clip(verts, cams, normals), idx
+
+
+def appearance_stills(render_cfg, pose: np.ndarray, appearances: list, view: str = "south",
+                      resolution: int = 96) -> np.ndarray:
+    """One picture of a pose (22, 3) under each appearance (appearance.Appearance, or None for the fixed look),
+    seen from one camera of the rig: (N, H, W, 3) uint8. One renderer in this process (it opens GL here)."""
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (sk.N_JOINTS, 3):
+        raise ValueError(f"pose: expected ({sk.N_JOINTS}, 3) joints, got {pose.shape}")
+    if view not in render_cfg.views:
+        raise ValueError(f"view: expected one of {list(render_cfg.views)}, got {view!r}")
+    cfg = dataclasses.replace(render_cfg, n_frames=1, resolution=int(resolution))
+    body = build_body()
+    state = {"cfg": cfg, "body": body, "weights": skinning_weights(body),
+             "renderer": Renderer(body, cfg.resolution, cfg.backend)}
+    try:
+        out = [render_motion(pose[None], None, state, appearance=a)[0][cfg.views.index(view), 0] for a in appearances]
+    finally:
+        state["renderer"].close()
+    return np.stack(out)
 
 
 def source_sha256(joints_bytes: bytes, anomaly) -> str:
@@ -147,7 +194,7 @@ def render_clip_id(cid: str) -> dict:
     anomaly = (_W["meta"].get(cid) or {}).get("anomaly")
     try:
         joints = load_joints(path)                # the dataset's loader: names the file when it is bad
-        video, idx = render_motion(joints, anomaly)
+        video, idx = render_motion(joints, anomaly, appearance=clip_appearance(_W["cfg"], cid, _W.get("appearances")))
     except ValueError as e:
         raise ValueError(f"clip {cid}: {e}") from None
     buf = _io.BytesIO()
@@ -319,11 +366,21 @@ def manifest_path(out: Path, shard: tuple[int, int]) -> Path:
     return out / ("manifest.json" if shard[1] == 1 else f"manifest-{shard[0]}-of-{shard[1]}.json")
 
 
-def job_config(cfg, root: Path) -> dict:
-    """The settings every video depends on (per-clip inputs are tracked by source_sha256 instead)."""
-    render = {k: v for k, v in dataclasses.asdict(cfg.render).items() if k != "workers"}   # bytes don't depend on it
-    return json.loads(json.dumps({"render": render, "data_root": str(root),
-                                  "render_code": RENDER_CODE_VERSION}))   # as read back (tuples -> lists)
+def job_config(cfg, root: Path, appearances: str = "") -> dict:
+    """The settings every video depends on (per-clip inputs are tracked by source_sha256 instead).
+
+    The worker count and held_out never change a video's bytes, and with render.appearance="fixed" neither do
+    the appearance ranges: those fields are left out then, so a fixed render's settings (and their hash, the
+    key shipped encoders are reused on) are what they were before appearances existed. appearances="held_out"
+    (the <renders>/held_out/ folder) adds the held-out set's version."""
+    skip = {"workers", "held_out"} | (set(APPEARANCE_FIELDS) if cfg.render.appearance == "fixed" else set())
+    render = {k: v for k, v in dataclasses.asdict(cfg.render).items() if k not in skip}
+    out = {"render": render, "data_root": str(root), "render_code": RENDER_CODE_VERSION}
+    if cfg.render.appearance != "fixed" or appearances == "held_out":
+        out["appearance_code"] = A.APPEARANCE_VERSION
+    if appearances == "held_out":
+        out["appearances"] = "held_out"
+    return json.loads(json.dumps(out))   # as read back (tuples -> lists)
 
 
 def current_sources(root: Path, ids: list[str], meta: dict) -> dict[str, str]:
@@ -341,17 +398,35 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
     Returns the manifest dict.
 
     A manifest made with another render config or dataset is an error unless `force`, which starts over;
-    with the same config the job resumes (finished clips skipped) whatever `force` says.
+    with the same config the job resumes (finished clips skipped) whatever `force` says. With
+    render.held_out, the shard's test clips (test.txt) are then rendered again under the held-out appearances
+    into <out>/held_out/ (its own manifest, resumed the same way).
     """
     cfg = config_mod.resolve(cfg, overrides)
-    profile = cfg.profile
     config_mod.check_option("--limit", limit, 0)
     config_mod.check_option("--workers", workers, 1)
     root = dataset_root(cfg, root)
-    out = Path(out) if out else paths.stage_dir(profile, "renders")
+    out = Path(out) if out else paths.stage_dir(cfg.profile, "renders")
+    if cfg.render.held_out:
+        A.check_held_out(cfg.render)          # before any work: the ranges must leave the held-out set out
+    ids = clip_ids(root)[shard[0]::shard[1]]
+    manifest = _run_set(cfg, root, out, shard, ids, workers, limit, force, progress, "")
+    if cfg.render.held_out:
+        test = set((root / "test.txt").read_text().split()) if (root / "test.txt").is_file() else set()
+        if not test:
+            raise FileNotFoundError(f"render.held_out: {root / 'test.txt'} lists no test clips to render")
+        _run_set(cfg, root, out / HELD_OUT_DIR, shard, [c for c in ids if c in test], workers, limit, force,
+                 progress, "held_out")
+    return manifest
+
+
+def _run_set(cfg, root: Path, out: Path, shard, ids: list[str], workers, limit, force, progress,
+             appearances: str) -> dict:
+    """run_job's work for one output folder: the clips `ids` under `appearances` ("" or "held_out")."""
+    profile = cfg.profile
     (out / "videos").mkdir(parents=True, exist_ok=True)
     mpath = manifest_path(out, shard)
-    jcfg = job_config(cfg, root)
+    jcfg = job_config(cfg, root, appearances)
     manifest = {"config": jcfg, "clips": {}}
     if mpath.is_file():
         old = load_json(mpath)
@@ -360,16 +435,18 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
                              f"rerun with --force to re-render, or choose another --out")
         if old.get("config") == jcfg:
             manifest["clips"] = old.get("clips", {})
-    ids = clip_ids(root)[shard[0]::shard[1]]
     if limit is not None:
         ids = ids[:limit]
     sources = current_sources(root, ids, load_metadata(root))
     done = manifest["clips"]
     todo = [c for c in ids if c not in done or done[c].get("source_sha256") != sources[c]
             or not (out / "videos" / f"{c}.npy").is_file()]       # new, changed (regenerated data) or lost
-    save_json(out / "render_config.json", cfg.render)
+    saved = dataclasses.asdict(cfg.render)      # a fixed render's file lists the fields it always listed
+    save_json(out / "render_config.json", {k: v for k, v in saved.items()
+                                           if cfg.render.appearance != "fixed" or k not in APPEARANCE_FIELDS})
     n_workers = max(1, min(workers or cfg.render.workers, len(todo) or 1))
-    bar = tqdm(total=len(todo), desc=f"render {profile} shard {shard[0]}/{shard[1]}", unit="clip",
+    bar = tqdm(total=len(todo), desc=f"render {profile}{' held-out' if appearances else ''} shard "
+                                    f"{shard[0]}/{shard[1]}", unit="clip",
                disable=not progress, smoothing=0.05)
     last = time.time()
 
@@ -381,7 +458,7 @@ def run_job(cfg="lite", overrides=None, root=None, out=None, shard=(0, 1), worke
             _flush(mpath, manifest)
             last = time.time()
 
-    args = (dataclasses.asdict(cfg.render), str(root), str(out), True)
+    args = (dataclasses.asdict(cfg.render), str(root), str(out), True, appearances)
     try:
         if todo:
             render_in_workers(todo, args, n_workers, record, cfg.render.backend)

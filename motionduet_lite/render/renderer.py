@@ -7,6 +7,7 @@ floor gives depth and ground contact. Off-screen OpenGL comes from EGL (Mesa llv
 
     r = Renderer(body, resolution=64)
     frames = r.render_clip(vertices (F, V, 3), cams)       # (C, F, H, W, 3) uint8
+    r.set_appearance(app)                                  # a varied look (appearance.py); None: the fixed one
 
 The same pixels on every processor (docs/reproducibility.md#renders-across-processors): the posed vertices and
 normals are snapped to a 2^-16 grid (15 micrometres, a two-thousandth of a 64 px pixel) before VTK turns them
@@ -25,6 +26,7 @@ import sys
 
 import numpy as np
 
+from . import appearance as A
 from .body import Body, snap
 from .cameras import Cameras
 
@@ -109,10 +111,13 @@ class Renderer:
         self.mesh.point_data["rgb"] = body.colors
         self.mesh.point_data["Normals"] = body.normals.copy()   # skinned normals are written here per frame
         self.mesh.point_data.active_normals_name = "Normals"
-        self.plotter.add_mesh(self.mesh, scalars="rgb", rgb=True, ambient=0.25, diffuse=0.75, specular=0.05)
+        self.body_actor = self.plotter.add_mesh(self.mesh, scalars="rgb", rgb=True, ambient=0.25, diffuse=0.75,
+                                                specular=0.05)
         self.floor = floor_mesh(pv, y=floor_y)
-        self.plotter.add_mesh(self.floor, texture=floor_texture(pv), ambient=0.5, diffuse=0.5)
+        self.floor_actor = self.plotter.add_mesh(self.floor, texture=floor_texture(pv), ambient=0.5, diffuse=0.5)
         self.camera = self.plotter.camera
+        self._fixed_lights = list(self.plotter.renderer.lights)     # the light kit, to restore after set_appearance
+        self.appearance = None                                       # None: body.py's colours, the light kit
         self._ensure_gl()
 
     def _ensure_gl(self) -> None:
@@ -133,6 +138,45 @@ class Renderer:
         pts = self.floor.points
         pts[:, 1] = y
         self.floor.points = pts
+
+    def set_appearance(self, app=None) -> None:
+        """Draw the following clips under an appearance.Appearance: body colours, one directional key light
+        plus a headlight, the body's ambient share, the floor texture and the background. None puts back what
+        __init__ set up (body.py's colours, the light kit, the grey checkered floor, the plain background),
+        which renders the same bytes as a renderer that never had an appearance. Cameras are the caller's
+        (appearance.appearance_cameras)."""
+        if app is None and self.appearance is None:
+            return
+        pv, prop, ren = self.pv, self.body_actor.prop, self.plotter.renderer
+        self.plotter.remove_all_lights()
+        if app is None:
+            for light in self._fixed_lights:
+                self.plotter.add_light(light)
+            colors, ambient, diffuse, floor = self.body.colors, 0.25, 0.75, floor_texture(pv)
+            self.plotter.set_background(BACKGROUND)
+            ren.TexturedBackgroundOff()
+        else:
+            d = app.light_direction()
+            self.plotter.add_light(pv.Light(position=d, focal_point=(0.0, 0.0, 0.0), light_type="scene light",
+                                            intensity=app.light_intensity, positional=False))
+            self.plotter.add_light(pv.Light(light_type="headlight", intensity=A.HEADLIGHT))
+            colors, ambient, diffuse = A.body_colors(self.body, app), app.ambient, 0.95 - app.ambient
+            floor = pv.Texture(A.floor_image(app))
+            floor.interpolate = False
+            bottom, top = (tuple(c / 255.0 for c in rgb) for rgb in app.background_colors)
+            self.plotter.set_background(bottom, top=top if app.background == "gradient" else None)
+            if app.background == "textured":
+                tex = pv.Texture(A.background_image(app))
+                tex.interpolate = True
+                ren.SetBackgroundTexture(tex)
+                ren.TexturedBackgroundOn()
+            else:
+                ren.TexturedBackgroundOff()
+        self.mesh.point_data["rgb"] = colors          # a new array: the old one may be body.colors itself
+        self.mesh.Modified()
+        prop.ambient, prop.diffuse = ambient, diffuse
+        self.floor_actor.texture = floor
+        self.appearance = app
 
     def render_views(self, vertices: np.ndarray, positions, focals, fov_deg: float,
                      normals: np.ndarray | None = None) -> np.ndarray:
