@@ -6,6 +6,16 @@ Prints: images/s of a bare pyvista loop on the same mesh (set points, render, sc
 images/s of the render job with 1 worker (skinning, four cameras, saving, manifest included) and its ratio to
 the bare loop (goal >= 0.8); the job with 2 workers and its speed-up (goal >= 1.6x); peak memory; the
 projected time for the lite set; cleaning time per clip for each landmark source.
+
+    python benchmarks/bench_render.py --appearance [--profile smoke] [--root DATA] [--clips 6] [--repeats 4]
+        [--set render.resolution=64 ...] [--json results/lite/render_appearance_time.json]
+
+Time per clip of the render with the fixed appearance and with the varied one (render/appearance.py), measured
+in the same process on the same clips, the two modes alternating (fixed, varied, varied, fixed, ...) so that
+a change in the machine's load falls on both: per repeat, each mode renders every clip once (skinning,
+cameras, the appearance's draw and set-up, four views; no file writes); the medians over repeats and their
+ratio varied / fixed (goal <= 1.5), in wall-clock and CPU time; then the render job (1 worker process, files
+and manifest included) once per mode on the same clips. Several runs are kept in one JSON, keyed by profile.
 """
 from __future__ import annotations
 
@@ -97,13 +107,108 @@ def clean_rates(root: Path) -> dict:
     return res
 
 
+def appearance_times(profile: str, overrides: list[str], root: Path, n_clips: int, repeats: int) -> dict:
+    """Per-clip render time with the fixed and the varied appearance, in this process, alternating modes."""
+    from motionduet_lite.dataset import load_joints
+    from motionduet_lite.render.body import build_body
+    from motionduet_lite.render.renderer import Renderer
+    from motionduet_lite.render.skinning import skinning_weights
+    cfg = config.load(profile, overrides)
+    rc = cfg.render
+    ids = job.clip_ids(root)[:n_clips]
+    if len(ids) < n_clips:
+        raise ValueError(f"--clips {n_clips}: {root} holds only {len(ids)} clips")
+    meta = job.load_metadata(root)
+    clips = [(c, load_joints(root / "new_joints" / f"{c}.npy"), (meta.get(c) or {}).get("anomaly")) for c in ids]
+    body = build_body()
+    state = {"cfg": rc, "body": body, "weights": skinning_weights(body),
+             "renderer": Renderer(body, rc.resolution, rc.backend)}
+
+    def one_pass(mode: str) -> tuple[float, float]:
+        t, c = time.perf_counter(), time.process_time()
+        for cid, joints, anomaly in clips:
+            video, _ = job.render_motion(joints, anomaly, state, appearance=job.clip_appearance(rc, cid, mode))
+            assert video.shape[:2] == (len(rc.views), rc.n_frames)
+        return (time.perf_counter() - t) / len(clips), (time.process_time() - c) / len(clips)
+
+    one_pass("varied")                                   # warm-up: first textures, lights, shader variants
+    one_pass("fixed")
+    runs = {"fixed": [], "varied": []}
+    for r in range(repeats):
+        for mode in (("fixed", "varied") if r % 2 == 0 else ("varied", "fixed")):
+            runs[mode].append(one_pass(mode))
+    state["renderer"].close()
+    med = {m: (float(np.median([w for w, _ in v])), float(np.median([c for _, c in v]))) for m, v in runs.items()}
+    with tempfile.TemporaryDirectory() as out:            # warm-up: starts the worker server (kept for the runs)
+        job.run_job(cfg, None, root=root, out=out, workers=1, limit=1, progress=False)
+    job_runs = {"fixed": [], "varied": []}
+    for mode in ("fixed", "varied", "varied", "fixed"):  # the render job end to end, one worker process
+        with tempfile.TemporaryDirectory() as out:
+            t0, c0 = time.perf_counter(), _cpu()
+            job.run_job(cfg, [f"render.appearance={mode}", "render.held_out=false"], root=root, out=out,
+                        workers=1, limit=n_clips, progress=False)
+            job_runs[mode].append(((time.perf_counter() - t0) / n_clips, (_cpu() - c0) / n_clips))
+    job_s = {m: {"wall_s_per_clip": float(np.mean([w for w, _ in v])), "cpu_s_per_clip": float(np.mean([c for _, c in v]))}
+             for m, v in job_runs.items()}
+    from motionduet_lite import paths
+    cache = paths.cache_root()
+    data = f"<cache>/{root.relative_to(cache)}" if root.is_relative_to(cache) else str(root)
+    return {"profile": profile, "overrides": overrides, "data": data, "clips": ids, "repeats": repeats,
+            "resolution": rc.resolution, "frames": rc.n_frames, "views": len(rc.views),
+            "per_clip_s": {m: {"wall": med[m][0], "cpu": med[m][1],
+                               "each_repeat_wall": [w for w, _ in runs[m]], "each_repeat_cpu": [c for _, c in runs[m]]}
+                           for m in runs},
+            "ratio_varied_to_fixed": {"wall": med["varied"][0] / med["fixed"][0],
+                                      "cpu": med["varied"][1] / med["fixed"][1]},
+            "goal_ratio_at_most": 1.5,
+            "job_1worker": job_s | {"runs_each": 2, "ratio_varied_to_fixed_wall": job_s["varied"]["wall_s_per_clip"]
+                                    / job_s["fixed"]["wall_s_per_clip"],
+                                    "ratio_varied_to_fixed_cpu": job_s["varied"]["cpu_s_per_clip"]
+                                    / job_s["fixed"]["cpu_s_per_clip"]},
+            "cpus": os.cpu_count(), "load_avg_after": os.getloadavg(),
+            "what": "per clip: skinning, cameras, the appearance's draw and renderer set-up, every view rendered "
+                    "and read back; no file writes (job_1worker: the render job with files and manifest, its "
+                    "worker's start-up included)"}
+
+
+def appearance_main(a) -> None:
+    root = Path(a.root) if a.root else job.dataset_root(config.load(a.profile))
+    r = appearance_times(a.profile, a.set or [], root, a.clips, a.repeats)
+    f, v = r["per_clip_s"]["fixed"], r["per_clip_s"]["varied"]
+    print(f"{a.profile} ({r['resolution']} px, {r['frames']} frames x {r['views']} views), {a.clips} clips, "
+          f"{a.repeats} repeats")
+    print(f"per clip   fixed {f['wall'] * 1000:7.1f} ms wall {f['cpu'] * 1000:7.1f} ms CPU")
+    print(f"           varied {v['wall'] * 1000:6.1f} ms wall {v['cpu'] * 1000:7.1f} ms CPU")
+    print(f"ratio varied / fixed: wall {r['ratio_varied_to_fixed']['wall']:.2f}, CPU "
+          f"{r['ratio_varied_to_fixed']['cpu']:.2f} (goal <= 1.5); render job (1 worker): wall "
+          f"{r['job_1worker']['ratio_varied_to_fixed_wall']:.2f}, CPU {r['job_1worker']['ratio_varied_to_fixed_cpu']:.2f}")
+    if a.json:
+        path = Path(a.json)
+        saved = json.loads(path.read_text()) if path.is_file() else {}
+        saved.setdefault("about", "benchmarks/bench_render.py --appearance: time per clip of the render with "
+                                  "the fixed and the varied appearance, measured in the same run")
+        saved.setdefault("runs", {})[a.profile if not a.set else f"{a.profile} {' '.join(a.set)}"] = r
+        path.write_text(json.dumps(saved, indent=1) + "\n")
+        print(path)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--clips", type=int, default=24)
+    ap.add_argument("--clips", type=int, default=None, help="clips per measurement (default 24; --appearance: 6)")
     ap.add_argument("--resolution", type=int, default=config.load("lite").render.resolution)
     ap.add_argument("--lite-clips", type=int, default=4000)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--appearance", action="store_true", help="only time the fixed against the varied appearance")
+    ap.add_argument("--profile", default="smoke", help="--appearance: the profile whose render settings to use")
+    ap.add_argument("--root", default=None, help="--appearance: a HumanML3D-layout folder (default: the profile's)")
+    ap.add_argument("--repeats", type=int, default=4, help="--appearance: passes per mode")
+    ap.add_argument("--set", nargs="*", default=None, help="--appearance: config overrides, e.g. render.resolution=64")
     a = ap.parse_args()
+    if a.appearance:
+        a.clips = a.clips or 6
+        appearance_main(a)
+        return
+    a.clips = a.clips or 24
     cfg = config.load("lite")
     per_clip = len(cfg.render.views) * cfg.render.n_frames
     with tempfile.TemporaryDirectory() as tmp:
