@@ -125,6 +125,7 @@ def features_draw(n: Mapping, path: Path) -> None:
     for i, g in enumerate(names):
         a.text(clip["groups"][g]["width"] + 2, i, str(clip["groups"][g]["width"]), va="center", fontsize=8)
     a.invert_yaxis()
+    a.set_xlim(0, 1.12 * max(clip["groups"][g]["width"] for g in names))
     a.set(title=f"{clip['width']} features per frame, in {len(names)} groups", xlabel="features")
     t = np.arange(clip["frames"]) / 20
     for g in names:
@@ -507,7 +508,7 @@ KEY_FIGURES: list[KeyFigure] = [
               made_by="motionduet-lite study gallery", fallback="00_keyframes.png"),
     KeyFigure("01_feature_groups.png", "01_motion_data", "HumanML3D's 263 features in seven groups, on its example clip",
               features_numbers, features_draw),
-    KeyFigure("02_appearances.png", "02_render_skinned_videos", "the skinned body from four cameras",
+    KeyFigure("02_appearances.png", "02_render_skinned_videos", "the skinned body in sampled and held-out appearances",
               made_by="notebook 02", fallback="render_four_cameras.png"),
     KeyFigure("clean_study_grades.png", "03_cleaning_geometry", "what each cleaning rule sees of a graded anomaly",
               cleaning_numbers, cleaning_draw),
