@@ -195,6 +195,9 @@ def body_animation(joints, caption: str = "", fps: float = FPS, max_frames: int 
     ax = fig.add_axes([(size if beside_stick else 0.0) / width, 0, size * aspect / width, top])
     ax.set_axis_off()
     img = ax.imshow(images[0], interpolation="nearest")
+    for i, v in enumerate(views):                                     # which camera each view is
+        ax.text((i + 0.5) / len(views), 0.98, v, transform=ax.transAxes, ha="center", va="top", fontsize=7,
+                color="#dddddd")
     if caption:
         fig.suptitle("\n".join(textwrap.wrap(caption, int(9 * width), max_lines=3, placeholder=" ...")),
                      fontsize=9, y=1 - 0.02 / (size + title_h))
@@ -213,7 +216,7 @@ def body_animation(joints, caption: str = "", fps: float = FPS, max_frames: int 
 
 def body_gallery(motions: Sequence, captions: Sequence[str] | None = None, ncols: int = 4, fps: float = FPS,
                  max_frames: int | None = 40, resolution: int = 96, views=("east",), panel: float = 1.8,
-                 dpi: int = 60) -> FuncAnimation:
+                 dpi: int = 60, fontsize: float = 7) -> FuncAnimation:
     """Small multiples on the skinned body: several motions side by side in one animation, like `gallery`
     (synchronised, real time, shorter clips hold their last pose), each drawn by one headless renderer."""
     if len(motions) == 0:
@@ -228,7 +231,7 @@ def body_gallery(motions: Sequence, captions: Sequence[str] | None = None, ncols
     ncols = min(ncols, len(motions))
     nrows = int(np.ceil(len(motions) / ncols))
     aspect = clips[0].shape[2] / clips[0].shape[1]
-    pw, fontsize = panel * aspect, 7
+    pw = panel * aspect
     width = int(10 * pw) + 6
     n_lines = max(len(textwrap.wrap(c, width, max_lines=3)) for c in captions) if any(captions) else 0
     title_h = n_lines * fontsize * 1.4 / 72 + 0.05

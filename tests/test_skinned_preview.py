@@ -78,3 +78,10 @@ def test_skinned_body_needs_an_animation(tmp_path, capsys):
                      "--out", str(out)]) == 2
     assert "--body skinned: draws .gif or .mp4 animations only" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_gallery_body_gif_is_checked_before_any_generation(tmp_path, capsys):
+    assert cli.main(["study", "gallery", "--profile", "smoke", "--body-gif", str(tmp_path / "g.png"),
+                     "--out", str(tmp_path / "g.json")]) == 2
+    assert "draws .gif or .mp4 animations only, got --body-gif" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

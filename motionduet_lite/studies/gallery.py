@@ -3,7 +3,8 @@ with text + video, each scored by the attribute checks (does the motion do what 
 
     motionduet-lite study gallery [--profile lite] [--baseline weights/lite/baseline]
         [--ours weights/lite/ours_filtered] [--png figures/gallery.png] [--gif figures/gallery.gif]
-        [--out results/lite/gallery.json] [--checks results/lite/attribute_checks.json]
+        [--body-gif figures/gallery_body.gif] [--out results/lite/gallery.json]
+        [--checks results/lite/attribute_checks.json]
 
 The prompts are picked, not written: for each of 12 categories (walking forward and backward, a sidestep, a
 run, raising the left and the right hand, kicking with the left and the right foot, a jump, sitting down, a
@@ -12,6 +13,8 @@ squat, a turn) the first test clip, in the split's order, whose caption is a sin
 whose real motion passes every kept attribute check of its caption. Each model generates from that caption at
 the real clip's length with seed 0 and its saved guidance; "text + video" also gets the video features of the
 clip's evaluation view (the same view the protocol uses). Needs a lite run's cache (data and video features).
+--body-gif also writes the same gallery on the skinned body (render/preview.py: the render stage's body and
+headless renderer, one side camera per panel), which needs headless OpenGL.
 """
 from __future__ import annotations
 
@@ -82,6 +85,8 @@ def add_arguments(p) -> None:
     p.add_argument("--ours", default="weights/lite/ours_filtered")
     p.add_argument("--png", default="figures/gallery.png")
     p.add_argument("--gif", default="figures/gallery.gif", help="'' for none")
+    p.add_argument("--body-gif", default="", help="the gallery on the skinned body, e.g. figures/gallery_body.gif "
+                                                  "(default '': none; needs headless OpenGL)")
     p.add_argument("--out", default="results/lite/gallery.json")
     p.add_argument("--checks", default="", help="the attribute checks' JSON, whose 'kept' checks score the prompts "
                                                 "(default results/<profile>/attribute_checks.json)")
@@ -92,6 +97,8 @@ def add_arguments(p) -> None:
 def run(a) -> int:
     """The gallery of the options `a` (add_arguments): the figure, the GIF and the JSON."""
     torch.set_num_threads(1)
+    if a.body_gif:                  # before any generation: a name that can be an animation, and OpenGL to draw it
+        viz.check_body("skinned", REPO / a.body_gif, "--body-gif")
     cfg = C.load(a.profile)
     root = paths.stage_dir(a.profile, "data")
     checks = mio.load_json(REPO / (a.checks or f"results/{a.profile}/attribute_checks.json"))["kept"]
@@ -126,11 +133,14 @@ def run(a) -> int:
     grid = [[motions[m][k] for m in range(len(COLUMNS))] for k in range(len(chosen))]
     fig = viz.strobe_grid(grid, [f"{c['label']}: \"{c['caption']}\"" for c in chosen], COLUMNS, notes=notes)
     viz.save_figure(fig, REPO / a.png)
+    flat = [m for row in grid for m in row]
+    titles = [f"{COLUMNS[m]}: {chosen[k]['caption']}" if m == 0 else COLUMNS[m]
+              for k in range(len(chosen)) for m in range(len(COLUMNS))]
     if a.gif:
-        flat = [m for row in grid for m in row]
-        titles = [f"{COLUMNS[m]}: {chosen[k]['caption']}" if m == 0 else COLUMNS[m]
-                  for k in range(len(chosen)) for m in range(len(COLUMNS))]
         viz.save(viz.gallery(flat, titles, ncols=len(COLUMNS), max_frames=30, panel=1.8, dpi=45), REPO / a.gif)
+    if a.body_gif:                  # the same panels on the skinned body, seen from the side
+        viz.save(viz.body_gallery(flat, titles, ncols=len(COLUMNS), max_frames=30, resolution=96, panel=1.8,
+                                  dpi=54, fontsize=8), REPO / a.body_gif)
     total = {n: [sum(r[n]["passed"] for r in table), sum(r[n]["checks"] for r in table)] for n in COLUMNS}
     mio.save_json(REPO / a.out, {"about": __doc__.split("\n")[0], "profile": a.profile, "seed": a.seed,
                                  "baseline": a.baseline, "ours": a.ours, "video_features": tag,
