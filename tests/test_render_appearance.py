@@ -1,8 +1,13 @@
 """Per-clip appearances (render/appearance.py): seeded draws, the held-out set outside their ranges, varied
-renders that differ from the fixed one and repeat, and a default config whose renders are what they were."""
+renders that differ from the fixed one and repeat (on emulated older processors too), and a default config
+whose renders are what they were."""
 import dataclasses
 import json
 import math
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -196,3 +201,42 @@ def test_held_out_job_renders_the_test_clips_a_second_time(tmp_path):
     again = job.run_job("smoke", over, root=root, out=tmp_path / "r", workers=1, progress=False)   # resumes
     assert again["clips"] == m["clips"]
     assert json.loads((tmp_path / "r" / "held_out" / "manifest.json").read_text())["clips"] == held["clips"]
+
+
+CHILD = r"""
+import dataclasses, hashlib, json, sys
+import numpy as np
+from motionduet_lite import config, teach
+from motionduet_lite.render import appearance as A, job
+rc = dataclasses.replace(config.load("smoke").render, resolution=32, n_frames=3)
+apps = [A.draw(rc, c) for c in ("000001", "000002", "000005")] + [A.held_out(rc, "000003")]
+rec = {"draws": hashlib.sha256(json.dumps([a.to_dict() for a in apps]).encode()).hexdigest()[:16],
+       "cameras": hashlib.sha256(b"".join(A.appearance_cameras(np.zeros((1, 3)), a, rc).position.tobytes()
+                                           for a in apps)).hexdigest()[:16],
+       "stills": hashlib.sha256(job.appearance_stills(rc, teach.swing_motion(12)[6], apps, "east", 32).tobytes()
+                                ).hexdigest()[:16]}
+print(json.dumps(rec))
+sys.stdout.flush()
+import os; os._exit(0)
+"""
+
+
+@pytest.mark.render
+def test_varied_renders_are_the_same_under_emulated_older_cpus():
+    """The draws, the cameras and the pixels of varied and held-out appearances do not change when numpy, OpenBLAS
+    and llvmpipe are told to use an older processor's code (as tests/test_render_cpu_independence.py does for
+    the fixed render)."""
+    def child(extra):
+        env = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE",
+                                                                 "LP_NATIVE_VECTOR_WIDTH")}
+        env.update({"PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                    "VTK_DEFAULT_OPENGL_WINDOW": "vtkEGLRenderWindow"}, **extra)
+        r = subprocess.run([sys.executable, "-c", CHILD], env=env, cwd=REPO, capture_output=True, text=True,
+                           check=False, timeout=120)
+        assert r.returncode == 0, f"{extra}: exit {r.returncode}\n{r.stderr[-2000:]}"
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    with ThreadPoolExecutor(2) as pool:                                  # two fresh processes at a time
+        got = list(pool.map(child, ({}, {"NPY_DISABLE_CPU_FEATURES": "X86_V3", "OPENBLAS_CORETYPE": "Prescott",
+                                         "LP_NATIVE_VECTOR_WIDTH": "128"})))
+    assert got[0] == got[1]
