@@ -33,7 +33,7 @@ from .. import paths
 from ..io import atomic_write_bytes, atomic_write_text, config_hash, load_json, load_npy, save_json, sha256_file
 from ..render.body import build_body
 from ..render.cameras import make_cameras
-from ..render.job import clip_ids, dataset_root, load_metadata
+from ..render.job import clip_ids, dataset_root, load_metadata, render_settings
 from ..render.renderer import Renderer
 from ..render.skinning import skin_motion, skinning_weights
 from . import geometry as G
@@ -231,7 +231,7 @@ def run_clean(cfg="lite", overrides=None, root=None, sources=None, mediapipe_cli
             continue
         if source == "mediapipe":
             subset = stratified_subset(ids, meta, mediapipe_clips or cc.mediapipe_clips, cfg.data.seed)
-            key = config_hash({"render": cfg.render, "n": cc.n_sample_frames, "res": cc.mediapipe_resolution,
+            key = config_hash({"render": render_settings(cfg), "n": cc.n_sample_frames, "res": cc.mediapipe_resolution,
                                "views": cc.mediapipe_views, "data": sha256_file(Path(root) / "metadata.json")})
             lms, timing = mediapipe_landmarks(subset, root, meta, ctx, out / "mediapipe" / key, progress=progress)
             run_ids, per_clip, det = [], [], []
