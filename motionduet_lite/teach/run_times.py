@@ -1,12 +1,14 @@
-"""Each notebook's opening cell states how long it runs, from the committed measurements, so it cannot go stale.
+"""Each notebook's opening cell states how long it runs and shows its key figure, from committed files, so a
+reader on the code host sees a plot without running anything and neither can go stale.
 
-    python -m motionduet_lite.teach.run_times            # rewrite the "**Runs in**" line of every notebook
-    python -m motionduet_lite.teach.run_times --check    # exit 1, naming the notebook, where a line disagrees
+    python -m motionduet_lite.teach.run_times            # rewrite those two paragraphs of every notebook
+    python -m motionduet_lite.teach.run_times --check    # exit 1, naming the notebook, where one disagrees
 
 The measurements are results/notebook_times.tsv (benchmarks/time_notebooks.sh; teach/key_figures.read_times
 reads it). A notebook's opening markdown cell holds one paragraph that starts with RUNS_IN; `sentence` writes
 it from the notebook's row and its solutions' row, and `check` compares the two. A notebook without a row says
-so instead of a number.
+so instead of a number. The paragraph after it (KEY_FIGURE) shows the notebook's key figure
+(teach/key_figures.py: drawn from the committed lite results, kept current by `motionduet-lite figures --check`).
 """
 from __future__ import annotations
 
@@ -17,10 +19,11 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from .. import paths
-from .key_figures import TIMES, read_times
+from .key_figures import FIGURES, KEY_FIGURES, TIMES, read_times, shown
 
 RUNS_IN = "**Runs in**"
 OLDER = ("**Runs in:**", "**How long:**")      # earlier wordings that `write` replaces too
+KEY_FIGURE = "**Key figure**"
 NOTEBOOKS = paths.REPO_ROOT / "notebooks"
 
 
@@ -40,6 +43,17 @@ def sentence(times: Mapping[str, dict], notebook: str) -> str:
     tail = f"; its solutions notebook {sol}" if sol else ""
     return (f"{RUNS_IN} {own} in the smoke profile{tail} (one headless run, `{TIMES}`, whose header says on "
             "which machine and with which caches).")
+
+
+def figure_sentence(notebook: str) -> str | None:
+    """The key-figure paragraph of notebook `notebook`: its title and the image, relative to notebooks/."""
+    figs = [f for f in KEY_FIGURES if f.notebook == notebook]
+    if not figs:
+        return None
+    f = figs[0]
+    where = ("drawn from the committed lite results by `motionduet-lite figures`" if f.numbers is not None
+             else f"made by `{f.made_by}`")
+    return f"{KEY_FIGURE}: {f.title} ({where}).\n\n![{f.title}](../{FIGURES}/{shown(f)})"
 
 
 def _paragraph_bounds(text: str, heads: tuple[str, ...] = (RUNS_IN,)) -> tuple[int, int] | None:
@@ -71,6 +85,9 @@ def check(times: Mapping[str, dict], folder: Path = NOTEBOOKS) -> list[str]:
             bad.append(f"{path}: the opening cell has no paragraph starting {RUNS_IN}")
         elif text[span[0]:span[1]] != want:
             bad.append(f"{path}: the run time says {text[span[0]:span[1]][:80]!r}..., {TIMES} gives {want[:80]!r}...")
+        fig = figure_sentence(path.stem)
+        if fig is not None and fig not in text:
+            bad.append(f"{path}: the opening cell does not show its key figure as {fig.splitlines()[-1]!r}")
     return bad
 
 
@@ -89,6 +106,15 @@ def write(times: Mapping[str, dict], folder: Path = NOTEBOOKS) -> list[Path]:
             new = text + "\n\n" + want if cut < 0 else text[:cut] + "\n\n" + want + text[cut:]
         else:
             new = text[:span[0]] + want + text[span[1]:]
+        fig = figure_sentence(path.stem)
+        if fig is not None and fig not in new:
+            start = new.find(KEY_FIGURE)
+            if start >= 0:                                   # the old paragraph and the image line after it
+                end = new.find(")", new.find("![", start)) + 1
+                new = new[:start] + fig + new[end:]
+            else:
+                at = new.find(want) + len(want)
+                new = new[:at] + "\n\n" + fig + new[at:]
         if new == text:
             continue
         lines = new.split("\n")
