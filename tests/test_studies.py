@@ -54,7 +54,7 @@ def _checks(tmp_path) -> Path:
 
 
 @pytest.mark.xdist_group("smoke_reproduction")
-def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch):
+def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch, capsys):
     from motionduet_lite.repro import training
     from motionduet_lite.studies import vae
     root, _ = cache
@@ -71,6 +71,17 @@ def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch)
     assert row["stride_ratio"] is None or row["stride_ratio"] >= 0
     curve = json.loads(vae.results_file("smoke").read_text())["curves"]["tiny"]
     assert [c["steps"] for c in curve] == [2] and curve[0]["skate_rec"] == row["skate_rec"]   # one entry a step
+    # parked (to commit), then resumed from the parked copy on a "machine" whose cache lacks the run
+    monkeypatch.setattr(vae, "parked_dir", lambda name, profile="lite": tmp_path / "parked" / name)
+    assert cli.main(["study", "vae", "park", "tiny", "--profile", "smoke"]) == 0
+    assert (tmp_path / "parked" / "tiny" / "ckpt" / "state.json").is_file()
+    saved_run = tmp_path / "saved_run"
+    shutil.move(vae.study_dir("tiny", "smoke"), saved_run)
+    assert cli.main(["study", "vae", "train", "tiny", "--profile", "smoke", "--max-steps", "2", *steps]) == 0
+    assert "starting from the parked run" in capsys.readouterr().out
+    assert json.loads((vae.study_dir("tiny", "smoke") / "ckpt" / "state.json").read_text())["step"] == 2
+    with pytest.raises(FileNotFoundError, match="no checkpoint of study run nope"):
+        vae.park("nope", "smoke")
     assert cli.main(["study", "vae", "export", "tiny", "--profile", "smoke", *steps]) == 0
     shipped = json.loads((tmp_path / "weights" / "smoke" / "vae" / "config.json").read_text())
     assert shipped["study_run"] == "tiny" and shipped["scores"]["mpjpe_mm"] == row["mpjpe_mm"]

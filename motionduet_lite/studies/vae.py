@@ -7,6 +7,7 @@
     motionduet-lite study vae eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
     motionduet-lite study vae stride-figure                 # -> figures/vae_stride.png (walk steps, source vs VAE)
     motionduet-lite study vae export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
+    motionduet-lite study vae park NAME                     # -> weights/lite/vae_training/NAME/ (to commit)
     motionduet-lite study vae export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
         vae.finetune_decay=1600 --first-cycle weights/lite/vae/ckpt   # a second cycle, shipped beside
 
@@ -14,6 +15,9 @@ Training uses the reproduce stage's pieces (repro.training.vae_buckets, the trai
 in <cache>/lite/runs/vae_study/NAME/ckpt, one torch thread, in chunks of `--chunk` steps, each a resumed
 train.train call: stop the process any time and rerun the same command to continue (at most one chunk is lost;
 the learning rate is constant after warm-up, so a run extended in chunks equals one run of the same length).
+A run that must go on in another sitting, on another machine: `park NAME` copies its checkpoint and overrides to
+weights/<profile>/vae_training/NAME/ (commit it); `train NAME` on a machine without the run in its cache starts
+from that parked copy, at its step.
 
 Scores (posterior mean, encode -> decode), on every whole-clip lite test item (no crop):
     rec_mse            mean squared error on normalised features, valid frames
@@ -36,6 +40,7 @@ from __future__ import annotations
 import csv
 import datetime as dt
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -96,10 +101,48 @@ def stop_time(until: str, now: dt.datetime) -> dt.datetime:
     return stop if stop > now else stop + dt.timedelta(days=1)
 
 
+def parked_dir(name: str, profile: str = "lite") -> Path:
+    """Where `park` puts a run to commit: weights/<profile>/vae_training/NAME (overrides.json and ckpt/)."""
+    return paths.weights_dir() / profile / "vae_training" / name
+
+
+def park(name: str, profile: str = "lite") -> Path:
+    """Copy study run NAME's checkpoint and overrides from the cache to parked_dir (written beside, then
+    renamed into place), so the run can be committed and resumed elsewhere; the folder."""
+    src = study_dir(name, profile)
+    if not (src / "ckpt" / "state.json").is_file():
+        raise FileNotFoundError(f"{src / 'ckpt' / 'state.json'}: no checkpoint of study run {name} to park "
+                                f"(train it first)")
+    dst = parked_dir(name, profile)
+    tmp = dst.with_name(dst.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    shutil.copy2(src / "overrides.json", tmp / "overrides.json")
+    shutil.copytree(src / "ckpt", tmp / "ckpt")
+    shutil.rmtree(dst, ignore_errors=True)
+    tmp.rename(dst)
+    return dst
+
+
+def _unpark(name: str, profile: str) -> int | None:
+    """A parked run of NAME copied into the cache when the cache has none; its step, or None."""
+    folder, parked = study_dir(name, profile), parked_dir(name, profile)
+    if (folder / "ckpt" / "state.json").is_file() or not (parked / "ckpt" / "state.json").is_file():
+        return None
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(parked / "overrides.json", folder / "overrides.json")
+    shutil.rmtree(folder / "ckpt", ignore_errors=True)
+    shutil.copytree(parked / "ckpt", folder / "ckpt")
+    return int(mio.load_json(folder / "ckpt" / "state.json")["step"])
+
+
 def train(name: str, overrides: list[str], until: str | None, max_steps: int, chunk: int,
           init: str | None = None, profile: str = "lite") -> None:
     """Train (or resume) study run NAME of `profile` with `overrides` to `max_steps`, in chunks (module docstring)."""
     torch.set_num_threads(1)
+    step = _unpark(name, profile)
+    if step is not None:
+        print(f"{name}: starting from the parked run in {parked_dir(name, profile)} (step {step})", flush=True)
     cfg, overrides = _cfg_for(name, overrides, profile)
     folder = study_dir(name, profile)
     folder.mkdir(parents=True, exist_ok=True)
@@ -678,6 +721,9 @@ def add_arguments(p) -> None:
     f.add_argument("--clips", type=int, default=64)
     f.add_argument("--every", type=int, default=200)
     f.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    k = sub.add_parser("park", help="copy a run's checkpoint to weights/<profile>/vae_training/NAME to commit it")
+    k.add_argument("name")
+    k.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     x = sub.add_parser("export", help="ship a study run's VAE as weights/<profile>/<folder>")
     x.add_argument("name")
     x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
@@ -699,6 +745,8 @@ def run(a) -> int:
         C.check_option("--steps", a.steps, 1)
         C.check_option("--every", a.every, 1)
         fit_walks(a.name, a.set, a.clips, a.steps, a.batch, a.every, a.profile)
+    elif a.cmd == "park":
+        print(f"parked {a.name} in {park(a.name, a.profile)}")
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder, a.profile)
     else:
