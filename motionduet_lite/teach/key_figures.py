@@ -773,7 +773,8 @@ def quickstart_block(times: Mapping[str, dict]) -> str:
     took = (f"One headless run of it took {m} min in the smoke profile (`{TIMES}`)." if m != "–" else
             f"Its run time is not measured yet (`{TIMES}` has no row for it).")
     return ("Notebook 00 loads the shipped full model (`weights/lite/ours_filtered`), generates motions from text\n"
-            "prompts on the CPU and shows them as stick figures and keyframes; nothing is trained.\n" + took + "\n")
+            "prompts on the CPU and shows them as stick figures, on the skinned body and as an HTML page; nothing is\n"
+            "trained. " + took + "\n")
 
 
 def objectives(notebook: Path) -> list[str]:
