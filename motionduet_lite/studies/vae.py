@@ -471,6 +471,9 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     u = cfg.data.unit_length
     clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in ds.items
              if "#" not in cid and cid in meta and [sg["action"] for sg in meta[cid]["segments"]] == ["walk"]][:n_clips]
+    if len(clips) < n_clips:
+        print(f"{name}: the training split holds {len(clips)} single-action walk clips; fitting all of them "
+              f"(--clips {n_clips})", flush=True)
     if len(clips) < batch:
         raise ValueError(f"{meta_path}: {len(clips)} single-action walk clips in the training split; "
                          f"fit-walks needs at least --batch {batch}")
