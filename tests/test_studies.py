@@ -247,6 +247,7 @@ def test_vae_fit_walks_trains_on_training_walks_and_scores_their_steps(cache, mo
     assert [p["step"] for p in res["curve"]] == [2, 3] and res["clips"] == min(4, len(walks))
     assert all(np.isfinite(p["stride_ratio"]) and p["mpjpe_mm"] > 0 for p in res["curve"])
     assert res["overrides"] == ["vae.lr=0.001"]
+    assert all(("test_mpjpe_mm" in p) == (res["test_walks"] > 0) for p in res["curve"])   # unseen walks too
     assert "fit_walks" not in json.loads(vae.RESULTS.read_text()) or "tiny" not in \
         json.loads(vae.RESULTS.read_text())["fit_walks"]          # only the lite profile writes the study JSON
 

@@ -459,8 +459,9 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     """Can a VAE architecture fit walking steps at all, and how soon? A fresh VAE (the profile plus `overrides`)
     trained on the first `n_clips` single-action walk clips of the training split only (AdamW at vae.lr, batches
     of `batch` drawn without replacement by a generator seeded from data.seed), scored every `every` steps on
-    those same clips (_walk_scores). A fit test, not a benchmark: the walks are few and seen many times. Written
-    to the study JSON's "fit_walks"[name]."""
+    those same clips (_walk_scores), and on the test split's lone walks, which it never saw (test_stride_ratio,
+    test_mpjpe_mm: do the steps it learned carry to unseen walks?). A fit test, not a benchmark: the walks are
+    few and seen many times. Written to the study JSON's "fit_walks"[name]."""
     cfg = C.load(profile, overrides)
     root = X.data_root(cfg)
     meta_path = root / "metadata.json"
@@ -471,6 +472,8 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     u = cfg.data.unit_length
     clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in ds.items
              if "#" not in cid and cid in meta and [sg["action"] for sg in meta[cid]["segments"]] == ["walk"]][:n_clips]
+    test_walks = [(c, m) for c, m in _test_clips(cfg)[0]
+                  if c in meta and [sg["action"] for sg in meta[c]["segments"]] == ["walk"]]
     if len(clips) < n_clips:
         print(f"{name}: the training split holds {len(clips)} single-action walk clips; fitting all of them "
               f"(--clips {n_clips})", flush=True)
@@ -497,11 +500,13 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
         if step % every == 0 or step == steps:
             vae.eval()
             sc = _walk_scores(vae, clips, ds.mean, ds.std)
+            held = _walk_scores(vae, test_walks, ds.mean, ds.std) if test_walks else {}
+            sc.update({f"test_{k}": v for k, v in held.items()})
             vae.train()
             curve.append({"step": step, "rec": float(out["rec"]), "joint": float(out["joint"]), **sc})
             print(f"{name}: step {step}, rec {curve[-1]['rec']:.4f}, stride ratio {sc['stride_ratio']:.3f}, "
                   f"MPJPE {sc['mpjpe_mm']:.1f} mm", flush=True)
-    res = {"overrides": list(overrides), "clips": len(clips), "steps": steps, "batch": batch,
+    res = {"overrides": list(overrides), "clips": len(clips), "test_walks": len(test_walks), "steps": steps, "batch": batch,
            "seconds": round(time.perf_counter() - t0, 1), "curve": curve}
     if profile == "lite":
         data = mio.load_json(RESULTS)
