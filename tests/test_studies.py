@@ -261,3 +261,14 @@ def test_vae_study_until_means_the_next_such_time():
     assert stop_time("23:50", late) == dt.datetime(2026, 12, 23, 23, 50, tzinfo=utc)   # later today
     with pytest.raises(ValueError, match="--until '2am': expected a UTC time of day HH:MM"):
         stop_time("2am", late)
+
+
+def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
+    from motionduet_lite import io as mio
+    from motionduet_lite.studies import vae
+    d = mio.load_json(paths.REPO_ROOT / "results" / "lite" / "vae_study.json")
+    text = " ".join((paths.REPO_ROOT / "docs" / "studies.md").read_text().split())
+    assert " ".join(vae.long_run_sentence(d, "allenc_long").split()) in text
+    assert " ".join(vae.fit_walks_more_sentence(d, ["allenc_nonoise_1200", "allenc_all78_test_2400"]).split()) in text
+    parked = mio.load_json(vae.parked_dir("allenc_long") / "ckpt" / "state.json")["step"]
+    assert parked == d["curves"]["allenc_long"][-1]["steps"]          # the parked run is the one last scored

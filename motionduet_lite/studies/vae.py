@@ -697,6 +697,39 @@ def balance_sentence(d: dict) -> str:
 
 
 
+def long_run_sentence(d: dict, name: str) -> str:
+    """The docs' account of a long study run from its curve (the study JSON's "curves"[name]): the gait scores
+    at each scoring, against the shipped VAE's row `shipped_gait` when there is one."""
+    curve = d["curves"][name]
+    last = curve[-1]
+    steps = ", ".join(f"{c['steps']:,}" for c in curve)
+    strides = ", ".join(f"{c['stride_ratio']:.3f}" for c in curve)
+    out = (f"`{name}` (overrides {', '.join(d['rows'][name]['overrides'])}): at steps {steps} the stride ratio over "
+           f"the {d['rows'][name]['n_stepping']} stepping test clips is {strides}; MPJPE {curve[0]['mpjpe_mm']:.1f} "
+           f"-> {last['mpjpe_mm']:.1f} mm; foot skate {last['skate_rec']:.3f} against the sources' "
+           f"{last['skate_src']:.3f}")
+    ref = d["rows"].get("shipped_gait")
+    if ref:
+        out += (f". The shipped models' VAE (`{ref['source']}`): stride ratio {ref['stride_ratio']:.3f}, MPJPE "
+                f"{ref['mpjpe_mm']:.1f} mm, skate {ref['skate_rec']:.3f}")
+    return out + " (`results/lite/vae_study.json`)."
+
+
+def fit_walks_more_sentence(d: dict, names: list[str]) -> str:
+    """The docs' account of further fit-walks runs: stride ratio by step on the fitted walks (and on the test
+    split's lone walks, which the fit never saw, where the run scored them)."""
+    parts = []
+    for n in names:
+        r = d["fit_walks"][n]
+        curve = ", ".join(f"{c['step']:,}: {c['stride_ratio']:.2f}"
+                          + (f" ({c['test_stride_ratio']:.2f} unseen)" if c.get("test_stride_ratio") is not None
+                             else "") for c in r["curve"])
+        over = ", ".join(r["overrides"]) or "the lite VAE"
+        unseen = f", {r['test_walks']} unseen test walks" if r.get("test_walks") else ""
+        parts.append(f"`{n}` ({over}; {r['clips']} walks{unseen}) {curve}")
+    return "; ".join(parts) + " (`results/lite/vae_study.json`)."
+
+
 def add_arguments(p) -> None:
     sub = p.add_subparsers(dest="cmd", required=True)
     t = sub.add_parser("train", help="train (or resume) the study run NAME")
