@@ -237,13 +237,13 @@ def ema_start(model: nn.Module, ckpt_dir: Path | None = None) -> dict:
 
 
 @torch.no_grad()
-def ema_update(shadow: dict, model: nn.Module, decay: float, step: int) -> None:
-    """shadow <- d * shadow + (1 - d) * weights, with d = min(decay, (1 + step) / (10 + step)): the average
-    forgets its random start within the first steps (a common warm-up of the decay)."""
+def ema_update(shadow: dict, live: dict, decay: float, step: int) -> None:
+    """shadow <- d * shadow + (1 - d) * live, with d = min(decay, (1 + step) / (10 + step)): the average
+    forgets its random start within the first steps (a common warm-up of the decay). `live`: the model's
+    state_dict, taken once (its tensors share the parameters' storage, which the optimiser updates in place)."""
     d = min(decay, (1 + step) / (10 + step))
-    state = _bare(model).state_dict()
     for k, v in shadow.items():
-        v.lerp_(state[k], 1.0 - d)
+        v.lerp_(live[k], 1.0 - d)
 
 
 def _write_csv(path: Path, history: dict) -> None:
@@ -287,6 +287,7 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
         for p in _bare(model).state_dict().values():
             torch.distributed.broadcast(p.data if isinstance(p, nn.Parameter) else p, src=0)
     shadow = ema_start(model, ckpt_dir) if ema > 0 else None
+    live = _bare(model).state_dict() if shadow is not None else None
     model.train()
     t0 = time.perf_counter() - history["seconds"]
     bar = tqdm(range(start, steps), desc=desc, initial=start, total=steps, leave=False,
@@ -312,7 +313,7 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
             torch.nn.utils.clip_grad_norm_(params, clip_grad)
         opt.step()
         if shadow is not None:
-            ema_update(shadow, model, ema, step)
+            ema_update(shadow, live, ema, step)
         if step % log_every == 0 or step == steps - 1:
             history["step"].append(step)
             for k, v in losses.items():

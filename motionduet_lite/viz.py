@@ -129,6 +129,17 @@ def _figure(figsize, dpi) -> Figure:
     return fig
 
 
+def _gallery_inputs(name: str, motions: Sequence, captions: Sequence[str] | None) -> tuple[list, list[str]]:
+    """A gallery's checked motions (T_i, 22, 3) and one caption each ("" when none are given)."""
+    if len(motions) == 0:
+        raise ValueError(f"{name}: expected at least one motion of shape (T, 22, 3), got none")
+    motions = [_check(m, f"motions[{i}]") for i, m in enumerate(motions)]
+    captions = list(captions) if captions is not None else [""] * len(motions)
+    if len(captions) != len(motions):
+        raise ValueError(f"{name}: got {len(motions)} motions but {len(captions)} captions")
+    return motions, captions
+
+
 def gallery(motions: Sequence, captions: Sequence[str] | None = None, ncols: int = 4, fps: float = FPS,
             max_frames: int | None = 40, panel: float = 2.4, dpi: int = 60) -> FuncAnimation:
     """Small multiples: several motions animated side by side in one figure (synchronised, real time).
@@ -136,12 +147,7 @@ def gallery(motions: Sequence, captions: Sequence[str] | None = None, ncols: int
     motions: list of (T_i, 22, 3); captions: one title per motion. Clips shorter than the longest hold their
     last pose. Returns a FuncAnimation (`show` / `save` it).
     """
-    if len(motions) == 0:
-        raise ValueError("gallery: expected at least one motion of shape (T, 22, 3), got none")
-    motions = [_check(m, f"motions[{i}]") for i, m in enumerate(motions)]
-    captions = list(captions) if captions is not None else [""] * len(motions)
-    if len(captions) != len(motions):
-        raise ValueError(f"gallery: got {len(motions)} motions but {len(captions)} captions")
+    motions, captions = _gallery_inputs("gallery", motions, captions)
     ncols = min(ncols, len(motions))
     nrows = int(np.ceil(len(motions) / ncols))
     width, fontsize = int(10 * panel) + 8, 8
@@ -219,12 +225,7 @@ def body_gallery(motions: Sequence, captions: Sequence[str] | None = None, ncols
                  dpi: int = 60, fontsize: float = 7) -> FuncAnimation:
     """Small multiples on the skinned body: several motions side by side in one animation, like `gallery`
     (synchronised, real time, shorter clips hold their last pose), each drawn by one headless renderer."""
-    if len(motions) == 0:
-        raise ValueError("body_gallery: expected at least one motion of shape (T, 22, 3), got none")
-    motions = [_check(m, f"motions[{i}]") for i, m in enumerate(motions)]
-    captions = list(captions) if captions is not None else [""] * len(motions)
-    if len(captions) != len(motions):
-        raise ValueError(f"body_gallery: got {len(motions)} motions but {len(captions)} captions")
+    motions, captions = _gallery_inputs("body_gallery", motions, captions)
     frames, play_fps = _frame_indices(max(len(m) for m in motions), max_frames, fps)
     with BodyPreview(resolution, views) as p:
         clips = [p.frames(m, np.minimum(frames, len(m) - 1)) for m in motions]
