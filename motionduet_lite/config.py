@@ -202,6 +202,9 @@ class VAEConfig:
     finetune_decay: int = 0       # a restart's last steps annealed to lr 0
     finetune_cycles: int = 1      # warm restarts run one after another, each from the one before
     finetune_balance: float = 0.0  # last restart draws a clip with weight n_action ** -balance (0: uniform clips)
+    # an item with a locomotion segment (walk, jog, run, ...) is drawn gait_weight times as often (1: uniform);
+    # left out of the config hash at 1, so VAEs trained before the field keep their keys
+    gait_weight: float = field(default=1.0, metadata={"hash": "omit_default"})
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
         # lite: 3 layers, no dropout, batch 32 (1 CPU thread: 5 layers at batch 64 cost 6.5 s a step, these ~0.6 s);
@@ -238,6 +241,12 @@ class DenoiserConfig:
     steps: int = 6000             # the lite profile's length is set below
     batch_size: int = 64          # MLD: 64
     lr: float = 1e-4              # paper: AdamW 1e-4
+    # the learning-rate schedule (train.lr_at) and a moving average of the weights that sampling uses (train.train);
+    # left out of the config hash at their defaults (the paper's constant rate, no average), so runs made before
+    # these fields keep their keys
+    schedule: str = field(default="constant", metadata={"hash": "omit_default"})    # constant | cosine
+    warmup: int = field(default=0, metadata={"hash": "omit_default"})               # linear warm-up steps
+    ema: float = field(default=0.0, metadata={"hash": "omit_default"})              # EMA decay; 0: none
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, steps=20, batch_size=8, video_dim=48,
                       video_tokens=4, dash_layer=1),

@@ -33,6 +33,7 @@ CHOICES = {
     "denoiser.dmm_reading": ("closer", "literal"),
     "denoiser.dash_loss": ("dash", "token", "infonce", "none"),
     "denoiser.dash_reading": ("paper", "centred", "view_centred", "whitened"),
+    "denoiser.schedule": ("constant", "cosine"),
     "vae.kl_reduction": ("mean", "sum"),
     "vae.precision": ("fp32", "bf16"),
     "vae.decoder_arch": ("cross_attention", "all_encoder", "film"),
@@ -213,6 +214,7 @@ def _check_vae(c):
     c.range("kl_weight", 0)
     c.range("joint_weight", 0)
     c.range("posterior_noise", 0, 1)
+    c.range("gait_weight", 0, 1000, lo_open=True)
     c.choice("kl_reduction")
     c.choice("precision")
     c.choice("decoder_arch")
@@ -227,8 +229,10 @@ def _check_denoiser(c):
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)
     c.prob("cond_drop", "video_drop")
-    for n in ("fusion", "dmm_reading", "dash_loss", "dash_reading"):
+    for n in ("fusion", "dmm_reading", "dash_loss", "dash_reading", "schedule"):
         c.choice(n)
+    c.range("warmup", 0, max(0, c.val("steps")))
+    c.range("ema", 0, 1, hi_open=True)
     c.range("dash_layer", 1, max(1, c.val("n_layers")))
     c.range("dash_weight", 0)
     c.range("m_cos", 0)

@@ -184,7 +184,27 @@ def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
+def _hash_view(obj: Any) -> Any:
+    """obj as JSON values for hashing: like _to_jsonable, except that a dataclass field declared with
+    metadata {"hash": "omit_default"} is left out while it holds its default (so adding such a field keeps
+    every existing cache key and shipped config hash)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        out = {}
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if f.metadata.get("hash") == "omit_default" and v == f.default:
+                continue
+            out[f.name] = _hash_view(v)
+        return out
+    if isinstance(obj, dict):
+        return {str(k): _hash_view(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_hash_view(v) for v in obj]
+    return _to_jsonable(obj)
+
+
 def config_hash(cfg: Any, n: int = 12) -> str:
-    """Short stable hash of a config (dataclass or dict), used to key caches: every field counts."""
-    text = json.dumps(_to_jsonable(cfg), sort_keys=True)
+    """Short stable hash of a config (dataclass or dict), used to key caches: every field counts (except one
+    declared omit_default while at its default, _hash_view)."""
+    text = json.dumps(_hash_view(cfg), sort_keys=True)
     return sha256_bytes(text.encode())[:n]

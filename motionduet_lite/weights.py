@@ -129,6 +129,10 @@ def config_sections(path: str | Path, d: dict, sections: dict[str, type], profil
     out = {}
     for name, cls in sections.items():
         values = field(path, d, name, dict)
+        # a field added later, declared omit_default (io.config_hash), is read as its default: the behaviour the
+        # folder was made with, and the config hash it was saved under
+        values = {**{f.name: f.default for f in dataclasses.fields(cls)
+                     if f.metadata.get("hash") == "omit_default" and f.name not in values}, **values}
         missing = [f.name for f in dataclasses.fields(cls) if f.name not in values]
         if missing:
             raise WeightsError(f"{path}: section '{name}' lacks field(s) {_names(missing)} (an older weights format); "

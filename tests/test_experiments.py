@@ -408,3 +408,42 @@ def test_convergence_study_grows_one_run_in_stages(smoke_reproduction, tmp_path,
     assert hist["step"][:20] == list(range(20))
     assert set(second["rows"]) == {"baseline", "baseline_auto"}
     assert all(np.isfinite(v["FID"]["mean"]) for v in second["rows"].values())
+
+
+def test_gait_weights_draw_locomotion_more_often_and_keep_old_keys(tmp_path):
+    from motionduet_lite.dataset import Caption
+    clips = {"000001": {"segments": [{"action": "walk", "start": 0.0, "end": 3.0}]},
+             "000002": {"segments": [{"action": "punch", "start": 0.0, "end": 3.0}]},
+             "000003": {"segments": [{"action": "jog", "start": 0.0, "end": 2.0},
+                                     {"action": "wave", "start": 2.05, "end": 4.0}]}}
+    mio.save_json(tmp_path / "metadata.json", {"clips": clips})
+    cap = lambda a, b: Caption("x", [], a, b)                          # noqa: E731
+    items = [("000001", None, [cap(0, 0)]), ("000002", None, [cap(0, 0)]), ("000003", None, [cap(0, 0)]),
+             ("000003#0", None, [cap(0.0, 2.0)]), ("000003#1", None, [cap(2.05, 4.0)])]
+    # a clip with any locomotion segment, and the sub-segment that falls in one, are weighted; the waving part not
+    assert np.allclose(X.gait_weights(tmp_path, items, 4.0), [4, 1, 4, 4, 1])
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="gait_weight"):
+            X.gait_weights(tmp_path, items, bad)
+    with pytest.raises(ValueError, match="vae.gait_weight"):
+        C.load("smoke", ["vae.gait_weight=0"])
+    # at its default the field stays out of the hash: the VAEs trained before it keep their keys
+    plain, weighted = C.load("smoke"), C.load("smoke", ["vae.gait_weight=4"])
+    assert "gait_weight" not in json.dumps(mio._hash_view(plain.vae))
+    assert mio.config_hash(plain.vae) != mio.config_hash(weighted.vae)
+    assert mio.config_hash(plain.vae) == mio.config_hash(C.load("smoke", ["vae.gait_weight=1"]).vae)
+
+
+def test_schedule_and_moving_average_fields_keep_old_keys_and_old_folders_load():
+    from motionduet_lite import weights as W
+    plain = C.load("smoke")
+    assert mio.config_hash(plain.denoiser) == mio.config_hash(C.load("smoke", ["denoiser.ema=0"]).denoiser)
+    tuned = C.load("smoke", ["denoiser.schedule=cosine", "denoiser.warmup=5", "denoiser.ema=0.99"])
+    assert mio.config_hash(plain.denoiser) != mio.config_hash(tuned.denoiser)
+    for bad in ("denoiser.schedule=linear", "denoiser.ema=1", "denoiser.warmup=-1"):
+        with pytest.raises(ValueError, match=bad.split("=")[0]):
+            C.load("smoke", [bad])
+    # a folder saved before the fields: they read as their defaults, not as a profile's values
+    saved = {k: v for k, v in mio._to_jsonable(tuned.denoiser).items() if k not in ("schedule", "warmup", "ema")}
+    got = W.config_sections("x/config.json", {"denoiser": saved}, {"denoiser": C.DenoiserConfig}, "smoke")
+    assert (got["denoiser"].schedule, got["denoiser"].warmup, got["denoiser"].ema) == ("constant", 0, 0.0)

@@ -78,6 +78,7 @@ from .training import (
                          LengthBuckets,
                          action_weights,
                          evaluator_dir,
+                         gait_weights,
                          make_step_loss,
                          run_config,
                          run_dir,
@@ -92,7 +93,7 @@ from .training import (
                          word_vectorizer,
 )
 
-__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "action_weights", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
+__all__ = ["Bank", "ENCODER_KEYS", "LengthBuckets", "RANDOM_DROP", "Run", "action_weights", "gait_weights", "add_arguments", "base_id", "build_bank", "claim_runs", "data_root",
            "eval_hash", "evaluator_dir", "find_run", "grid", "guidance_rows", "is_done", "kept_ids",
            "make_generator", "make_step_loss", "random_drop_ids", "result_path", "root_hash", "row_guidance", "run", "run_config",
            "run_dir", "run_task", "safe_name", "seed_replicas", "ship_evaluator", "split_hash", "stage_denoisers", "stage_evaluator", "stage_extras",

@@ -22,6 +22,7 @@ from ..eval.training import WithWords, train_evaluator
 from ..losses import denoiser_training_step, video_statistics
 from ..models import Denoiser, MotionVAE, vae_training_step
 from ..pipeline import MotionDuetPipeline
+from ..synth.clips import LOCOMOTION
 from ..train import load_checkpoint, rank_and_world, train
 from .bank import Bank, video_features, video_rows
 from .common import barrier, base_id, data_root, rank, root_hash, threads
@@ -72,15 +73,14 @@ class LengthBuckets:
         return self.epoch(step // self.n_batches)[step % self.n_batches]
 
 
-def action_weights(root: Path, items, balance: float) -> np.ndarray:
-    """Sampling weights of the dataset items [(id, motion, captions)] that draw rare actions more often:
-    n_a ** -balance, with n_a the number of items whose action is a (balance 0: all 1; 1: every action drawn
-    equally often). A whole clip counts as its rarest segment's action, a sub-segment item ("ID#k") as the
-    action of the generator segment its caption's span falls in. Needs the generator's metadata.json."""
+def _item_actions(root: Path, items) -> list[list[str]]:
+    """The generator actions of each dataset item [(id, motion, captions)]: a whole clip's every segment, a
+    sub-segment item's ("ID#k") the segment its caption's span falls in. Needs the generator's metadata.json."""
     meta_path = Path(root) / "metadata.json"
     if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path}: vae.finetune_balance > 0 needs the generator's metadata (a dataset "
-                                "built by `motionduet-lite data build`); set vae.finetune_balance=0 for other data")
+        raise FileNotFoundError(f"{meta_path}: vae.finetune_balance > 0 or vae.gait_weight != 1 needs the generator's "
+                                "metadata (a dataset built by `motionduet-lite data build`); leave them at 0 and 1 "
+                                "for other data")
     clips = mio.load_json(meta_path).get("clips", {})
     per_item = []
     for iid, _, caps in items:
@@ -94,6 +94,15 @@ def action_weights(root: Path, items, balance: float) -> np.ndarray:
             per_item.append(inside[:1] or [segs[0]["action"]])
         else:
             per_item.append([s["action"] for s in segs])
+    return per_item
+
+
+def action_weights(root: Path, items, balance: float) -> np.ndarray:
+    """Sampling weights of the dataset items [(id, motion, captions)] that draw rare actions more often:
+    n_a ** -balance, with n_a the number of items whose action is a (balance 0: all 1; 1: every action drawn
+    equally often). A whole clip counts as its rarest segment's action, a sub-segment item ("ID#k") as the
+    action of the generator segment its caption's span falls in (_item_actions)."""
+    per_item = _item_actions(root, items)
     counts: dict[str, int] = {}
     for acts in per_item:
         for a in set(acts):
@@ -102,12 +111,25 @@ def action_weights(root: Path, items, balance: float) -> np.ndarray:
                      for acts in per_item])
 
 
-def vae_buckets(cfg: C.Config, root: Path, ds) -> LengthBuckets:
-    """The VAE's batches over the training items of `ds`: by length, and by action when vae.finetune_balance is set
-    (action_weights). Shared by the reproduce stage and the VAE study (studies/vae.py)."""
-    weights = action_weights(root, ds.items, cfg.vae.finetune_balance) if cfg.vae.finetune_balance else None
-    return LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed, weights=weights)
+def gait_weights(root: Path, items, weight: float) -> np.ndarray:
+    """Sampling weights that draw the items with a locomotion segment (synth.clips.LOCOMOTION: walk, jog, run,
+    sneak, side step, walking backward, hop, turn, spin, march) `weight` times as often as the others."""
+    if not (weight > 0 and np.isfinite(weight)):
+        raise ValueError(f"vae.gait_weight must be a finite number > 0, not {weight}")
+    return np.array([weight if any(a in LOCOMOTION for a in acts) else 1.0 for acts in _item_actions(root, items)])
 
+
+def vae_buckets(cfg: C.Config, root: Path, ds) -> LengthBuckets:
+    """The VAE's batches over the training items of `ds`: by length, by action when vae.finetune_balance is set
+    (action_weights), with locomotion drawn more often when vae.gait_weight != 1 (gait_weights). Shared by the
+    reproduce stage and the VAE study (studies/vae.py)."""
+    weights = None
+    if cfg.vae.finetune_balance:
+        weights = action_weights(root, ds.items, cfg.vae.finetune_balance)
+    if cfg.vae.gait_weight != 1:
+        g = gait_weights(root, ds.items, cfg.vae.gait_weight)
+        weights = g if weights is None else weights * g
+    return LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed, weights=weights)
 
 # ---- the VAE ----
 def vae_dir(cfg: C.Config, root: Path) -> Path:
@@ -444,7 +466,7 @@ def train_run(cfg: C.Config, run: Run, vae, bank: Bank, progress: bool = True):
         den.set_dash_stats(stats["center"], stats["whiten"], stats["view_center"])
     step_loss = make_step_loss(cfg, run, den, bank, (vid_rows, vid))
     train(den, step_loss, den_cfg.steps, den_cfg.lr, folder / "ckpt", den_cfg, save_every=250, seed=seed,
-          desc=run.name, progress=progress)
+          desc=run.name, progress=progress, schedule=den_cfg.schedule, warmup=den_cfg.warmup, ema=den_cfg.ema)
     if rank() == 0:
         pipe = MotionDuetPipeline(vae, den, cfg.diffusion, cfg.guidance, cfg.text, bank.mean, bank.std,
                                   profile=cfg.profile, max_frames=cfg.data.max_frames)
