@@ -12,7 +12,8 @@ from motionduet_lite import cli, paths
 def test_reproduce_smoke_runs_every_stage_and_resumes(smoke_reproduction, monkeypatch):
     cache, log = smoke_reproduction
     monkeypatch.setenv("MOTIONDUET_CACHE", str(cache))
-    assert list(log) == ["data", "render", "clean", "encoders", "vae", "evaluator", "denoisers", "extras", "tables"]
+    assert list(log) == ["data", "render", "clean", "encoders", "vae", "evaluator", "denoisers", "extras", "tables",
+                         "release"]
     assert log["data"]["summary"]["clips"] == log["render"]["summary"]["clips"] > 0
     base = {"cpu", "cores", "torch", "numpy", "cpu_flags", "blas"}
     assert all(set(e["machine"]) == base | ({"gl"} if k == "render" else set()) for k, e in log.items())
@@ -27,6 +28,19 @@ def test_reproduce_smoke_runs_every_stage_and_resumes(smoke_reproduction, monkey
         assert table in built
     index = (paths.figures_dir("smoke") / "tables.md").read_text()
     assert "Comparison on HumanML3D" in index and "## Claims" in index
+    # what ships is a row of the tables: the grid's seed-0 runs, each card quoting that row's own result file
+    from motionduet_lite.pipeline import MotionDuetPipeline
+    assert set(log["release"]["summary"]) == {"ours_filtered", "baseline"}
+    for name in ("ours_filtered", "baseline"):
+        folder = cache / "smoke" / "release" / name
+        result = json.loads((cache / "smoke" / "runs" / "results" / f"{name}.json").read_text())
+        card = json.loads((folder / "config.json").read_text())["card"]
+        assert card["quality"]["FID"]["mean"] == result["metrics"]["FID"]["mean"]
+        assert card["quality_source"] == f"results/smoke/runs/results/{name}.json"
+        grid = result["setting"]["weights"] + "/pipeline/denoiser.safetensors"
+        assert (folder / "denoiser.safetensors").read_bytes() == open(grid, "rb").read()
+        assert MotionDuetPipeline.from_pretrained(folder).denoiser.cfg.fusion == ("none" if name == "baseline"
+                                                                                  else "duet")
     first = {k: v["seconds"] for k, v in log.items()}
     # a second run finds everything cached
     assert cli.main(["reproduce", "--profile", "smoke", "--only", "data", "render", "encoders", "denoisers"]) == 0

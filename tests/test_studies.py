@@ -200,6 +200,20 @@ def test_gallery_and_unseen_appearance_on_smoke_pipelines(cache, tmp_path, monke
     res = json.loads(out.read_text())
     assert set(res["rows"]) == {"text_only", "seen", *unseen_appearance.VARIANTS} and res["clips"] == 2
     assert (tmp_path / "u.png").stat().st_size > 0
+    # with the render stage's held-out set drawn, its row joins; a set that lacks a clip names it
+    # (--force: this copy of the cache sits elsewhere, so the render manifest names another dataset folder)
+    assert cli.main(["render", "--profile", "smoke", "--force", "--set", "render.held_out=True"]) == 0
+    assert cli.main(["study", "unseen_appearance", "--profile", "smoke", "--ours", str(runs["ours"]),
+                     "--checks", str(checks), "--clips", "2", "--batch", "2", "--out", str(out),
+                     "--png", str(tmp_path / "u.png")]) == 0
+    res = json.loads(out.read_text())
+    assert set(res["rows"]) == {"text_only", "seen", *unseen_appearance.VARIANTS, "held_out"}
+    assert 0 < res["rows"]["held_out"]["feature_cosine_to_seen"] < 1
+    renders = root / "smoke" / "renders"
+    ids = (root / "smoke" / "data" / "test.txt").read_text().split()[:2]
+    (renders / "held_out" / "videos" / f"{ids[1]}.npy").unlink()
+    with pytest.raises(FileNotFoundError, match=ids[1]):
+        unseen_appearance.held_out_videos(renders, ids)
 
 
 @pytest.mark.xdist_group("smoke_reproduction")

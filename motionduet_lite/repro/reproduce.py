@@ -35,6 +35,7 @@ from ..render import job
 from ..render.job import clip_ids
 from . import encoder_stage, evaluation, regenerate, shipped
 from .machine import machine
+from .release import stage_release
 
 
 def stage_data(cfg: C.Config) -> dict:
@@ -105,6 +106,7 @@ STAGES: dict[str, Callable[[C.Config], dict]] = {
     "denoisers": stage_denoisers,
     "extras": stage_extras,
     "tables": stage_tables,
+    "release": stage_release,
 }
 
 
@@ -135,7 +137,7 @@ def check_data_root(cfg: C.Config) -> None:
 RETRAINABLE = ("vae", "encoders", "evaluator")   # stages that reuse weights shipped in weights/<profile>/ unless told to retrain
 
 
-AFTER_GRID = ("extras", "tables")   # stages that read the whole grid's results: skipped in a shard, run by the merge
+AFTER_GRID = ("extras", "tables", "release")   # stages that read the whole grid's results: skipped in a shard, run by the merge
 
 
 def parse_shard(text: str | None, env=None) -> tuple[int, int] | None:

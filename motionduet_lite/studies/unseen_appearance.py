@@ -9,7 +9,9 @@ Every render of the lite data uses one body (left limbs red, right blue, light c
   recoloured      another palette for every part (left limbs orange, right limbs green, a teal chest, a grey back)
   camera_high     the cameras at 1.4 m instead of 0.9 (still looking horizontally: the body sits lower in frame)
   both            the two together
-beside the clip's own cached render ("seen"). The video encoder the model was trained on turns each into
+beside the clip's own cached render ("seen"), and, when the render stage drew them (`render.held_out=True`), the
+test clips under its held-out appearances ("held_out": colourings and cameras outside the training ranges of
+render/appearance.py). The video encoder the model was trained on turns each into
 features, and the model generates from the clip's caption and that video (the clip's evaluation view, seed 0,
 its saved guidance), and once from the caption alone. Each generation is scored against the clip's true
 motion: the evaluator's distance between the two motion embeddings, motion retrieval (is the true motion among
@@ -146,8 +148,15 @@ def run(a) -> int:
             out.append(torch.from_numpy(clip_features(encoder, clip)[views[k]]))
         videos[name] = torch.stack(out)
         print(f"  rendered and encoded {len(ids)} clips: {name}", flush=True)
-    cached = np.load(paths.stage_dir(a.profile, "renders") / "videos" / f"{ids[0]}.npy")
+    renders = paths.stage_dir(a.profile, "renders")
+    cached = np.load(renders / "videos" / f"{ids[0]}.npy")
     frames = {"seen": cached[views[0], cached.shape[1] // 2], **frames}
+    held = held_out_videos(renders, ids)
+    if held is not None:                     # the render stage's held-out set (render.held_out=True)
+        frames["held_out"] = held[0][views[0], held[0].shape[1] // 2]
+        videos["held_out"] = torch.stack([torch.from_numpy(clip_features(encoder, c)[views[k]])
+                                          for k, c in enumerate(held)])
+        print(f"  encoded {len(ids)} clips: held_out (the render stage's held-out appearances)", flush=True)
 
     pipe = MotionDuetPipeline.from_pretrained(REPO / a.ours)
     evaluator, _ = train_or_load_evaluator(cfg, progress=False)
@@ -165,7 +174,7 @@ def run(a) -> int:
         true_emb = evaluator.embed_motion(true, L)
     single = [not A.composed(c) for c in caps]
     table = {}
-    for name in ("text_only", "seen", *VARIANTS):
+    for name in ("text_only", "seen", *VARIANTS, *(["held_out"] if held is not None else [])):
         v = None if name == "text_only" else videos[name]
         g, js = [], []
         for s in range(0, len(ids), B):
@@ -199,6 +208,21 @@ def run(a) -> int:
     return 0
 
 
+def held_out_videos(renders: Path, ids: list[str]) -> list[np.ndarray] | None:
+    """The clips `ids` as the render stage drew them under the held-out appearances (<renders>/held_out/videos/,
+    written by `render.held_out=True`), or None when that set was not rendered. A set that lacks one of the clips
+    is an error that names it."""
+    folder = renders / job.HELD_OUT_DIR
+    if not (folder / "manifest.json").is_file():
+        return None
+    missing = [i for i in ids if not (folder / "videos" / f"{i}.npy").is_file()]
+    if missing:
+        raise FileNotFoundError(f"{folder / 'videos'}: no held-out render of test clip(s) {', '.join(missing[:3])}"
+                                f"{' ...' if len(missing) > 3 else ''}; rerun `motionduet-lite render --set "
+                                "render.held_out=True` (it resumes)")
+    return [np.load(folder / "videos" / f"{i}.npy") for i in ids]
+
+
 def readme_sentence(data: dict) -> str:
     """The README's sentence on unseen appearances, generated from the JSON (tests/test_readme_numbers.py checks it)."""
     rows = data["rows"]
@@ -209,8 +233,9 @@ def readme_sentence(data: dict) -> str:
 def plot(frames: dict, table: dict, path: Path) -> Path:
     names = list(frames)
     fig = Figure(figsize=(2.0 * len(names) + 4.2, 2.6), dpi=110)
+    w = 0.6 / len(names)                                  # the frames share the left 60% of the width
     for k, n in enumerate(names):
-        ax = fig.add_axes([0.01 + k * 0.145, 0.1, 0.14, 0.75])
+        ax = fig.add_axes([0.01 + k * w, 0.1, w - 0.005, 0.75])
         ax.imshow(frames[n], interpolation="nearest")
         ax.set_title(n, fontsize=8)
         ax.set_axis_off()
