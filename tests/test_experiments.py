@@ -408,6 +408,18 @@ def test_convergence_study_grows_one_run_in_stages(smoke_reproduction, tmp_path,
     assert hist["step"][:20] == list(range(20))
     assert set(second["rows"]) == {"baseline", "baseline_auto"}
     assert all(np.isfinite(v["FID"]["mean"]) for v in second["rows"].values())
+    # a cosine schedule depends on the length: each stage trains from scratch, with its moving average
+    tuned = ["denoiser.schedule=cosine", "denoiser.warmup=4", "denoiser.ema=0.9"]
+    data = conv.study("baseline", [20, 30], tuned, profile="smoke")
+    rows = [v for k, v in data["rows"].items() if k.startswith("baseline[") and "cosine" in k]
+    assert sorted(r["steps"] for r in rows) == [20, 30]
+    hists = {r["steps"]: json.loads((tmp_path / "smoke" / "runs" / "denoisers" / r["folder"] / "ckpt" / "state.json")
+                                    .read_text())["history"] for r in rows}
+    assert hists[30]["step"][:20] == list(range(20))
+    # not a copy of the 20-step run: its rate at each step follows its own length, so its losses differ
+    assert hists[30]["loss"][5:20] != hists[20]["loss"][5:20]
+    assert all((tmp_path / "smoke" / "runs" / "denoisers" / r["folder"] / "ckpt" / "ema.safetensors").is_file()
+               for r in rows)
 
 
 def test_gait_weights_draw_locomotion_more_often_and_keep_old_keys(tmp_path):

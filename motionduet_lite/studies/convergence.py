@@ -6,9 +6,10 @@ evaluated with the T2M protocol, the loss slope of its last 20% of steps recorde
     motionduet-lite study convergence --report     # rewrite the JSON's summary from the rows it holds
 
 Each stage is the grid's own run (repro.run_task, the lite profile with denoiser.steps = the stage's
-length) in its own cache folder. A stage starts from the previous stage's checkpoint: the learning rate is
-constant (no warm-up) and every batch, noise draw and timestep is a function of (seed, step), so a run grown
-in stages takes the same batches as one run of the final length. Stop the study any time and rerun it: a
+length) in its own cache folder. A stage starts from the previous stage's checkpoint when the learning rate is
+constant (no warm-up): every batch, noise draw and timestep is a function of (seed, step), so a run grown
+in stages takes the same batches as one run of the final length. Under a cosine schedule or a warm-up (both
+depend on the length) each stage trains from scratch (grows). Stop the study any time and rerun it: a
 finished stage is read back, a started one resumes.
 
 Writes results/lite/convergence.json: {"rows": {"<run key>": {run, overrides, steps, folder, training (loss
@@ -53,6 +54,14 @@ def results_file(profile: str) -> Path:
     return RESULTS if profile == "lite" else paths.cache_root() / profile / "convergence.json"
 
 
+def grows(den_cfg) -> bool:
+    """Whether a longer stage may start from the shorter one's checkpoint: only under a constant rate with no
+    warm-up, where the first n steps of any length are the same steps. A cosine schedule or a warm-up depends on
+    the run's length, so each stage of one trains from scratch (the moving average, kept in the checkpoint,
+    grows with the run either way)."""
+    return den_cfg.schedule == "constant" and not den_cfg.warmup
+
+
 def study(name: str, steps: list[int], overrides: list[str], profile: str = "lite") -> dict:
     torch.set_num_threads(1)
     out_file = results_file(profile)
@@ -60,7 +69,7 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
     for n in sorted(steps):
         cfg = C.load(profile, [*overrides, f"denoiser.steps={n}", f"exp.runs={name}"])
         folder, den_cfg = _folder(cfg, name)
-        if prev is not None:
+        if prev is not None and grows(den_cfg):
             _seed_from(prev, folder, den_cfg)
         stage = RunKey.of(name, overrides, n)
         print(f"[convergence] {stage.label} in {folder.name}", flush=True)
