@@ -208,8 +208,22 @@ def test_gallery_and_unseen_appearance_on_smoke_pipelines(cache, tmp_path, monke
                      "--png", str(tmp_path / "u.png")]) == 0
     res = json.loads(out.read_text())
     assert set(res["rows"]) == {"text_only", "seen", *unseen_appearance.VARIANTS, "held_out"}
-    assert 0 < res["rows"]["held_out"]["feature_cosine_to_seen"] < 1
+    # the encoders' probe, fitted on the training renders, is scored on the held-out renders too
     renders = root / "smoke" / "renders"
+    # (called directly: this copy of the cache sits elsewhere, so the encoders' input check would refuse it)
+    from motionduet_lite.encoders import data as D, jobs
+    from motionduet_lite import config as C
+    v = C.load("smoke").video
+    enc, data_root = root / "smoke" / "encoders", root / "smoke" / "data"
+    seen, held_set = D.VideoSet.from_render_root(renders), D.VideoSet.from_render_root(renders / "held_out")
+    split = {s: [i for i in D.read_split(data_root, s) if i in set(seen.ids)] for s in ("train", "test")}
+    by_id = dict(zip(seen.ids, D.motion_targets(data_root, seen.ids, v.num_frames, v.tubelet_size,
+                                                D.render_frames(renders))))
+    jobs.run_probe_held_out(enc, held_set, split["train"], split["test"], by_id, progress=False)
+    held = json.loads((enc / "probe_held_out.json").read_text())
+    assert set(held) == set(json.loads((enc / "probe.json").read_text()))
+    assert all(np.isfinite(v["r2"]) and v["n_test"] >= 2 and "held_out" in v["features"] for v in held.values())
+    assert 0 < res["rows"]["held_out"]["feature_cosine_to_seen"] < 1
     ids = (root / "smoke" / "data" / "test.txt").read_text().split()[:2]
     (renders / "held_out" / "videos" / f"{ids[1]}.npy").unlink()
     with pytest.raises(FileNotFoundError, match=ids[1]):

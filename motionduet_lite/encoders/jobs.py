@@ -5,6 +5,7 @@
     distill   -> <dir>/distilled/    small student distilled from the fine-tuned teacher, then fine-tuned
     features  -> <dir>/<tag>/features/<ID>.npy for every stage present; <dir>/features.json = {stage: tag}
     probe     -> <dir>/probe.json    linear-probe and retrieval scores of motion from each stage's features
+                 (and <dir>/probe_held_out.json, the same probe on the held-out appearances, when rendered)
 
 <dir> = paths.stage_dir(profile, "encoders"). The functions take a VideoSet and motion targets, so the notebook
 runs them on toy clips and the CLI on the rendered dataset. Each stage saves its config beside its weights.
@@ -117,6 +118,32 @@ def run_probe(root, train_ids, test_ids, targets_by_id: dict) -> dict:
     for stage in scores:
         scores[stage]["params"] = sum(int(np.prod(s)) for s in _shapes(root / stage))
     mio.save_json(root / "probe.json", scores)
+    return scores
+
+
+def run_probe_held_out(root, held_out, train_ids, test_ids, targets_by_id: dict, progress: bool = True) -> dict:
+    """The probe of run_probe fitted on the training clips' features as rendered, scored on the test clips
+    rendered under the held-out appearances (`held_out`, the VideoSet of <renders>/held_out/): does a stage's
+    feature still read the motion when the colouring and the camera are ones it never saw? Each stage's
+    held-out features are cached beside the others (their own tag); saved to root/probe_held_out.json."""
+    root = Path(root)
+    index = mio.load_json(root / "features.json")
+    have = set(held_out.ids)
+    test_ids = [i for i in test_ids if i in have]
+    if len(test_ids) < 2:
+        raise ValueError(f"{held_out.root}: {len(test_ids)} held-out renders of test clips; the held-out probe "
+                         "needs at least 2 (render them with `motionduet-lite render --set render.held_out=True`)")
+    ytr = np.stack([targets_by_id[i] for i in train_ids])
+    yte = np.stack([targets_by_id[i] for i in test_ids])
+    scores = {}
+    for stage, tag in index.items():
+        enc = store.load_encoder(root / stage)
+        held_tag = cache.feature_tag(f"{stage}-held_out", enc, held_out)
+        cache.build_features(enc, held_out, root, held_tag, progress=progress)
+        scores[stage] = probe.probe_scores(cache.load_features(root, tag, train_ids), ytr,
+                                           cache.load_features(root, held_tag, test_ids), yte)
+        scores[stage]["features"] = held_tag
+    mio.save_json(root / "probe_held_out.json", scores)
     return scores
 
 

@@ -39,7 +39,8 @@ CONVERGENCE_SOURCE = "results/lite/convergence.json"   # the card's quality_sour
 SMALL = [
     ("clean", "metrics.json"), ("clean", "clean_config.json"), ("clean", "kept.txt"), ("clean", "train_filtered.txt"),
     ("renders", "render_config.json"),
-    ("encoders", "config.json"), ("encoders", "probe.json"), ("encoders", "features.json"),
+    ("encoders", "config.json"), ("encoders", "probe.json"), ("encoders", "probe_held_out.json"),
+    ("encoders", "features.json"),
 ]
 
 

@@ -20,6 +20,7 @@ import torch
 from .. import config, paths, synth
 from .. import io as mio
 from ..encoders import data, jobs
+from ..render.job import HELD_OUT_DIR
 from . import shipped as ship_mod
 
 STEPS = ("pretrain", "finetune", "distill", "features", "probe")
@@ -160,6 +161,14 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
         else:
             by_id = dict(zip(videos.ids, targets))
             print(json.dumps(jobs.run_probe(out, train_ids, test_ids, by_id), indent=1))
+            held = render_root / HELD_OUT_DIR
+            if (held / "manifest.json").is_file() and not limit:
+                held_out = data.VideoSet.from_render_root(held)
+                by_id.update(zip(held_out.ids, data.motion_targets(root, held_out.ids, c.num_frames, c.tubelet_size,
+                                                                   data.render_frames(held))))
+                scores = jobs.run_probe_held_out(out, held_out, train_ids, test_ids, by_id)
+                print("[encoders] probe on the held-out appearances: " + ", ".join(
+                    f"{k} R^2 {v['r2']:.3f}, R@1 {v['r_at_1']:.3f}" for k, v in scores.items()), flush=True)
             continue
         print(f"[encoders] {step}: loss {hist['loss'][0]:.4f} -> {hist['loss'][-1]:.4f} "
               f"in {hist['seconds']:.0f} s", flush=True)
