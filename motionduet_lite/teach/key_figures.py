@@ -170,21 +170,36 @@ ENCODERS = {"pretrained": "teacher, pretrained\n(ViT-G frozen)", "finetuned": "t
             "distilled": "student, distilled\n(ViT-B)"}
 
 
+PROBE_HELD_OUT = "results/lite/encoders/probe_held_out.json"   # the same probe on the held-out appearances
+
+
 def probe_numbers(root: Path) -> dict:
     p = _json(root, PROBE)
-    return {PROBE: {k: {m: p[k][m] for m in ("r2", "r_at_1", "chance_r_at_1", "params", "n_test")} for k in ENCODERS}}
+    out = {PROBE: {k: {m: p[k][m] for m in ("r2", "r_at_1", "chance_r_at_1", "params", "n_test")} for k in ENCODERS}}
+    if (root / PROBE_HELD_OUT).is_file():
+        h = _json(root, PROBE_HELD_OUT)
+        out[PROBE_HELD_OUT] = {k: {m: h[k][m] for m in ("r2", "r_at_1", "chance_r_at_1", "n_test")} for k in ENCODERS}
+    return out
 
 
 def probe_draw(n: Mapping, path: Path) -> None:
-    p = n[PROBE]
+    p, h = n[PROBE], n.get(PROBE_HELD_OUT)
     fig, (a, b) = _figure(9, 3.0, cols=2)
     labels = [ENCODERS[k] for k in p]
-    a.bar(labels, [p[k]["r2"] for k in p], color="#4c72b0")
-    a.set(title="motion from video features: linear probe R² (test)", ylim=(0, 1))
-    b.bar(labels, [p[k]["r_at_1"] for k in p], color="#dd8452")
+    x = np.arange(len(labels))
+    w = 0.4 if h else 0.8
+    for ax, m, title in ((a, "r2", "motion from video features: linear probe R² (test)"),
+                         (b, "r_at_1", f"motion retrieval R@1 among {p['pretrained']['n_test']} test clips")):
+        ax.bar(x - (w / 2 if h else 0), [p[k][m] for k in p], w, color="#4c72b0" if m == "r2" else "#dd8452",
+               label="training appearances" if h else None)
+        if h:
+            ax.bar(x + w / 2, [h[k][m] for k in p], w, color="#8c8c8c", label="held-out appearances")
+        ax.set_xticks(x, labels)
+        ax.set(title=title, ylim=(0, 1) if m == "r2" else (0, None))
     b.axhline(p["pretrained"]["chance_r_at_1"], c="k", ls=":", label="chance")
-    b.set(title=f"motion retrieval R@1 among {p['pretrained']['n_test']} test clips", ylim=(0, None))
     b.legend(fontsize=8)
+    if h:
+        a.legend(fontsize=8)
     for ax in (a, b):
         ax.tick_params(axis="x", labelsize=8)
     _save(fig, path)
