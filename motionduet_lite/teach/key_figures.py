@@ -725,6 +725,7 @@ STAGE_WHAT = {
     "denoisers": "the grid's denoisers, each evaluated with the T2M protocol",
     "extras": "parameter counts, inference time",
     "tables": "every paper table and the claims' verdicts into `figures/`",
+    "release": "the grid's seed-0 `ours_filtered` and `baseline` exported as `weights/lite/`",
 }
 
 
