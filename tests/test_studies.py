@@ -93,6 +93,11 @@ def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch,
     except ValueError:
         got = None
     assert got == 2 or (got == 0 and fig.stat().st_size > 0)    # 2: the smoke test split may hold no lone walk
+    # the same measures on the training split's own walks (none may exist in the smoke split: counted, not scored)
+    res = vae.train_walks("tiny", ckpt, n_clips=5, profile="smoke")
+    assert set(res["clips"]) == {"lone_walks", "walk_then_other"}
+    for k, n in res["clips"].items():
+        assert (k in res) == (n > 0) and (n == 0 or np.isfinite(res[k]["mpjpe_mm"]))
 
 
 @pytest.mark.xdist_group("smoke_reproduction")

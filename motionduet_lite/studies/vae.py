@@ -6,6 +6,7 @@
     motionduet-lite study vae eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     motionduet-lite study vae eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
     motionduet-lite study vae stride-figure                 # -> figures/vae_stride.png (walk steps, source vs VAE)
+    motionduet-lite study vae train-walks NAME CKPT         # does it glide on its own training walks too?
     motionduet-lite study vae export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
     motionduet-lite study vae park NAME                     # -> weights/lite/vae_training/NAME/ (to commit)
     motionduet-lite study vae export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
@@ -515,6 +516,36 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     return res
 
 
+def train_walks(name: str, ckpt: str, n_clips: int = 40, profile: str = "lite") -> dict:
+    """Does a VAE glide on the walks it was trained on too? The checkpoint folder `ckpt` (repository-relative or
+    absolute) scored with _walk_scores on the training split's first `n_clips` single-action walk clips and on
+    its first `n_clips` clips that start with a walk and go on to another action. A VAE that glides on its own
+    training walks underfits them (and a longer or larger model is the remedy); one that steps there but not on
+    the test split's walks fails to generalise. Written to the study JSON's "train_walks"[name]."""
+    torch.set_num_threads(1)
+    cfg = C.load(profile)
+    root = X.data_root(cfg)
+    meta_path = root / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: train-walks needs the generator's metadata (the embedded data)")
+    meta = mio.load_json(meta_path)["clips"]
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    whole = [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and c in meta]
+    acts = {c: [sg["action"] for sg in meta[c]["segments"]] for c, _ in whole}
+    sets = {"lone_walks": [(c, m) for c, m in whole if acts[c] == ["walk"]][:n_clips],
+            "walk_then_other": [(c, m) for c, m in whole if len(acts[c]) > 1 and acts[c][0] == "walk"][:n_clips]}
+    vae = _load_vae(ckpt, profile=profile)
+    res = {"ckpt": str(ckpt), "clips": {k: len(v) for k, v in sets.items()},
+           **{k: _walk_scores(vae, v, ds.mean, ds.std) for k, v in sets.items() if v}}
+    if profile == "lite":
+        data = mio.load_json(RESULTS)
+        data.setdefault("train_walks", {})[name] = res
+        mio.save_json(RESULTS, data)
+    print(name, json.dumps(res))
+    return res
+
+
 def fit_walks_sentence(d: dict, names: list[str]) -> str:
     """The README's account of the fit-walks runs `names` (the study JSON's "fit_walks"), the first the lite
     architecture: each one's stride ratio and MPJPE on its own training walks at its last step."""
@@ -762,6 +793,12 @@ def add_arguments(p) -> None:
     f.add_argument("--clips", type=int, default=64)
     f.add_argument("--every", type=int, default=200)
     f.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    tw = sub.add_parser("train-walks", help="score a VAE checkpoint on the training split's own walks: "
+                                            "does it glide there too (underfitting) or only on unseen walks?")
+    tw.add_argument("name")
+    tw.add_argument("ckpt", help="a VAE checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt")
+    tw.add_argument("--clips", type=int, default=40)
+    tw.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     k = sub.add_parser("park", help="copy a run's checkpoint to weights/<profile>/vae_training/NAME to commit it")
     k.add_argument("name")
     k.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
@@ -786,6 +823,9 @@ def run(a) -> int:
         C.check_option("--steps", a.steps, 1)
         C.check_option("--every", a.every, 1)
         fit_walks(a.name, a.set, a.clips, a.steps, a.batch, a.every, a.profile)
+    elif a.cmd == "train-walks":
+        C.check_option("--clips", a.clips, 1)
+        train_walks(a.name, a.ckpt, a.clips, a.profile)
     elif a.cmd == "park":
         print(f"parked {a.name} in {park(a.name, a.profile)}")
     elif a.cmd == "eval-weights":
