@@ -345,9 +345,11 @@ class ExperimentConfig:
     seed_runs: tuple[str, ...] = ("baseline_filtered", "fusion:duet", "ours_filtered")  # names | claims | all
     PROFILES: ClassVar[dict] = {"smoke": dict(workers=1, test_items=0, sample_steps=4, lambdas=(1.0,), seeds=(),
                                               sweep=("dropout:0.05", "noise:0.1"), omegas=(1.0, 1.25)),
-                                # lite: the paper's four weak models plus dropout 40%, weak enough to show omega (README)
+                                # lite: the paper's four weak models plus dropout 40%, weak enough to show omega (README);
+                                # every row a claim uses at five training seeds (its own and 1-4), so the verdicts
+                                # are judged on intervals that include the seed-to-seed variation
                                 "lite": dict(sweep=("dropout:0.05", "dropout:0.1", "noise:0.05", "noise:0.1",
-                                                    "dropout:0.4")),
+                                                    "dropout:0.4"), seeds=(1, 2, 3, 4), seed_runs=("claims",)),
                                 # paper: one trained model per row, as the paper reports (no seed replicas)
                                 "paper": dict(workers=1, test_items=0, sample_steps=50, seeds=(),
                                               lambdas=(0.3, 0.5, 0.7, 0.9, 1.0, 50.0, 100.0, 200.0, 300.0))}

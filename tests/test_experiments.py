@@ -75,8 +75,9 @@ def test_seed_replicas_cover_every_claim_row():
 def test_sweep_runs_reuse_the_weights_of_ours_filtered():
     runs = X.grid(C.load("lite"))
     sweeps = [r for r in runs if r.train_from]
-    assert sweeps and all(r.train_from == "ours_filtered" for r in sweeps)
-    n_rows = sum(len(r.rows) for r in sweeps)
+    # each sweep samples ours_filtered's weights; a seed replica of a sweep, those of the same seed's replica
+    assert sweeps and all(r.train_from == "ours_filtered" + (f"@seed{r.seed}" if r.seed else "") for r in sweeps)
+    n_rows = sum(len(r.rows) for r in sweeps if not r.seed)
     cfg = C.load("lite")
     assert n_rows == len(cfg.exp.sweep) * len(cfg.exp.omegas)   # minus the default setting, plus CFG
 
@@ -292,7 +293,7 @@ def test_sweep_rows_pass_their_guidance_per_call_and_leave_the_pipeline_alone():
 
 
 def test_grid_keys_are_typed_and_seed_replicas_keep_their_base():
-    runs = X.grid(C.load("lite"))
+    runs = X.grid(C.load("lite", ["exp.seed_runs=baseline_filtered,fusion:duet,ours_filtered"]))
     replicas = [k for r in runs for k, _ in r.rows if k.seed]
     # every row of a replicated run (exp.seed_runs) is replicated: the claims compare the auto / text-only rows too
     assert {k.base.key for k in replicas} == {"baseline_filtered", "baseline_filtered_auto", "fusion:duet",

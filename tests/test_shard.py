@@ -64,9 +64,10 @@ def test_two_shards_and_a_merge_give_the_unsharded_bytes(tmp_path, monkeypatch):
     ref = tmp_path / "unsharded"
     shutil.copytree(smoke / "runs" / "results", ref / "results")
     shutil.copytree(smoke / "figures", ref / "figures")
+    shutil.copytree(smoke / "release", ref / "release")
     n_runs = len(G.grid(C.load("smoke")))
     # every shard and the merge: as on a machine with the earlier stages' outputs but no trained run
-    _wipe(smoke, "runs/denoisers", "runs/results", "runs/grid_log.json", "runs/bank", "figures")
+    _wipe(smoke, "runs/denoisers", "runs/results", "runs/grid_log.json", "runs/bank", "figures", "release")
     seen = []
     for i in range(2):
         reproduce("--shard", f"{i}/2")
@@ -81,9 +82,14 @@ def test_two_shards_and_a_merge_give_the_unsharded_bytes(tmp_path, monkeypatch):
     reproduce("--merge")
     merged = json.loads((smoke / "reproduce" / "stages.json").read_text())["denoisers"]
     assert merged["merge"] is True and merged["summary"]["shards"] == 2 and merged["summary"]["runs"] == n_runs
-    # the extras stage read ours_filtered's pipeline from its shard: nothing was trained by the merge
-    assert [p.name.split("-")[0] for p in (smoke / "runs" / "denoisers").iterdir()] == ["ours_filtered"]
+    # the extras and release stages read the pipelines of ours_filtered and baseline from their shards:
+    # nothing was trained by the merge, and what it releases is the shards' own weights
+    assert sorted(p.name.split("-")[0] for p in (smoke / "runs" / "denoisers").iterdir()) == ["baseline",
+                                                                                            "ours_filtered"]
     assert not any((smoke / "runs" / "denoisers").glob("*/ckpt"))
+    assert sorted(p.name for p in (smoke / "release").iterdir()) == ["baseline", "ours_filtered"]
+    a, b = _files(ref / "release"), _files(smoke / "release")
+    assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
     a, b = _files(ref / "results"), _files(smoke / "runs" / "results")
     assert sorted(a) == sorted(b) and len(a) > n_runs
     assert [k for k in a if a[k] != b[k]] == []

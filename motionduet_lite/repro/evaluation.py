@@ -25,6 +25,7 @@ from .bank import Bank, build_bank, video_rows, view_of
 from .common import base_id, data_root, threads
 from .keys import ResultKey
 from .machine import machine
+from .release import RELEASED
 from .results import save_result
 from .runs import RANDOM_DROP, find_run, grid, kept_ids, shard_runs, split_hash
 from .training import copy_checkpoint, train_or_load_evaluator, train_run, train_vae, word_vectorizer
@@ -210,8 +211,9 @@ def stage_denoisers(cfg: C.Config | str, overrides=None, shard: tuple[int, int] 
 # ---- shards: the grid on several machines (`reproduce --shard i/n`, then `reproduce --merge`) ----
 SHARD_FORMAT = 1
 # runs whose weights a stage after the denoisers reads (extras: the parameter table and the inference time of
-# ours_filtered); a shard that trains one puts its pipeline folder in the shard, so the merge trains nothing
-READ_AFTER = ("ours_filtered",)
+# ours_filtered; release: the models that ship); a shard that trains one puts its pipeline folder in the shard, so
+# the merge trains nothing
+READ_AFTER = tuple(dict.fromkeys(("ours_filtered", *RELEASED)))
 
 
 def grid_config_hash(cfg: C.Config) -> str:
