@@ -610,13 +610,19 @@ def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3, profile: 
 
 
 def evaluate_weights(name: str, folder: str, profile: str = "lite") -> None:
-    """Score the VAE of the saved pipeline in `folder` on the test split: row `name` of the study JSON."""
+    """Score the VAE of the saved pipeline in `folder` (its vae.safetensors), or of a VAE training checkpoint
+    folder (model.safetensors, e.g. weights/lite/vae-four-cycle/ckpt), on the test split: row `name` of the study
+    JSON."""
     torch.set_num_threads(1)
     cfg = C.load(profile)
     d = json.loads((Path(folder) / "config.json").read_text())
-    vcfg = C._build_section(C.VAEConfig, profile, d["vae"])
-    vae = MotionVAE(vcfg)
-    vae.load_state_dict(load_file(str(Path(folder) / "vae.safetensors")))
+    if (Path(folder) / "model.safetensors").is_file() and not (Path(folder) / "vae.safetensors").is_file():
+        vae = _load_vae(folder, profile=profile)
+        vcfg = vae.cfg
+    else:
+        vcfg = C._build_section(C.VAEConfig, profile, d["vae"])
+        vae = MotionVAE(vcfg)
+        vae.load_state_dict(load_file(str(Path(folder) / "vae.safetensors")))
     clips, mean, std = _test_clips(cfg)
     row = score(vae, clips, mean, std)
     src = Path(folder).resolve()
@@ -761,6 +767,32 @@ def fit_walks_more_sentence(d: dict, names: list[str]) -> str:
     return "; ".join(parts) + " (`results/lite/vae_study.json`)."
 
 
+def gait_rows_sentence(d: dict, names: list[str]) -> str:
+    """The docs' gait comparison of study rows `names` (each scored with stride_ratio): stride ratio, foot skate
+    against the sources' and MPJPE on the test split."""
+    parts = []
+    for n in names:
+        r = d["rows"][n]
+        what = r.get("source") or ", ".join(o for o in r.get("overrides", [])
+                                            if not o.startswith(("vae.steps=", "vae.decay_steps="))) or "the lite VAE"
+        start = f", {r['steps']:,} steps from {r['init']}" if r.get("init") else ""
+        parts.append(f"`{n}` ({what}{start}): stride ratio {r['stride_ratio']:.3f}, skate {r['skate_rec']:.3f} "
+                     f"(sources {r['skate_src']:.3f}), MPJPE {r['mpjpe_mm']:.1f} mm")
+    return "; ".join(parts) + " (`results/lite/vae_study.json`)."
+
+
+def train_walks_sentence(d: dict, names: list[str]) -> str:
+    """The docs' account of `train-walks` (the study JSON's "train_walks"): each checkpoint's stride ratio and MPJPE
+    on the training split's own lone walks and walk-then-other clips."""
+    parts = []
+    for n in names:
+        r = d["train_walks"][n]
+        got = [f"{k.replace('_', ' ')} ({r['clips'][k]} clips): stride ratio {r[k]['stride_ratio']:.2f}, "
+               f"MPJPE {r[k]['mpjpe_mm']:.0f} mm" for k in ("lone_walks", "walk_then_other") if k in r]
+        parts.append(f"`{r['ckpt']}` on its training walks, {'; '.join(got)}")
+    return "; ".join(parts) + " (`results/lite/vae_study.json`, \"train_walks\")."
+
+
 def add_arguments(p) -> None:
     sub = p.add_subparsers(dest="cmd", required=True)
     t = sub.add_parser("train", help="train (or resume) the study run NAME")
@@ -781,7 +813,7 @@ def add_arguments(p) -> None:
                     help="LABEL=FOLDER of each VAE checkpoint to draw")
     sf.add_argument("--out", default=str(REPO / "figures" / "vae_stride.png"))
     sf.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
-    w = sub.add_parser("eval-weights", help="score a saved pipeline's VAE")
+    w = sub.add_parser("eval-weights", help="score a saved pipeline's VAE, or a VAE checkpoint folder's")
     w.add_argument("name")
     w.add_argument("folder")
     w.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
