@@ -198,7 +198,10 @@ def run(a) -> int:
         print(f"  {name:12s} motion R@1 {row['r1']:.3f} R@3 {row['r3']:.3f} distance {row['distance']:.3f} "
               f"attributes {row['attribute_accuracy']:.3f}", flush=True)
     real_scored = A.tally([A.score(m, A.parse_caption(c), checks) for m, c, s1 in zip(joints, caps, single) if s1])
-    mio.save_json(REPO / a.out, {"about": __doc__.split("\n")[0], "profile": a.profile, "ours": a.ours,
+    ours = Path(a.ours)
+    if ours.is_absolute() and ours.is_relative_to(paths.cache_root()):      # a run folder of the cache
+        ours = Path("<cache>") / ours.relative_to(paths.cache_root())
+    mio.save_json(REPO / a.out, {"about": __doc__.split("\n")[0], "profile": a.profile, "ours": str(ours),
                                  "video_features": tag, "clips": len(ids), "batch": B, "seed": a.seed,
                                  "variants": {k: v | {"camera_height": v["camera_height"] or cfg.render.camera_height}
                                               for k, v in VARIANTS.items()},
