@@ -307,3 +307,17 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     assert " ".join(vae.train_walks_sentence(d, ["one_cycle", "four_cycle"]).split()) in text
     parked = mio.load_json(vae.parked_dir("allenc_long") / "ckpt" / "state.json")["step"]
     assert parked == d["curves"]["allenc_long"][-1]["steps"]          # the parked run is the one last scored
+
+
+def test_the_recipe_table_in_the_docs_is_the_committed_convergence_rows():
+    from motionduet_lite import io as mio
+    from motionduet_lite.studies import convergence as conv
+    text = (paths.REPO_ROOT / "docs" / "reproduce.md").read_text()
+    block = text.split("<!-- generated:time_to_quality -->\n")[1].split("<!-- /generated:time_to_quality -->")[0]
+    keys = []
+    for line in block.splitlines()[2:]:
+        label = line.split(" | ")[0].lstrip("| ")
+        keys += [k for k, r in mio.load_json(conv.RESULTS)["rows"].items()
+                 if r["run"] == "baseline" and conv.RunKey.from_key(k).label == label]
+    assert len(keys) == len(block.splitlines()) - 2
+    assert conv.time_to_quality_table(mio.load_json(conv.RESULTS), keys) == block

@@ -117,6 +117,20 @@ def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto
     return "; ".join(out)
 
 
+def time_to_quality_table(data: dict, keys: list[str], row: str = "baseline") -> str:
+    """The docs' time-to-quality table: for each convergence row of `keys` (RunKey strings, one training recipe
+    and length each), its training seconds on this machine and the result row `row`'s R@3 and FID (mean and
+    Student-t interval over the protocol's replications), from the convergence JSON."""
+    lines = ["| run (recipe, length) | training s | R@3 | FID |", "|---|---|---|---|"]
+    for k in keys:
+        r = data["rows"][k]
+        m = r["rows"][row]
+        lines.append(f"| {RunKey.from_key(k).label} | {r['training']['seconds']:,.0f} | "
+                     f"{m['R_precision_top3']['mean']:.3f} ± {m['R_precision_top3']['interval']:.3f} | "
+                     f"{m['FID']['mean']:.3f} ± {m['FID']['interval']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
 def _by_seed(res: dict, seeds, metric: str = "FID", fmt: str = ".2f") -> str:
     """One metric of seed_rows' result for each of `seeds`, comma-separated."""
     return ", ".join(format(res[k][metric]["mean"], fmt) for k in seeds)
