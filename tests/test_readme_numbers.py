@@ -142,8 +142,12 @@ def test_convergence_sentence_is_the_committed_studys():
     conv = _study("convergence")
     data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
     assert " ".join(conv.readme_sentence(data).split()) in findings()
+    # the recipe runs are quoted as docs/reproduce.md's time-to-quality table (tests/test_studies.py checks it)
+    recipe = (REPO / "docs" / "reproduce.md").read_text().split("<!-- generated:time_to_quality -->")[1]
+    recipe = recipe.split("<!-- /generated:time_to_quality -->")[0]
+    tabled = {line.split(" | ")[0].lstrip("| ") for line in recipe.strip().splitlines()[2:]}
     for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
-        if data["rows"][key]["overrides"] and "vae." in key:
+        if data["rows"][key]["overrides"] and "vae." in key and conv.RunKey.from_key(key).label not in tabled:
             say = conv.sweep_sentence if key.startswith("sweep:") else conv.row_sentence
             assert say(data, key) in findings(), key
     # the full model against the baseline, paired by training seed, on the two-cycle VAE
