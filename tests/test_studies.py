@@ -321,3 +321,16 @@ def test_the_recipe_table_in_the_docs_is_the_committed_convergence_rows():
                  if r["run"] == "baseline" and conv.RunKey.from_key(k).label == label]
     assert len(keys) == len(block.splitlines()) - 2
     assert conv.time_to_quality_table(mio.load_json(conv.RESULTS), keys) == block
+
+
+def test_the_recipe_attributes_in_the_docs_are_the_committed_quality_rows():
+    from motionduet_lite import io as mio
+    from motionduet_lite.studies import convergence as conv
+    text = (paths.REPO_ROOT / "docs" / "reproduce.md").read_text()
+    said = text.split("<!-- generated:recipe_attributes -->\n")[1].split("\n<!-- /generated:recipe_attributes -->")[0]
+    data = mio.load_json(conv.RESULTS)
+    quality = mio.load_json(paths.REPO_ROOT / "results" / "lite" / "quality_recipe.json")
+    labels = [part.rsplit(": ", 1)[0] for part in said.rstrip(".").split("; ")[:-1]]
+    keys = [next(k for k, r in data["rows"].items() if r["run"] == "baseline" and conv.RunKey.from_key(k).label == lab)
+            for lab in labels]
+    assert conv.recipe_attributes_sentence(data, quality, keys) + "." == said

@@ -131,6 +131,22 @@ def time_to_quality_table(data: dict, keys: list[str], row: str = "baseline") ->
     return "\n".join(lines) + "\n"
 
 
+def recipe_attributes_sentence(data: dict, quality: dict, keys: list[str]) -> str:
+    """The attribute accuracy (per test item, text only; `study quality --no-protocol`) of each convergence row of
+    `keys`, found in the quality JSON by its run folder, and the VAE reconstruction's, the ceiling of every model
+    that VAE decodes."""
+    rows = quality["rows"]
+    parts = []
+    for k in keys:
+        folder = data["rows"][k]["folder"]
+        got = [r for r in rows.values() if str(r.get("weights", "")).endswith(f"/{folder}/pipeline")
+               and r is not rows.get("vae_reconstruction")]
+        if got:
+            parts.append(f"{RunKey.from_key(k).label}: {got[0]['attribute_accuracy']:.3f}")
+    vae = rows["vae_reconstruction"]["attribute_accuracy"]
+    return "; ".join(parts) + f"; the VAE's own reconstruction of the test motions: {vae:.3f}"
+
+
 def _by_seed(res: dict, seeds, metric: str = "FID", fmt: str = ".2f") -> str:
     """One metric of seed_rows' result for each of `seeds`, comma-separated."""
     return ", ".join(format(res[k][metric]["mean"], fmt) for k in seeds)
