@@ -275,6 +275,10 @@ def _convert_one(folder: Path) -> str | None:
         if name is None:
             return None
         full = _complete(name, d, "lite", j("config.json"))
+        # a field added later (omit_default) that the file lacks reads as its default: nothing to write out
+        cls = type(getattr(config_mod.Config(), name))
+        full = {k: v for k, v in full.items() if k in d or not any(
+            f.name == k and f.metadata.get("hash") == "omit_default" and v == f.default for f in dataclasses.fields(cls))}
         filled = _fill_tensors(j("model.safetensors"), name, full)
         if full == d and not filled:
             return None

@@ -53,8 +53,10 @@ def test_decoder_arch_is_checked_and_every_field_counts_in_the_hash():
     lite = config.load("lite").vae
     assert lite.decoder_arch == "cross_attention"
     full = config.dataclasses.asdict(lite)
-    assert mio.config_hash(lite) == mio.config_hash(full)
-    for k in ("decoder_arch", "finetune_balance"):                # no field is left out of the hash
+    # every field counts, except one added later (omit_default) while it holds its default: gait_weight
+    assert mio.config_hash(lite) == mio.config_hash({k: v for k, v in full.items() if k != "gait_weight"})
+    assert mio.config_hash(lite) != mio.config_hash(full)
+    for k in ("decoder_arch", "finetune_balance"):                # no other field is left out of the hash
         assert mio.config_hash(lite) != mio.config_hash({x: v for x, v in full.items() if x != k})
     other = config.load("lite", ["vae.decoder_arch=all_encoder"]).vae
     assert mio.config_hash(other) != mio.config_hash(lite)
