@@ -166,7 +166,7 @@ def run_encoders(cfg, step: str = "all", render_root=None, data_root=None, out=N
                 held_out = data.VideoSet.from_render_root(held)
                 by_id.update(zip(held_out.ids, data.motion_targets(root, held_out.ids, c.num_frames, c.tubelet_size,
                                                                    data.render_frames(held))))
-                scores = jobs.run_probe_held_out(out, held_out, train_ids, test_ids, by_id)
+                scores = jobs.run_probe_held_out(out, held_out, train_ids, test_ids, by_id, progress=False)
                 print("[encoders] probe on the held-out appearances: " + ", ".join(
                     f"{k} R^2 {v['r2']:.3f}, R@1 {v['r_at_1']:.3f}" for k, v in scores.items()), flush=True)
             continue

@@ -193,9 +193,17 @@ def probe_draw(n: Mapping, path: Path) -> None:
         ax.bar(x - (w / 2 if h else 0), [p[k][m] for k in p], w, color="#4c72b0" if m == "r2" else "#dd8452",
                label="training appearances" if h else None)
         if h:
-            ax.bar(x + w / 2, [h[k][m] for k in p], w, color="#8c8c8c", label="held-out appearances")
+            vals = [h[k][m] for k in p]
+            floor = -0.45 if m == "r2" else 0.0               # a negative R^2 (worse than the mean) is cut here
+            ax.bar(x + w / 2, [max(v, floor) for v in vals], w, color="#8c8c8c", label="held-out appearances")
+            for xi, v in zip(x, vals):
+                ax.annotate(f"{v:.2f}", (xi + w / 2, max(v, floor)), ha="center", fontsize=7,
+                            va="top" if v < 0 else "bottom", xytext=(0, -2 if v < 0 else 2),
+                            textcoords="offset points")
         ax.set_xticks(x, labels)
-        ax.set(title=title, ylim=(0, 1) if m == "r2" else (0, None))
+        ax.set(title=title, ylim=((-0.5 if h else 0), 1) if m == "r2" else (0, None))
+        if h and m == "r2":
+            ax.axhline(0, c="k", lw=0.6)
     b.axhline(p["pretrained"]["chance_r_at_1"], c="k", ls=":", label="chance")
     b.legend(fontsize=8)
     if h:
