@@ -302,11 +302,12 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     d = mio.load_json(paths.REPO_ROOT / "results" / "lite" / "vae_study.json")
     text = " ".join((paths.REPO_ROOT / "docs" / "studies.md").read_text().split())
     assert " ".join(vae.long_run_sentence(d, "allenc_long").split()) in text
+    assert " ".join(vae.long_run_sentence(d, "gait_long").split()) in text
     assert " ".join(vae.fit_walks_more_sentence(d, ["allenc_nonoise_1200", "allenc_all78_test_2400"]).split()) in text
     assert " ".join(vae.gait_rows_sentence(d, ["four_cycle_gait", "gait4_3000"]).split()) in text
     assert " ".join(vae.train_walks_sentence(d, ["one_cycle", "four_cycle"]).split()) in text
-    parked = mio.load_json(vae.parked_dir("allenc_long") / "ckpt" / "state.json")["step"]
-    assert parked == d["curves"]["allenc_long"][-1]["steps"]          # the parked run is the one last scored
+    parked = mio.load_json(vae.parked_dir("gait_long") / "ckpt" / "state.json")["step"]
+    assert parked == d["curves"]["gait_long"][-1]["steps"]            # the parked run is the one last scored
 
 
 def test_the_recipe_table_in_the_docs_is_the_committed_convergence_rows():
@@ -334,3 +335,15 @@ def test_the_recipe_attributes_in_the_docs_are_the_committed_quality_rows():
     keys = [next(k for k, r in data["rows"].items() if r["run"] == "baseline" and conv.RunKey.from_key(k).label == lab)
             for lab in labels]
     assert conv.recipe_attributes_sentence(data, quality, keys) + "." == said
+
+
+def test_the_docs_quote_the_varied_encoder_and_its_model_from_the_committed_files():
+    from motionduet_lite import io as mio
+    from motionduet_lite.studies import unseen_appearance as u
+    text = " ".join((paths.REPO_ROOT / "docs" / "findings.md").read_text().split())
+    res = paths.REPO_ROOT / "results" / "lite"
+    key = "ours_filtered[render.appearance=varied][vae.finetune_steps=6000][vae.finetune_decay=1600][vae.finetune_cycles=3]@2000"
+    assert " ".join(u.encoder_probe_sentence().split()) in text
+    said = u.varied_sentence(mio.load_json(res / "unseen_appearance_varied.json"),
+                             mio.load_json(res / "convergence.json"), key)
+    assert " ".join(said.split()) in text

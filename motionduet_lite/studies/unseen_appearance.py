@@ -226,6 +226,33 @@ def held_out_videos(renders: Path, ids: list[str]) -> list[np.ndarray] | None:
     return [np.load(folder / "videos" / f"{i}.npy") for i in ids]
 
 
+PROBES = {"one appearance": "results/lite/encoders", "varied appearances": "results/lite/encoders-varied"}
+
+
+def encoder_probe_sentence(root: Path = REPO) -> str:
+    """docs/findings.md's sentence on what the fine-tuned encoder's features carry, trained on renders of one
+    appearance and of varied ones: the linear probe's R^2 and R@1 on the test clips as rendered and under the
+    held-out appearances (each folder's probe.json and probe_held_out.json)."""
+    parts = []
+    for label, folder in PROBES.items():
+        seen = mio.load_json(root / folder / "probe.json")["finetuned"]
+        held = mio.load_json(root / folder / "probe_held_out.json")["finetuned"]
+        parts.append(f"trained on {label} (`{folder}/`), R² {seen['r2']:.2f} and R@1 {seen['r_at_1']:.3f} on the "
+                     f"test clips as rendered, R² {held['r2']:.2f} and R@1 {held['r_at_1']:.3f} under the held-out "
+                     f"appearances")
+    return "The fine-tuned encoder's linear probe: " + "; ".join(parts) + f" (chance R@1 {seen['chance_r_at_1']:.3f})."
+
+
+def varied_sentence(data: dict, conv: dict, key: str) -> str:
+    """docs/findings.md's account of the model trained on the varied encoder's features: its convergence row `key`
+    (lite protocol) and its unseen-appearance rows (`data`, the study JSON of that model)."""
+    r = conv["rows"][key]["rows"]
+    grid = "; ".join(f"{k.replace('_', ' ')} FID {v['FID']['mean']:.2f}, R@3 {v['R_precision_top3']['mean']:.3f}"
+                     for k, v in r.items())
+    return (f"`{key}` (`results/lite/convergence.json`): {grid}. From its unseen-appearance study "
+            f"(`results/lite/unseen_appearance_varied.json`): {readme_sentence(data)}.")
+
+
 def readme_sentence(data: dict) -> str:
     """The README's sentence on unseen appearances, generated from the JSON (tests/test_readme_numbers.py checks it)."""
     rows = data["rows"]
