@@ -184,18 +184,20 @@ def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
+def omit_default_fields(cls) -> dict[str, Any]:
+    """{name: default} of the dataclass `cls`'s fields declared with metadata {"hash": "omit_default"}: fields added
+    later whose default is the behaviour before them (config_hash leaves them out at it; older files lack them)."""
+    return {f.name: f.default for f in dataclasses.fields(cls) if f.metadata.get("hash") == "omit_default"}
+
+
 def _hash_view(obj: Any) -> Any:
     """obj as JSON values for hashing: like _to_jsonable, except that a dataclass field declared with
     metadata {"hash": "omit_default"} is left out while it holds its default (so adding such a field keeps
     every existing cache key and shipped config hash)."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        out = {}
-        for f in dataclasses.fields(obj):
-            v = getattr(obj, f.name)
-            if f.metadata.get("hash") == "omit_default" and v == f.default:
-                continue
-            out[f.name] = _hash_view(v)
-        return out
+        omitted = omit_default_fields(type(obj))
+        return {f.name: _hash_view(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if not (f.name in omitted and getattr(obj, f.name) == omitted[f.name])}
     if isinstance(obj, dict):
         return {str(k): _hash_view(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

@@ -31,7 +31,7 @@ from safetensors.torch import save as st_save
 from torch import Tensor, nn
 
 from . import config as config_mod
-from .io import atomic_write_bytes, config_hash, load_json, save_json
+from .io import atomic_write_bytes, config_hash, load_json, omit_default_fields, save_json
 
 # 1: sections saved with the fields of their time (a missing field read as its former value), buffers optional;
 # 2: every field of a section saved and hashed, every buffer in the tensors, the version written beside them
@@ -131,8 +131,7 @@ def config_sections(path: str | Path, d: dict, sections: dict[str, type], profil
         values = field(path, d, name, dict)
         # a field added later, declared omit_default (io.config_hash), is read as its default: the behaviour the
         # folder was made with, and the config hash it was saved under
-        values = {**{f.name: f.default for f in dataclasses.fields(cls)
-                     if f.metadata.get("hash") == "omit_default" and f.name not in values}, **values}
+        values = {**omit_default_fields(cls), **values}
         missing = [f.name for f in dataclasses.fields(cls) if f.name not in values]
         if missing:
             raise WeightsError(f"{path}: section '{name}' lacks field(s) {_names(missing)} (an older weights format); "
@@ -276,9 +275,8 @@ def _convert_one(folder: Path) -> str | None:
             return None
         full = _complete(name, d, "lite", j("config.json"))
         # a field added later (omit_default) that the file lacks reads as its default: nothing to write out
-        cls = type(getattr(config_mod.Config(), name))
-        full = {k: v for k, v in full.items() if k in d or not any(
-            f.name == k and f.metadata.get("hash") == "omit_default" and v == f.default for f in dataclasses.fields(cls))}
+        omitted = omit_default_fields(type(getattr(config_mod.Config(), name)))
+        full = {k: v for k, v in full.items() if k in d or k not in omitted or v != omitted[k]}
         filled = _fill_tensors(j("model.safetensors"), name, full)
         if full == d and not filled:
             return None

@@ -455,6 +455,21 @@ def _walk_scores(vae, clips, mean: np.ndarray, std: np.ndarray) -> dict:
     return {"stride_ratio": float(np.median(ratios)) if ratios else None, "mpjpe_mm": err / n if n else None}
 
 
+def _training_clips(cfg: C.Config, what: str):
+    """(dataset, {clip id: its generator actions}, [(id, features cut to the unit length)]) for the whole clips
+    of the training split that the generator's metadata describes (the actions cover every clip it lists, so
+    test clips too). `what` names the command in the error when there is no metadata."""
+    root = X.data_root(cfg)
+    meta_path = root / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: {what} needs the generator's metadata (the embedded data)")
+    meta = mio.load_json(meta_path)["clips"]
+    acts = {c: [sg["action"] for sg in v["segments"]] for c, v in meta.items()}
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    return ds, acts, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and c in acts]
+
+
 def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 800, batch: int = 16,
               every: int = 200, profile: str = "lite") -> dict:
     """Can a VAE architecture fit walking steps at all, and how soon? A fresh VAE (the profile plus `overrides`)
@@ -464,17 +479,10 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     test_mpjpe_mm: do the steps it learned carry to unseen walks?). A fit test, not a benchmark: the walks are
     few and seen many times. Written to the study JSON's "fit_walks"[name]."""
     cfg = C.load(profile, overrides)
-    root = X.data_root(cfg)
-    meta_path = root / "metadata.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path}: fit-walks needs the generator's metadata (the embedded data)")
-    meta = mio.load_json(meta_path)["clips"]
-    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
-    u = cfg.data.unit_length
-    clips = [(cid, m[:len(m) // u * u]) for cid, m, _ in ds.items
-             if "#" not in cid and cid in meta and [sg["action"] for sg in meta[cid]["segments"]] == ["walk"]][:n_clips]
-    test_walks = [(c, m) for c, m in _test_clips(cfg)[0]
-                  if c in meta and [sg["action"] for sg in meta[c]["segments"]] == ["walk"]]
+    ds, acts, whole = _training_clips(cfg, "fit-walks")
+    meta_path = X.data_root(cfg) / "metadata.json"
+    clips = [(c, m) for c, m in whole if acts[c] == ["walk"]][:n_clips]
+    test_walks = [(c, m) for c, m in _test_clips(cfg)[0] if acts.get(c) == ["walk"]]
     if len(clips) < n_clips:
         print(f"{name}: the training split holds {len(clips)} single-action walk clips; fitting all of them "
               f"(--clips {n_clips})", flush=True)
@@ -524,15 +532,7 @@ def train_walks(name: str, ckpt: str, n_clips: int = 40, profile: str = "lite") 
     the test split's walks fails to generalise. Written to the study JSON's "train_walks"[name]."""
     torch.set_num_threads(1)
     cfg = C.load(profile)
-    root = X.data_root(cfg)
-    meta_path = root / "metadata.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path}: train-walks needs the generator's metadata (the embedded data)")
-    meta = mio.load_json(meta_path)["clips"]
-    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
-    u = cfg.data.unit_length
-    whole = [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and c in meta]
-    acts = {c: [sg["action"] for sg in meta[c]["segments"]] for c, _ in whole}
+    ds, acts, whole = _training_clips(cfg, "train-walks")
     sets = {"lone_walks": [(c, m) for c, m in whole if acts[c] == ["walk"]][:n_clips],
             "walk_then_other": [(c, m) for c, m in whole if len(acts[c]) > 1 and acts[c][0] == "walk"][:n_clips]}
     vae = _load_vae(ckpt, profile=profile)
