@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
-from .config_checks import CHOICES, CLEAN_SOURCES, FUSION_NAMES, MAX_LR, VIEW_NAMES, check, check_section  # noqa: F401
+from .config_checks import CHOICES, CLEAN_SOURCES, FUSION_NAMES, MAX_LR, VIEW_NAMES, check, check_section, restart_spec  # noqa: F401
 from .io import config_hash, load_json, save_json
 
 PROFILE_NAMES = ("smoke", "lite", "paper")
@@ -205,6 +205,10 @@ class VAEConfig:
     # an item with a locomotion segment (walk, jog, run, ...) is drawn gait_weight times as often (1: uniform);
     # left out of the config hash at 1, so VAEs trained before the field keep their keys
     gait_weight: float = field(default=1.0, metadata={"hash": "omit_default"})
+    # further warm restarts after the finetune cycles, each from the one before: "STEPS/DECAY" or
+    # "STEPS/DECAY/GAIT_WEIGHT" (its own length, annealed tail and locomotion weight; restart_spec); out of the hash
+    # while empty
+    restarts: tuple[str, ...] = field(default=(), metadata={"hash": "omit_default"})
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
         # lite: 3 layers, no dropout, batch 32 (1 CPU thread: 5 layers at batch 64 cost 6.5 s a step, these ~0.6 s);

@@ -198,6 +198,24 @@ def _check_text(c):
     c.ints("max_tokens")
 
 
+def restart_spec(text: str) -> tuple[int, int, float]:
+    """(steps, decay, gait_weight) of one vae.restarts entry, "STEPS/DECAY" or "STEPS/DECAY/GAIT_WEIGHT" (gait weight
+    1 when left out); ValueError naming the entry when it is not one."""
+    parts = str(text).split("/")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        steps, decay = int(parts[0]), int(parts[1])
+        gait = float(parts[2]) if len(parts) == 3 else 1.0
+    except ValueError:
+        raise ValueError(f"vae.restarts entry {text!r}: expected STEPS/DECAY or STEPS/DECAY/GAIT_WEIGHT, "
+                         f"e.g. 3000/1000/4") from None
+    if steps < 1 or not 0 <= decay <= steps or not (gait > 0 and gait < 1000):
+        raise ValueError(f"vae.restarts entry {text!r}: expected STEPS >= 1, 0 <= DECAY <= STEPS "
+                         f"and 0 < GAIT_WEIGHT < 1000")
+    return steps, decay, gait
+
+
 def _check_vae(c):
     c.ints("n_layers", "d_model", "n_heads", "ff_dim", "latent_tokens", "latent_dim", "batch_size")
     c.ints("steps", lo=0)
@@ -215,6 +233,11 @@ def _check_vae(c):
     c.range("joint_weight", 0)
     c.range("posterior_noise", 0, 1)
     c.range("gait_weight", 0, 1000, lo_open=True)
+    for entry in c.val("restarts"):
+        try:
+            restart_spec(entry)
+        except ValueError as e:
+            c.fail("restarts", str(e).split(": expected ", 1)[1] + f" (entry {entry!r})")
     c.choice("kl_reduction")
     c.choice("precision")
     c.choice("decoder_arch")

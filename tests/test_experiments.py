@@ -460,3 +460,52 @@ def test_schedule_and_moving_average_fields_keep_old_keys_and_old_folders_load()
     saved = {k: v for k, v in mio._to_jsonable(tuned.denoiser).items() if k not in ("schedule", "warmup", "ema")}
     got = W.config_sections("x/config.json", {"denoiser": saved}, {"denoiser": C.DenoiserConfig}, "smoke")
     assert (got["denoiser"].schedule, got["denoiser"].warmup, got["denoiser"].ema) == ("constant", 0, 0.0)
+
+
+def test_vae_restarts_extend_the_chain_as_a_study_restart_would(tmp_path, monkeypatch):
+    """vae.restarts: each entry one more warm restart (its own length, annealed tail, gait weight), trained by the
+    reproduce stage to the same weights as the VAE study's `train --init` from the cycle before, and shipped whole
+    (a shipped VAE folder standing for its own cycles)."""
+    from safetensors.torch import load_file
+
+    from motionduet_lite.models import MotionVAE
+    from motionduet_lite.repro import reproduce, training
+    from motionduet_lite.studies import vae as vs
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)                                   # the study trains on one thread
+    try:
+        monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "cache"))
+        monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+        monkeypatch.setattr(vs, "REPO", tmp_path)
+        two = ["vae.finetune_steps=10", "vae.finetune_decay=4"]
+        cfg = C.load("smoke", two + ["vae.restarts=8/3/4"])
+        assert training.cycle_schedule(cfg.vae) == (8, 3, 0.0, 4.0)
+        assert training.vae_total_steps(cfg.vae) == cfg.vae.steps + 18
+        assert training.previous_cycle_config(cfg).vae == C.load("smoke", two).vae
+        assert mio.config_hash(C.load("smoke", two + ["vae.restarts="]).vae) == mio.config_hash(C.load("smoke", two).vae)
+        vae, folder, hist = X.train_vae(cfg, progress=False)
+        assert len(hist["step"]) == 8
+        _, second, _ = X.train_vae(C.load("smoke", two), progress=False)       # already trained: loaded
+        vs.train("chain", ["vae.steps=8", "vae.decay_steps=3", "vae.gait_weight=4"], None, 8, 8,
+                 init=str(second / "ckpt"), profile="smoke")
+        study = MotionVAE(cfg.vae)
+        study.load_state_dict(load_file(str(vs.study_dir("chain", "smoke") / "ckpt" / "model.safetensors")))
+        for k, t in vae.state_dict().items():
+            assert torch.equal(t, study.state_dict()[k]), k
+        # shipped: the two-cycle VAE as a shipped folder stands for its two cycles
+        first = training.vae_dir(training.first_cycle_config(cfg), X.data_root(cfg))
+        two_cfg = C.load("smoke", two)
+        shipped_two = training.ship_vae(two_cfg, second / "ckpt", first_cycle=first / "ckpt", name="vae-two")
+        with pytest.raises(ValueError, match="2 in all"):
+            training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt")
+        dst = training.ship_vae(cfg, vs.study_dir("chain", "smoke") / "ckpt", first_cycle=[shipped_two])
+        meta = json.loads((dst / "config.json").read_text())
+        assert meta["steps"] == cfg.vae.steps + 18 and meta["config_hash"] == mio.config_hash(cfg.vae)
+        assert (dst / "first_cycle_losses.csv").is_file() and (dst / "cycle2_losses.csv").is_file()
+        monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "fresh"))           # reused on a fresh cache
+        reproduce.run_stages("smoke", only=["data"])
+        assert training.shipped_vae(cfg, X.data_root(cfg)) == dst / "ckpt"
+        with pytest.raises(ValueError, match="vae.restarts"):
+            C.load("smoke", ["vae.restarts=8/9"])
+    finally:
+        torch.set_num_threads(threads)

@@ -113,6 +113,9 @@ def test_run_keys_name_every_committed_convergence_row_and_read_back():
                                                               ResultKey.named("baseline", seed=1))
     assert k.label == ("baseline@seed1, 12,000 steps, three-cycle VAE (6,000-step restarts, the last 1,600 "
                        "annealed)")
+    chained = RunKey.of("baseline", ["vae.finetune_steps=6000", "vae.finetune_cycles=3", "vae.restarts=3000/1000/4,500/0"])
+    assert chained.label == ("baseline, six-cycle VAE (6,000-step restarts; then 3,000 steps, the last 1,000 annealed, "
+                             "locomotion drawn 4x; then 500 steps)")
     sweep = RunKey.of("sweep:dropout:0.4", ["vae.finetune_steps=6000", "exp.omegas=1,3,5"], 12000)
     assert sweep.key == "sweep:dropout:0.4[vae.finetune_steps=6000]@12000" and sweep.result is None
     assert RunKey.of("ours", ["diffusion.prediction=epsilon"]).label == "ours, diffusion.prediction=epsilon"

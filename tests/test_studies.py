@@ -75,6 +75,7 @@ def test_vae_study_trains_scores_exports_and_draws(cache, tmp_path, monkeypatch,
     monkeypatch.setattr(vae, "parked_dir", lambda name, profile="lite": tmp_path / "parked" / name)
     assert cli.main(["study", "vae", "park", "tiny", "--profile", "smoke"]) == 0
     assert (tmp_path / "parked" / "tiny" / "ckpt" / "state.json").is_file()
+    assert not (tmp_path / "parked" / "tiny" / "ckpt" / "optimizer.safetensors").exists()   # finished: no resume
     saved_run = tmp_path / "saved_run"
     shutil.move(vae.study_dir("tiny", "smoke"), saved_run)
     assert cli.main(["study", "vae", "train", "tiny", "--profile", "smoke", "--max-steps", "2", *steps]) == 0

@@ -30,6 +30,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, replace
 
+from ..config_checks import restart_spec
+
 VARIANT_FAMILIES = ("fusion", "loss", "encoder")
 PERTURBATIONS = ("dropout", "noise")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -40,7 +42,8 @@ _SEED = re.compile(r"^(.*)@seed([1-9][0-9]*)$")
 _SWEEP = re.compile(rf"^sweep:(dropout|noise):{_NUM}$")
 _OVERRIDE = re.compile(r"^[a-z][a-z0-9_]*\.[a-z][a-z0-9_]*=[^\[\]@]+$")
 _RUN_KEY = re.compile(r"^(?P<run>[^\[]+?)(?P<overrides>(?:\[[^\[\]]+\])*)(?:@(?P<steps>[1-9][0-9]*))?$")
-ORDINALS = {1: "one-cycle", 2: "two-cycle", 3: "three-cycle", 4: "four-cycle", 5: "five-cycle"}
+ORDINALS = {1: "one-cycle", 2: "two-cycle", 3: "three-cycle", 4: "four-cycle", 5: "five-cycle", 6: "six-cycle",
+            7: "seven-cycle", 8: "eight-cycle"}
 
 
 @dataclass(frozen=True)
@@ -245,6 +248,11 @@ class RunKey:
         length, decay = int(s.pop("finetune_steps", "0")), int(s.pop("finetune_decay", "0"))
         restarts = int(s.pop("finetune_cycles", "1")) if length > 0 else 0
         what = ([f"{length:,}-step restarts" + (f", the last {decay:,} annealed" if decay else "")] if restarts else [])
+        for entry in filter(None, s.pop("restarts", "").split(",")):        # vae.restarts: one cycle each
+            n, d, g = restart_spec(entry)
+            what.append(f"then {n:,} steps" + (f", the last {d:,} annealed" if d else "")
+                        + (f", locomotion drawn {g:g}x" if g != 1 else ""))
+            restarts += 1
         what += [f"vae.{k}={v}" for k, v in s.items()]
         name = f"{ORDINALS.get(1 + restarts, f'{1 + restarts}-cycle')} VAE" if restarts else "the profile's VAE"
         return name + (f" ({'; '.join(what)})" if what else "")

@@ -119,15 +119,34 @@ def gait_weights(root: Path, items, weight: float) -> np.ndarray:
     return np.array([weight if any(a in LOCOMOTION for a in acts) else 1.0 for acts in _item_actions(root, items)])
 
 
+def cycle_schedule(v: C.VAEConfig) -> tuple[int, int, float, float]:
+    """(steps, decay, balance, gait_weight) of the cycle a VAE config trains last: its last vae.restarts entry
+    (balance 0), else its finetune cycle (vae.finetune_steps, finetune_decay, finetune_balance), else the first
+    cycle (vae.steps, decay_steps, balance 0); the gait weight is vae.gait_weight outside the restarts."""
+    if v.restarts:
+        steps, decay, gait = C.restart_spec(v.restarts[-1])
+        return steps, decay, 0.0, gait
+    if v.finetune_steps:
+        return v.finetune_steps, v.finetune_decay, v.finetune_balance, v.gait_weight
+    return v.steps, v.decay_steps, v.finetune_balance, v.gait_weight
+
+
+def vae_total_steps(v: C.VAEConfig) -> int:
+    """Every cycle's steps: the first, the finetune cycles and the restarts."""
+    return (v.steps + (v.finetune_steps * v.finetune_cycles if v.finetune_steps else 0)
+            + sum(C.restart_spec(r)[0] for r in v.restarts))
+
+
 def vae_buckets(cfg: C.Config, root: Path, ds) -> LengthBuckets:
-    """The VAE's batches over the training items of `ds`: by length, by action when vae.finetune_balance is set
-    (action_weights), with locomotion drawn more often when vae.gait_weight != 1 (gait_weights). Shared by the
-    reproduce stage and the VAE study (studies/vae.py)."""
+    """The VAE's batches over the training items of `ds` for the cycle cfg trains last (cycle_schedule): by length,
+    by action when its balance is set (action_weights), with locomotion drawn more often when its gait weight
+    != 1 (gait_weights). Shared by the reproduce stage and the VAE study (studies/vae.py)."""
     weights = None
-    if cfg.vae.finetune_balance:
-        weights = action_weights(root, ds.items, cfg.vae.finetune_balance)
-    if cfg.vae.gait_weight != 1:
-        g = gait_weights(root, ds.items, cfg.vae.gait_weight)
+    _, _, balance, gait = cycle_schedule(cfg.vae)
+    if balance:
+        weights = action_weights(root, ds.items, balance)
+    if gait != 1:
+        g = gait_weights(root, ds.items, gait)
         weights = g if weights is None else weights * g
     return LengthBuckets([len(m) for _, m, _ in ds.items], cfg.vae.batch_size, seed=cfg.data.seed, weights=weights)
 
@@ -185,18 +204,20 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
     history, config, losses.csv) and config.json with the VAE config, its hash, the data hash, the steps, the
     training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data.
 
-    With vae.finetune_steps > 0, `ckpt` is the last cycle's checkpoint (finetune_steps steps) and
-    `first_cycle` the first cycle's: its losses are kept as first_cycle_losses.csv and its seconds counted. With
-    vae.finetune_cycles = n > 1 it is the list of the n earlier checkpoints, first cycle first (the k-th kept as
-    cycle<k>_losses.csv)."""
+    With warm restarts (vae.finetune_steps > 0, vae.restarts), `ckpt` is the last cycle's checkpoint and
+    `first_cycle` the list of every earlier cycle's, first cycle first: the first one's losses are kept as
+    first_cycle_losses.csv, the k-th's as cycle<k>_losses.csv, and their seconds are counted. An entry of that list
+    may be a shipped VAE folder (weights/<profile>/vae-<name>/), which stands for all of its own cycles."""
     v = cfg.vae
     state = mio.load_json(Path(ckpt) / "state.json")
-    want_steps = v.finetune_steps or v.steps
+    want_steps = cycle_schedule(v)[0]
     if state["step"] != want_steps:
-        raise ValueError(f"{ckpt}: trained {state['step']} steps, the config asks for {want_steps}"
-                         + (" (the second cycle, vae.finetune_steps)" if v.finetune_steps else ""))
+        raise ValueError(f"{ckpt}: trained {state['step']} steps, the config's last cycle asks for {want_steps}"
+                         + (" (its last restart)" if v.finetune_steps or v.restarts else ""))
     saved = mio.load_json(Path(ckpt) / "config.json") if (Path(ckpt) / "config.json").is_file() else None
-    schedule = ("steps", "finetune_steps", "finetune_decay", "finetune_cycles")   # the lengths it was trained to
+    # the lengths and draws it was trained to: a study run's checkpoint holds its own cycle's, not the chain's
+    schedule = ("steps", "decay_steps", "finetune_steps", "finetune_decay", "finetune_cycles", "finetune_balance",
+                "gait_weight", "restarts")
     want = dataclasses.asdict(v)
     if saved is not None:
         saved = dataclasses.asdict(C.section_from_dict("vae", saved, where=f"{ckpt}/config.json",
@@ -206,36 +227,52 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
             raise ValueError(f"{ckpt}/config.json: trained with another VAE config than the {cfg.profile} "
                              f"profile's ({diff})")
     earlier = [] if first_cycle is None else [first_cycle] if isinstance(first_cycle, (str, Path)) else list(first_cycle)
-    if v.finetune_steps and len(earlier) != v.finetune_cycles:
-        raise ValueError(f"ship_vae: vae.finetune_steps > 0 with finetune_cycles={v.finetune_cycles} needs the first "
-                         f"cycle's checkpoint and every earlier restart's, {v.finetune_cycles} in all (first_cycle=), "
-                         f"got {len(earlier)}")
+    losses, seconds = [], state["history"]["seconds"]          # (losses.csv of each earlier cycle, first first)
+    for prev in map(Path, earlier):
+        if (prev / "ckpt" / "state.json").is_file() and (prev / "config.json").is_file():   # a shipped VAE folder
+            meta = mio.load_json(prev / "config.json")
+            seconds += meta["train_seconds"]
+            kept = sorted(prev.glob("cycle*_losses.csv"), key=lambda f: int(f.name[5:].split("_")[0]))
+            losses += [prev / "first_cycle_losses.csv"] * (prev / "first_cycle_losses.csv").is_file() + kept
+            losses.append(prev / "ckpt" / "losses.csv")
+        else:
+            seconds += mio.load_json(prev / "state.json")["history"]["seconds"]
+            losses.append(prev / "losses.csv")
+    n_earlier = (v.finetune_cycles if v.finetune_steps else 0) + len(v.restarts)
+    if len(losses) != n_earlier:
+        raise ValueError(f"ship_vae: this VAE config needs every earlier cycle's checkpoint, the first cycle first "
+                         f"(first_cycle=), {n_earlier} in all (finetune_cycles="
+                         f"{v.finetune_cycles if v.finetune_steps else 0}, {len(v.restarts)} vae.restarts), "
+                         f"got {len(losses)}")
     if name != "vae" and not name.startswith("vae-"):
         raise ValueError(f"ship_vae: name must be 'vae' or 'vae-<something>', got {name!r}")
-    seconds = state["history"]["seconds"]
     dst = SHIPPED / cfg.profile / name
+    tmp = dst.with_name(dst.name + ".partial")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    copy_checkpoint(ckpt, tmp / "ckpt", v)                 # with losses.csv; config: the steps it reached
+    for k, src in enumerate(losses, start=1):
+        shutil.copyfile(src, tmp / ("first_cycle_losses.csv" if k == 1 else f"cycle{k}_losses.csv"))
+    mio.save_json(tmp / "config.json", {"format_version": W.FORMAT_VERSION, "vae": v, "config_hash": mio.config_hash(v),
+                                        "data": root_hash(data_root(cfg)), "steps": vae_total_steps(v),
+                                        "train_seconds": round(seconds, 1), **(extra or {})})
     if dst.exists():
         shutil.rmtree(dst)
-    copy_checkpoint(ckpt, dst / "ckpt", v)                 # with losses.csv; config: the steps it reached
-    for k, prev in enumerate(earlier, start=1):
-        seconds += mio.load_json(Path(prev) / "state.json")["history"]["seconds"]
-        shutil.copyfile(Path(prev) / "losses.csv", dst / ("first_cycle_losses.csv" if k == 1 else f"cycle{k}_losses.csv"))
-    steps = v.steps + v.finetune_steps * (v.finetune_cycles if v.finetune_steps else 0)
-    mio.save_json(dst / "config.json", {"format_version": W.FORMAT_VERSION, "vae": v, "config_hash": mio.config_hash(v),
-                                        "data": root_hash(data_root(cfg)), "steps": steps,
-                                        "train_seconds": round(seconds, 1), **(extra or {})})
+    tmp.rename(dst)
     return dst
 
 
 def first_cycle_config(cfg: C.Config) -> C.Config:
     """The config of a two-cycle VAE's first cycle (vae.finetune_steps set to 0)."""
     return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_steps=0, finetune_decay=0,
-                                                            finetune_cycles=1, finetune_balance=0.0))
+                                                            finetune_cycles=1, finetune_balance=0.0, restarts=()))
 
 
 def previous_cycle_config(cfg: C.Config) -> C.Config:
-    """The config of the cycle a warm restart starts from: one restart fewer (vae.finetune_cycles - 1), or the
-    first cycle when this is the only restart."""
+    """The config of the cycle a warm restart starts from: one vae.restarts entry fewer, else one finetune cycle
+    fewer (vae.finetune_cycles - 1), or the first cycle when this is the only restart."""
+    if cfg.vae.restarts:
+        return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, restarts=cfg.vae.restarts[:-1]))
     if cfg.vae.finetune_cycles > 1:                  # finetune_balance weights the last restart only
         return dataclasses.replace(cfg, vae=dataclasses.replace(cfg.vae, finetune_cycles=cfg.vae.finetune_cycles - 1,
                                                                 finetune_balance=0.0))
@@ -254,7 +291,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     its weights with a fresh optimiser, warm-up, a constant rate and the last vae.finetune_decay steps annealed,
     and replays the first cycle's batches from batch 0. The returned history and folder are the second cycle's.
     vae.finetune_cycles = n > 1 repeats the restart: cycle n starts from cycle n - 1 (previous_cycle_config),
-    each in its own folder, each reused when shipped."""
+    each in its own folder, each reused when shipped. Each vae.restarts entry is one more such restart after
+    those, with its own length, annealed tail and gait weight (cycle_schedule)."""
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
     source = shipped_vae(cfg, root) if shipped else None
@@ -265,7 +303,7 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     barrier()
     v = cfg.vae
     first = None
-    if v.finetune_steps and not (folder / "ckpt" / "state.json").is_file():
+    if (v.finetune_steps or v.restarts) and not (folder / "ckpt" / "state.json").is_file():
         _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped)
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
     buckets = vae_buckets(cfg, root, ds)
@@ -282,7 +320,7 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         b = collate([ds[int(i)] for i in idx])
         return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
 
-    steps, decay = (v.finetune_steps, v.finetune_decay) if v.finetune_steps else (v.steps, v.decay_steps)
+    steps, decay, _, _ = cycle_schedule(v)
     history = train(vae, step_loss, steps, v.lr, folder / "ckpt", v, save_every=100,
                     seed=cfg.data.seed, warmup=min(100, steps // 10), desc="VAE", progress=progress, decay=decay)
     return vae.eval(), folder, history

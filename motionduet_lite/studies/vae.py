@@ -108,18 +108,25 @@ def parked_dir(name: str, profile: str = "lite") -> Path:
 
 
 def park(name: str, profile: str = "lite") -> Path:
-    """Copy study run NAME's checkpoint and overrides from the cache to parked_dir (written beside, then
-    renamed into place), so the run can be committed and resumed elsewhere; the folder."""
+    """Copy study run NAME's checkpoint, overrides and warm start (init.json) from the cache to parked_dir
+    (written beside, then renamed into place), so the run can be committed and resumed elsewhere; the folder. A
+    run that has reached the end of its schedule (vae.steps) is parked without its optimiser state, which only a
+    resume needs (a third of the size): it stays an earlier cycle a shipped chain can name (ship_vae)."""
     src = study_dir(name, profile)
     if not (src / "ckpt" / "state.json").is_file():
         raise FileNotFoundError(f"{src / 'ckpt' / 'state.json'}: no checkpoint of study run {name} to park "
                                 f"(train it first)")
+    finished = (mio.load_json(src / "ckpt" / "state.json")["step"]
+                >= C.load(profile, mio.load_json(src / "overrides.json")).vae.steps)
     dst = parked_dir(name, profile)
     tmp = dst.with_name(dst.name + ".partial")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    shutil.copy2(src / "overrides.json", tmp / "overrides.json")
-    shutil.copytree(src / "ckpt", tmp / "ckpt")
+    for extra in ("overrides.json", "init.json"):
+        if (src / extra).is_file():
+            shutil.copy2(src / extra, tmp / extra)
+    shutil.copytree(src / "ckpt", tmp / "ckpt",
+                    ignore=shutil.ignore_patterns("optimizer.safetensors") if finished else None)
     shutil.rmtree(dst, ignore_errors=True)
     tmp.rename(dst)
     return dst
@@ -178,7 +185,8 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
         target = min(max_steps, done + chunk)
         t0 = time.perf_counter()
         hist = run_train(vae, step_loss, target, cfg.vae.lr, ckpt, cfg.vae, save_every=chunk, seed=cfg.data.seed,
-                         warmup=100, desc=name, progress=False, decay=cfg.vae.decay_steps, schedule_steps=max_steps)
+                         warmup=min(100, max_steps // 10), desc=name, progress=False, decay=cfg.vae.decay_steps,
+                         schedule_steps=max_steps)   # the warm-up of repro.training.train_vae
         rec = np.mean(hist["rec"][-chunk:])
         print(f"{name}: step {target}, rec {rec:.4f}, joint {np.mean(hist['joint'][-chunk:]):.4f}, "
               f"{(time.perf_counter() - t0) / max(1, target - done):.2f} s/step", flush=True)
@@ -637,7 +645,9 @@ def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] 
     for a folder other than "vae") then reuses. The lite profile plus `overrides` must be this run's config
     (vae.steps, or vae.finetune_steps for a second cycle, = the steps it reached). A second cycle (a run started
     with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside);
-    a later restart (vae.finetune_cycles > 1) every earlier cycle's, first cycle first."""
+    a later restart (vae.finetune_cycles > 1, vae.restarts) every earlier cycle's, first cycle first, where a
+    shipped VAE folder stands for all of its own cycles. A run started with --init from the cycle before is the
+    reproduce stage's restart of the same length and gait weight, weight for weight (tests/test_experiments.py)."""
     cfg = C.load(profile, overrides)
     row = mio.load_json(results_file(profile))["rows"][name]
     scores = {k: row.get(k) for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm", "root_travel_ratio", "side_gain")}
