@@ -273,6 +273,18 @@ def test_vae_fit_walks_trains_on_training_walks_and_scores_their_steps(cache, mo
     meta = mio.load_json(repro.data_root(cfg) / "metadata.json")["clips"]
     train = (repro.data_root(cfg) / "train.txt").read_text().split()
     walks = [c for c in train if c in meta and [s["action"] for s in meta[c]["segments"]] == ["walk"]]
+    # a curriculum on another action's lone clips (the smoke data's runs): the fit's weights are kept, a fit
+    # starts from a checkpoint, and the whole data continues from the fit
+    runs = [c for c in train if c in meta and [s["action"] for s in meta[c]["segments"]] == ["run"]]
+    assert len(runs) >= 2
+    res = vae.fit_walks("runs", [], n_clips=4, steps=2, batch=2, every=1, profile="smoke", action="run")
+    fit = vae.study_dir("runs", "smoke") / "fit"
+    assert res["action"] == "run" and res["clips"] == min(4, len(runs)) and (fit / "model.safetensors").is_file()
+    again = vae.fit_walks("runs2", [], n_clips=4, steps=1, batch=2, every=1, profile="smoke", action="run",
+                          init=str(fit))
+    assert again["init"] == str(fit) and [p["step"] for p in again["curve"]] == [1]
+    assert cli.main(["study", "vae", "train", "after_fit", "--profile", "smoke", "--max-steps", "1",
+                     "--set", "vae.steps=1", "--init", str(fit)]) == 0
     if len(walks) < 2:                                            # too few walks to fit: named in one line
         assert cli.main(["study", "vae", "fit-walks", "tiny", "--profile", "smoke", "--batch", "2"]) == 2
         assert "single-action walk clips" in capsys.readouterr().err

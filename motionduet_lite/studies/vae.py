@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from matplotlib.figure import Figure
-from safetensors.torch import load_file
+from safetensors.torch import load_file, save
 
 from .. import config as C
 from .. import io as mio
@@ -479,26 +479,35 @@ def _training_clips(cfg: C.Config, what: str):
 
 
 def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 800, batch: int = 16,
-              every: int = 200, profile: str = "lite") -> dict:
+              every: int = 200, profile: str = "lite", init: str | None = None, action: str = "walk") -> dict:
     """Can a VAE architecture fit walking steps at all, and how soon? A fresh VAE (the profile plus `overrides`)
     trained on the first `n_clips` single-action walk clips of the training split only (AdamW at vae.lr, batches
     of `batch` drawn without replacement by a generator seeded from data.seed), scored every `every` steps on
     those same clips (_walk_scores), and on the test split's lone walks, which it never saw (test_stride_ratio,
     test_mpjpe_mm: do the steps it learned carry to unseen walks?). A fit test, not a benchmark: the walks are
-    few and seen many times. Written to the study JSON's "fit_walks"[name]."""
+    few and seen many times. Written to the study JSON's "fit_walks"[name].
+
+    init: a VAE checkpoint folder (or saved pipeline) to start from instead of a fresh VAE: does a VAE trained on
+    everything learn the steps from the walks alone, and sooner? The fitted weights are kept as a checkpoint
+    folder, study_dir(name)/fit (model.safetensors, config.json), which `train --init` can continue on the whole
+    data (a curriculum: walks first). action: fit the lone clips of another generator action (run, jog, ...)."""
     cfg = C.load(profile, overrides)
     ds, acts, whole = _training_clips(cfg, "fit-walks")
     meta_path = X.data_root(cfg) / "metadata.json"
-    clips = [(c, m) for c, m in whole if acts[c] == ["walk"]][:n_clips]
-    test_walks = [(c, m) for c, m in _test_clips(cfg)[0] if acts.get(c) == ["walk"]]
+    clips = [(c, m) for c, m in whole if acts[c] == [action]][:n_clips]
+    test_walks = [(c, m) for c, m in _test_clips(cfg)[0] if acts.get(c) == [action]]
     if len(clips) < n_clips:
-        print(f"{name}: the training split holds {len(clips)} single-action walk clips; fitting all of them "
+        print(f"{name}: the training split holds {len(clips)} single-action {action} clips; fitting all of them "
               f"(--clips {n_clips})", flush=True)
     if len(clips) < batch:
-        raise ValueError(f"{meta_path}: {len(clips)} single-action walk clips in the training split; "
+        raise ValueError(f"{meta_path}: {len(clips)} single-action {action} clips in the training split; "
                          f"fit-walks needs at least --batch {batch}")
     torch.manual_seed(cfg.data.seed)
     vae = MotionVAE(cfg.vae)
+    if init:
+        src = REPO / init
+        vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
+                                          else src / "model.safetensors")))
     vae.set_feature_stats(ds.mean, ds.std)
     opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae.lr)
     rng = np.random.default_rng(cfg.data.seed)
@@ -523,8 +532,16 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
             curve.append({"step": step, "rec": float(out["rec"]), "joint": float(out["joint"]), **sc})
             print(f"{name}: step {step}, rec {curve[-1]['rec']:.4f}, stride ratio {sc['stride_ratio']:.3f}, "
                   f"MPJPE {sc['mpjpe_mm']:.1f} mm", flush=True)
-    res = {"overrides": list(overrides), "clips": len(clips), "test_walks": len(test_walks), "steps": steps, "batch": batch,
-           "seconds": round(time.perf_counter() - t0, 1), "curve": curve}
+    res = {"overrides": list(overrides), **({"action": action} if action != "walk" else {}), "clips": len(clips), "test_walks": len(test_walks), "steps": steps, "batch": batch,
+           "seconds": round(time.perf_counter() - t0, 1), "curve": curve, **({"init": init} if init else {})}
+    fit = study_dir(name, profile) / "fit"
+    tmp = fit.with_name("fit.partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    mio.atomic_write_bytes(tmp / "model.safetensors", save(dict(vae.state_dict())))
+    mio.save_json(tmp / "config.json", cfg.vae)
+    shutil.rmtree(fit, ignore_errors=True)
+    tmp.rename(fit)
     if profile == "lite":
         data = mio.load_json(RESULTS)
         data.setdefault("fit_walks", {})[name] = res
@@ -834,6 +851,9 @@ def add_arguments(p) -> None:
     f.add_argument("--batch", type=int, default=16)
     f.add_argument("--clips", type=int, default=64)
     f.add_argument("--every", type=int, default=200)
+    f.add_argument("--action", default="walk", help="fit the lone clips of this generator action")
+    f.add_argument("--init", default=None, help="start from this VAE checkpoint folder or saved pipeline "
+                                                "(e.g. weights/lite/vae-four-cycle/ckpt) instead of a fresh VAE")
     f.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     tw = sub.add_parser("train-walks", help="score a VAE checkpoint on the training split's own walks: "
                                             "does it glide there too (underfitting) or only on unseen walks?")
@@ -864,7 +884,7 @@ def run(a) -> int:
     elif a.cmd == "fit-walks":
         C.check_option("--steps", a.steps, 1)
         C.check_option("--every", a.every, 1)
-        fit_walks(a.name, a.set, a.clips, a.steps, a.batch, a.every, a.profile)
+        fit_walks(a.name, a.set, a.clips, a.steps, a.batch, a.every, a.profile, a.init, a.action)
     elif a.cmd == "train-walks":
         C.check_option("--clips", a.clips, 1)
         train_walks(a.name, a.ckpt, a.clips, a.profile)
