@@ -156,3 +156,21 @@ def test_stage_jobs_give_the_same_bytes_for_the_same_seed(c, tmp_path):
     a, b, other = run(tmp_path / "a", 5, 0), run(tmp_path / "b", 5, 123), run(tmp_path / "c", 6, 0)
     assert a == b
     assert all(a[s] != other[s] for s in store.STAGES)
+
+
+def test_probe_scores_each_part_of_the_motion():
+    """With 263-feature targets the probe reports R^2 by part: features that carry only the mirror-symmetric part
+    of the joint positions read the pairs' symmetric part and not their side."""
+    from motionduet_lite.encoders.probe import motion_groups
+    rng = np.random.default_rng(1)
+    N, V, Tv = 400, 2, 4
+    motion = rng.standard_normal((N, Tv, 263))
+    groups = motion_groups(motion)
+    assert set(groups) == {"root", "centre_joints", "pairs_symmetric", "pairs_side", "foot_contacts"}
+    assert groups["pairs_side"].shape == (N, Tv, 24) and groups["centre_joints"].shape == (N, Tv, 15)
+    seen = np.concatenate([groups["pairs_symmetric"], groups["root"]], axis=-1)      # blind to the side
+    feats = np.repeat(seen[:, None], V, axis=1) + 0.01 * rng.standard_normal((N, V, Tv, seen.shape[-1]))
+    s = probe_scores(feats[:300], motion[:300], feats[300:], motion[300:])["r2_groups"]
+    assert s["pairs_symmetric"] > 0.95 and s["root"] > 0.95
+    assert s["pairs_side"] < 0.1 and s["centre_joints"] < 0.1
+    assert motion_groups(motion[..., :20]) == {}
