@@ -240,7 +240,15 @@ def encoder_probe_sentence(root: Path = REPO) -> str:
         parts.append(f"trained on {label} (`{folder}/`), R² {seen['r2']:.2f} and R@1 {seen['r_at_1']:.3f} on the "
                      f"test clips as rendered, R² {held['r2']:.2f} and R@1 {held['r_at_1']:.3f} under the held-out "
                      f"appearances")
-    return "The fine-tuned encoder's linear probe: " + "; ".join(parts) + f" (chance R@1 {seen['chance_r_at_1']:.3f})."
+    out = "The fine-tuned encoder's linear probe: " + "; ".join(parts) + f" (chance R@1 {seen['chance_r_at_1']:.3f})."
+    groups = [mio.load_json(root / folder / "probe.json")["finetuned"].get("r2_groups") for folder in PROBES.values()]
+    if all(groups):                                       # R^2 by part of the motion (encoders.probe.motion_groups)
+        names = {"root": "the root", "centre_joints": "the centre joints", "pairs_symmetric":
+                 "the left/right pairs' mirror-symmetric part", "pairs_side": "their side (which one moves)",
+                 "foot_contacts": "the foot contacts"}
+        out += (" By part of the motion, as rendered (" + " against ".join(PROBES) + "): "
+                + ", ".join(f"{names[k]} {' against '.join(f'{g[k]:.2f}' for g in groups)}" for k in names) + ".")
+    return out
 
 
 def varied_sentence(data: dict, conv: dict, key: str) -> str:
