@@ -597,7 +597,10 @@ def _load_vae(ckpt, vcfg=None, profile: str = "lite"):
     relative to the repository or absolute, in eval mode."""
     folder = REPO / ckpt
     vae = MotionVAE(vcfg or C._build_section(C.VAEConfig, profile, mio.load_json(folder / "config.json")))
-    load_checkpoint(folder, vae)
+    if (folder / "state.json").is_file():
+        load_checkpoint(folder, vae)
+    else:                                  # weights without a training state (fit-walks' fit/)
+        vae.load_state_dict(load_file(str(folder / "model.safetensors")))
     return vae.eval()
 
 
@@ -788,7 +791,8 @@ def fit_walks_more_sentence(d: dict, names: list[str]) -> str:
         curve = ", ".join(f"{c['step']:,}: {c['stride_ratio']:.2f}"
                           + (f" ({c['test_stride_ratio']:.2f} unseen)" if c.get("test_stride_ratio") is not None
                              else "") for c in r["curve"])
-        over = ", ".join(r["overrides"]) or "the lite VAE"
+        over = ", ".join(r["overrides"]) or ("the lite VAE" if not r.get("init") else "")
+        over += f"{', ' if over else ''}from {r['init']}" if r.get("init") else ""
         unseen = f", {r['test_walks']} unseen test walks" if r.get("test_walks") else ""
         parts.append(f"`{n}` ({over}; {r['clips']} walks{unseen}) {curve}")
     return "; ".join(parts) + " (`results/lite/vae_study.json`)."
