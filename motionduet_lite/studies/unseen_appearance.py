@@ -251,6 +251,22 @@ def encoder_probe_sentence(root: Path = REPO) -> str:
     return out
 
 
+def longer_finetune_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied",
+                             longer: str = "results/lite/encoders-varied-ft3600") -> str:
+    """docs/findings.md's sentence on the varied-appearance encoders fine-tuned longer (`longer`, the same
+    pretraining as `base`): the fine-tuned and distilled probes as rendered and held out, beside `base`'s."""
+    c0, c1 = (mio.load_json(root / f / "config.json")["video"] for f in (base, longer))
+    t1 = mio.load_json(root / longer / "training.json")["stages"]["finetuned"]["seconds"]
+
+    def probes(folder):
+        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
+        return ", ".join(f"{s} R² {seen[s]['r2']:.2f} as rendered and {held[s]['r2']:.2f} held out"
+                         for s in ("finetuned", "distilled"))
+    return (f"Fine-tuned {c1['finetune_steps'] / c0['finetune_steps']:.0f} times as long ({c1['finetune_steps']:,} "
+            f"steps, {t1 / 60:.0f} min; the student's {c1['student_finetune_steps']:,}; `{longer}/`) from the same "
+            f"pretraining: {probes(longer)}, against {probes(base)} at {c0['finetune_steps']:,} steps.")
+
+
 def varied_sentence(data: dict, conv: dict, key: str) -> str:
     """docs/findings.md's account of the model trained on the varied encoder's features: its convergence row `key`
     (lite protocol) and its unseen-appearance rows (`data`, the study JSON of that model)."""
