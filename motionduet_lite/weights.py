@@ -20,6 +20,7 @@ with one line naming it and the command that converts it; nothing reads an old f
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 from pathlib import Path
 from typing import Any
@@ -278,7 +279,7 @@ def _convert_one(folder: Path) -> str | None:
         omitted = omit_default_fields(type(getattr(config_mod.Config(), name)))
         full = {k: v for k, v in full.items() if k in d or k not in omitted or v != omitted[k]}
         filled = _fill_tensors(j("model.safetensors"), name, full)
-        if full == d and not filled:
+        if json.loads(json.dumps(full, default=list)) == d and not filled:      # tuples are lists in the file
             return None
         save_json(j("config.json"), full)
         return f"{name} checkpoint" + (" (buffers added)" if filled else "")
