@@ -20,7 +20,6 @@ with one line naming it and the command that converts it; nothing reads an old f
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 from pathlib import Path
 from typing import Any
@@ -32,7 +31,7 @@ from safetensors.torch import save as st_save
 from torch import Tensor, nn
 
 from . import config as config_mod
-from .io import atomic_write_bytes, config_hash, load_json, omit_default_fields, save_json
+from .io import _to_jsonable, atomic_write_bytes, config_hash, load_json, omit_default_fields, save_json
 
 # 1: sections saved with the fields of their time (a missing field read as its former value), buffers optional;
 # 2: every field of a section saved and hashed, every buffer in the tensors, the version written beside them
@@ -279,7 +278,7 @@ def _convert_one(folder: Path) -> str | None:
         omitted = omit_default_fields(type(getattr(config_mod.Config(), name)))
         full = {k: v for k, v in full.items() if k in d or k not in omitted or v != omitted[k]}
         filled = _fill_tensors(j("model.safetensors"), name, full)
-        if json.loads(json.dumps(full, default=list)) == d and not filled:      # tuples are lists in the file
+        if _to_jsonable(full) == d and not filled:                             # tuples are lists in the file
             return None
         save_json(j("config.json"), full)
         return f"{name} checkpoint" + (" (buffers added)" if filled else "")

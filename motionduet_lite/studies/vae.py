@@ -144,6 +144,11 @@ def _unpark(name: str, profile: str) -> int | None:
     return int(mio.load_json(folder / "ckpt" / "state.json")["step"])
 
 
+def _vae_weights(src: Path) -> Path:
+    """The VAE weights of a saved pipeline (vae.safetensors) or of a checkpoint folder (model.safetensors)."""
+    return src / "vae.safetensors" if (src / "vae.safetensors").is_file() else src / "model.safetensors"
+
+
 def train(name: str, overrides: list[str], until: str | None, max_steps: int, chunk: int,
           init: str | None = None, profile: str = "lite") -> None:
     """Train (or resume) study run NAME of `profile` with `overrides` to `max_steps`, in chunks (module docstring)."""
@@ -164,8 +169,7 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
     if init and not (ckpt / "state.json").is_file():                 # warm start (the step count restarts at 0)
         src = REPO / init
         # a saved pipeline (vae.safetensors) or a training checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt
-        got = vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
-                                                else src / "model.safetensors")), strict=False)
+        got = vae.load_state_dict(load_file(str(_vae_weights(src))), strict=False)
         # a film decoder from a cross-attention VAE: its zero-initialised film map is new, nothing else may be
         new = [k for k in got.missing_keys if not (cfg.vae.decoder_arch == "film" and k.startswith("film."))]
         if new or got.unexpected_keys:
@@ -506,8 +510,7 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     vae = MotionVAE(cfg.vae)
     if init:
         src = REPO / init
-        vae.load_state_dict(load_file(str(src / "vae.safetensors" if (src / "vae.safetensors").is_file()
-                                          else src / "model.safetensors")))
+        vae.load_state_dict(load_file(str(_vae_weights(src))))
     vae.set_feature_stats(ds.mean, ds.std)
     opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae.lr)
     rng = np.random.default_rng(cfg.data.seed)
