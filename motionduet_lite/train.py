@@ -52,6 +52,16 @@ def init_distributed() -> bool:
     return True
 
 
+def finish_distributed() -> None:
+    """Tear the process group down once every rank is done with it.
+
+    The barrier comes first: a rank that destroys the group while a peer is still writing (rank 0 saving the
+    run) can make gloo abort the peer ("terminate called without an active exception")."""
+    if torch.distributed.is_available() and torch.distributed.is_initialized():
+        torch.distributed.barrier()
+        torch.distributed.destroy_process_group()
+
+
 def lr_at(step: int, steps: int, lr: float, schedule: str = "constant", warmup: int = 0, decay: int = 0) -> float:
     """Learning rate at `step`: linear warm-up, then constant (the paper's fixed 1e-4) or cosine decay.
 

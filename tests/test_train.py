@@ -89,7 +89,7 @@ def _ddp_worker(rank, world, port, out):
     T.train(model, loss_fn(model, r, w), steps=15, lr=1e-2, progress=False)
     if rank == 0:
         torch.save({k: v.clone() for k, v in model.state_dict().items()}, out)
-    torch.distributed.destroy_process_group()
+    T.finish_distributed()
 
 
 def test_ddp_two_gloo_processes_match_a_single_process(tmp_path):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import torch
 
 from .. import config as C
-from ..train import init_distributed
+from ..train import finish_distributed, init_distributed
 from .bank import build_bank
 from .common import barrier, data_root, rank, threads
 from .runs import find_run
@@ -50,5 +50,5 @@ def run(args) -> int:
         world = torch.distributed.get_world_size() if distributed else 1
         print(f"trained {args.run} on {world} process(es): {folder / 'pipeline'}")
     if distributed:
-        torch.distributed.destroy_process_group()
+        finish_distributed()
     return 0
