@@ -13,6 +13,7 @@ numpy: config.py imports this at start-up.
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 FUSION_NAMES = ("none", "concat", "concat+cross_attn", "concat+fft", "concat+dmm", "concat+self_attn",
                 "concat+self_attn+dmm", "hadamard", "hadamard+fft", "hadamard+fft+dmm", "add", "add+fft",
@@ -198,10 +199,37 @@ def _check_text(c):
     c.ints("max_tokens")
 
 
-def restart_spec(text: str) -> tuple[int, int, float]:
-    """(steps, decay, gait_weight) of one vae.restarts entry, "STEPS/DECAY" or "STEPS/DECAY/GAIT_WEIGHT" (gait weight
-    1 when left out); ValueError naming the entry when it is not one."""
-    parts = str(text).split("/")
+class Restart(NamedTuple):
+    """One vae.restarts entry: its steps, annealed tail and locomotion draw weight; for a lone-clip restart the
+    generator action whose single-action clips it fits, and their batch ("" and 0 for a restart on the whole data)."""
+    steps: int
+    decay: int
+    gait: float
+    action: str = ""
+    batch: int = 0
+
+
+def restart_spec(text: str) -> Restart:
+    """One vae.restarts entry, read (Restart); ValueError naming the entry when it is not one.
+
+    "STEPS/DECAY" or "STEPS/DECAY/GAIT_WEIGHT": a warm restart on the whole training data (gait weight 1 when left
+    out). "ACTION:STEPS/BATCH", e.g. "walk:400/16": a warm restart on the training split's whole single-action
+    clips of that generator action only, BATCH of them a step, at a constant rate (a curriculum step: the walks
+    first, then everything again; docs/studies.md, "vae, walks first")."""
+    text = str(text)
+    if ":" in text:
+        action, _, rest = text.partition(":")
+        parts = rest.split("/")
+        try:
+            if len(parts) != 2 or not action.replace("_", "").isalpha():
+                raise ValueError
+            steps, batch = int(parts[0]), int(parts[1])
+        except ValueError:
+            raise ValueError(f"vae.restarts entry {text!r}: expected ACTION:STEPS/BATCH, e.g. walk:400/16") from None
+        if steps < 1 or batch < 1:
+            raise ValueError(f"vae.restarts entry {text!r}: expected ACTION:STEPS/BATCH with STEPS >= 1 and BATCH >= 1")
+        return Restart(steps, 0, 1.0, action, batch)
+    parts = text.split("/")
     try:
         if len(parts) not in (2, 3):
             raise ValueError
@@ -209,11 +237,11 @@ def restart_spec(text: str) -> tuple[int, int, float]:
         gait = float(parts[2]) if len(parts) == 3 else 1.0
     except ValueError:
         raise ValueError(f"vae.restarts entry {text!r}: expected STEPS/DECAY or STEPS/DECAY/GAIT_WEIGHT, "
-                         f"e.g. 3000/1000/4") from None
+                         f"e.g. 3000/1000/4, or ACTION:STEPS/BATCH, e.g. walk:400/16") from None
     if steps < 1 or not 0 <= decay <= steps or not (gait > 0 and gait < 1000):
         raise ValueError(f"vae.restarts entry {text!r}: expected STEPS >= 1, 0 <= DECAY <= STEPS "
                          f"and 0 < GAIT_WEIGHT < 1000")
-    return steps, decay, gait
+    return Restart(steps, decay, gait)
 
 
 def _check_vae(c):

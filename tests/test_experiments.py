@@ -462,6 +462,55 @@ def test_schedule_and_moving_average_fields_keep_old_keys_and_old_folders_load()
     assert (got["denoiser"].schedule, got["denoiser"].warmup, got["denoiser"].ema) == ("constant", 0, 0.0)
 
 
+def test_a_lone_clip_restart_draws_one_actions_whole_clips_and_names_a_bad_entry_before_any_work(tmp_path,
+                                                                                                monkeypatch):
+    """vae.restarts "ACTION:STEPS/BATCH": a warm restart on the training split's single-action clips of one
+    generator action (the walks-first curriculum), at a constant rate, its draws seeded by the step; an action
+    with too few clips fails before any cycle trains, naming the metadata file and the entry."""
+    from motionduet_lite.repro import training
+    from motionduet_lite.repro.keys import RunKey
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    cfg = C.load("smoke", ["vae.restarts=run:6/3"])
+    assert training.cycle_schedule(cfg.vae) == (6, 0, 0.0, 1.0)
+    assert training.vae_total_steps(cfg.vae) == cfg.vae.steps + 6
+    assert training.previous_cycle_config(cfg).vae == C.load("smoke").vae
+    meta = json.loads((X.data_root(cfg) / "metadata.json").read_text())["clips"]
+    _, clips = training.lone_clips(cfg, "run", "test")
+    assert len(clips) == 4 and all([s["action"] for s in meta[c]["segments"]] == ["run"] for c, _ in clips)
+    assert all(len(m) % cfg.data.unit_length == 0 for _, m in clips)
+    for bad, msg in (("walkk:4/2", "holds 0 single-action 'walkk' clips"), ("run:4/9", "needs at least 9")):
+        with pytest.raises(ValueError, match=msg) as e:
+            X.train_vae(C.load("smoke", [f"vae.restarts={bad}"]), progress=False)
+        assert "metadata.json" in str(e.value) and bad in str(e.value)
+    assert not (tmp_path / "cache" / "smoke" / "runs" / "vae").exists()          # nothing trained
+    torch.manual_seed(0)
+    from motionduet_lite.models import MotionVAE
+    vae = MotionVAE(cfg.vae)
+    step_loss, ds, _ = training.lone_clip_loss(cfg, vae, "run", 3, "test")
+    vae.set_feature_stats(ds.mean, ds.std)
+    torch.manual_seed(1)
+    a = step_loss(5)["rec"]
+    torch.manual_seed(1)
+    assert torch.equal(a, step_loss(5)["rec"])                       # a step's draw is its own, resumed or not
+    schedules = []
+    real_train = training.train
+
+    def spy(*a, **k):
+        schedules.append((a[2], k["warmup"], k["decay"]))
+        return real_train(*a, **k)
+    monkeypatch.setattr(training, "train", spy)
+    vae_model, folder, hist = X.train_vae(cfg, progress=False)
+    assert len(hist["step"]) == 6
+    assert schedules == [(cfg.vae.steps, min(100, cfg.vae.steps // 10), cfg.vae.decay_steps), (6, 0, 0)]
+    first = training.vae_dir(training.first_cycle_config(cfg), X.data_root(cfg))
+    assert (first / "ckpt" / "state.json").is_file() and folder != first
+    label = RunKey.of("baseline", ["vae.restarts=walk:400/16,2000/1000/4"]).vae
+    assert "then 400 steps on the lone walk clips, 16 a batch" in label and "then 2,000 steps" in label
+    with pytest.raises(ValueError, match="ACTION:STEPS/BATCH"):
+        C.load("smoke", ["vae.restarts=walk:400"])
+
+
 def test_vae_restarts_extend_the_chain_as_a_study_restart_would(tmp_path, monkeypatch):
     """vae.restarts: each entry one more warm restart (its own length, annealed tail, gait weight), trained by the
     reproduce stage to the same weights as the VAE study's `train --init` from the cycle before, and shipped whole

@@ -249,9 +249,12 @@ class RunKey:
         restarts = int(s.pop("finetune_cycles", "1")) if length > 0 else 0
         what = ([f"{length:,}-step restarts" + (f", the last {decay:,} annealed" if decay else "")] if restarts else [])
         for entry in filter(None, s.pop("restarts", "").split(",")):        # vae.restarts: one cycle each
-            n, d, g = restart_spec(entry)
-            what.append(f"then {n:,} steps" + (f", the last {d:,} annealed" if d else "")
-                        + (f", locomotion drawn {g:g}x" if g != 1 else ""))
+            r = restart_spec(entry)
+            if r.action:
+                what.append(f"then {r.steps:,} steps on the lone {r.action.replace('_', ' ')} clips, {r.batch} a batch")
+            else:
+                what.append(f"then {r.steps:,} steps" + (f", the last {r.decay:,} annealed" if r.decay else "")
+                            + (f", locomotion drawn {r.gait:g}x" if r.gait != 1 else ""))
             restarts += 1
         what += [f"vae.{k}={v}" for k, v in s.items()]
         name = f"{ORDINALS.get(1 + restarts, f'{1 + restarts}-cycle')} VAE" if restarts else "the profile's VAE"

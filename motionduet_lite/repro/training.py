@@ -124,11 +124,61 @@ def cycle_schedule(v: C.VAEConfig) -> tuple[int, int, float, float]:
     (balance 0), else its finetune cycle (vae.finetune_steps, finetune_decay, finetune_balance), else the first
     cycle (vae.steps, decay_steps, balance 0); the gait weight is vae.gait_weight outside the restarts."""
     if v.restarts:
-        steps, decay, gait = C.restart_spec(v.restarts[-1])
-        return steps, decay, 0.0, gait
+        r = C.restart_spec(v.restarts[-1])
+        return r.steps, r.decay, 0.0, r.gait
     if v.finetune_steps:
         return v.finetune_steps, v.finetune_decay, v.finetune_balance, v.gait_weight
     return v.steps, v.decay_steps, v.finetune_balance, v.gait_weight
+
+
+def lone_clips(cfg: C.Config, action: str, what: str):
+    """(dataset, [(clip id, features cut to the unit length)]) of the training split's whole clips whose generator
+    segments are all one `action` (a lone walk, a lone jog, ...), in the split's order. Needs the generator's
+    metadata.json; `what` names the setting that asked, for the errors."""
+    root = data_root(cfg)
+    meta_path = root / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path}: {what} needs the generator's metadata (a dataset built by "
+                                "`motionduet-lite data build`, such as the embedded data)")
+    meta = mio.load_json(meta_path).get("clips", {})
+    acts = {c: [sg["action"] for sg in v["segments"]] for c, v in meta.items()}
+    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
+    u = cfg.data.unit_length
+    return ds, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and acts.get(c) == [action]]
+
+
+def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what: str):
+    """(step_loss, dataset, clips) of a lone-clip restart (restart_spec's "ACTION:STEPS/BATCH"): step s draws
+    `batch` of the lone `action` clips without replacement (numpy, seeded by data.seed and s, so a resumed run
+    draws the same), whole and zero-padded, this process's share under torchrun. ValueError naming the metadata
+    when the split holds fewer such clips than a batch."""
+    ds, clips = lone_clips(cfg, action, what)
+    if len(clips) < batch:
+        raise ValueError(f"{data_root(cfg) / 'metadata.json'}: the training split holds {len(clips)} single-action "
+                         f"{action!r} clips; {what} needs at least {batch} (its BATCH)")
+    normed = [torch.from_numpy(((m - ds.mean) / ds.std).astype(np.float32)) for _, m in clips]
+    proc, world = rank_and_world()
+
+    def step_loss(step):
+        idx = np.random.default_rng([cfg.data.seed, step]).choice(len(normed), batch, replace=False)[proc::world]
+        x = torch.zeros(len(idx), max(len(normed[i]) for i in idx), normed[0].shape[1])
+        for k, i in enumerate(idx):
+            x[k, :len(normed[i])] = normed[i]
+        return vae_training_step(vae, {"motion": x, "lengths": torch.tensor([len(normed[i]) for i in idx])})
+
+    return step_loss, ds, clips
+
+
+def check_lone_restarts(cfg: C.Config) -> None:
+    """Before any VAE cycle trains: every lone-clip restart of vae.restarts finds enough clips of its action."""
+    for entry in cfg.vae.restarts:
+        r = C.restart_spec(entry)
+        if r.action:
+            what = f"vae.restarts entry {entry!r}"
+            n = len(lone_clips(cfg, r.action, what)[1])
+            if n < r.batch:
+                raise ValueError(f"{data_root(cfg) / 'metadata.json'}: the training split holds {n} single-action "
+                                 f"{r.action!r} clips; {what} needs at least {r.batch} (its BATCH)")
 
 
 def vae_total_steps(v: C.VAEConfig) -> int:
@@ -292,7 +342,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     and replays the first cycle's batches from batch 0. The returned history and folder are the second cycle's.
     vae.finetune_cycles = n > 1 repeats the restart: cycle n starts from cycle n - 1 (previous_cycle_config),
     each in its own folder, each reused when shipped. Each vae.restarts entry is one more such restart after
-    those, with its own length, annealed tail and gait weight (cycle_schedule)."""
+    those, with its own length, annealed tail and gait weight (cycle_schedule), or on one action's lone clips
+    (lone_clip_loss: constant rate, no warm-up)."""
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
     source = shipped_vae(cfg, root) if shipped else None
@@ -302,27 +353,36 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         mio.save_json(folder / "shipped.json", {"source": str(rel)})
     barrier()
     v = cfg.vae
+    done = (folder / "ckpt" / "state.json").is_file()
+    if not done:
+        check_lone_restarts(cfg)                                      # a chain's bad entry fails before any cycle
     first = None
-    if (v.finetune_steps or v.restarts) and not (folder / "ckpt" / "state.json").is_file():
+    if (v.finetune_steps or v.restarts) and not done:
         _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped)
-    ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, seed=cfg.data.seed)
-    buckets = vae_buckets(cfg, root, ds)
+    last = C.restart_spec(v.restarts[-1]) if v.restarts else None
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
     vae = MotionVAE(v)
     if first is not None:                                             # a fresh second cycle: the first's weights
         load_checkpoint(first / "ckpt", vae)
-    vae.set_feature_stats(ds.mean, ds.std)                            # de-normalisation for the joint loss
-    proc, world = rank_and_world()
-
-    def step_loss(step):
-        ds.rng.seed(step)                                             # crops / captions follow the step
-        idx = buckets.sample(step)[proc::world]                       # this process's share (torchrun)
-        b = collate([ds[int(i)] for i in idx])
-        return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
-
     steps, decay, _, _ = cycle_schedule(v)
+    if last is not None and last.action:                              # a lone-clip restart: that action's clips only
+        step_loss, ds, _ = lone_clip_loss(cfg, vae, last.action, last.batch, f"vae.restarts entry {v.restarts[-1]!r}")
+        warmup = 0
+    else:
+        ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length,
+                       seed=cfg.data.seed)
+        buckets = vae_buckets(cfg, root, ds)
+        proc, world = rank_and_world()
+        warmup = min(100, steps // 10)
+
+        def step_loss(step):
+            ds.rng.seed(step)                                         # crops / captions follow the step
+            idx = buckets.sample(step)[proc::world]                   # this process's share (torchrun)
+            b = collate([ds[int(i)] for i in idx])
+            return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
+    vae.set_feature_stats(ds.mean, ds.std)                            # de-normalisation for the joint loss
     history = train(vae, step_loss, steps, v.lr, folder / "ckpt", v, save_every=100,
-                    seed=cfg.data.seed, warmup=min(100, steps // 10), desc="VAE", progress=progress, decay=decay)
+                    seed=cfg.data.seed, warmup=warmup, desc="VAE", progress=progress, decay=decay)
     return vae.eval(), folder, history
 
 
