@@ -154,6 +154,9 @@ class VideoEncoderConfig:
     lr: float = 1e-3              # pretraining and distillation peak LR (warm-up 5%, cosine); short runs, tiny nets
     finetune_lr: float = 2e-3     # measured on 800 lite renders, 150 steps: 3e-3 -> loss 0.80, 5e-4 -> 0.94 (var 1.26)
     seed: int = 0                 # pretraining seed; fine-tuning seed + 1, distillation seed + 2 (+ 3: its fine-tuning)
+    # framing and colour augmentation of the fine-tuning and distillation clips (encoders/augment.py): none | scale
+    # | colour | scale+colour; left out of the config hash at "none", so encoders trained before it keep their keys
+    augment: str = field(default="none", metadata={"hash": "omit_default"})
     PROFILES: ClassVar[dict] = {
         "smoke": dict(image_size=32, patch_size=8, num_frames=8, hidden_size=32, num_layers=2, num_heads=2,
                       decoder_hidden_size=32, decoder_num_layers=1, decoder_num_heads=2,

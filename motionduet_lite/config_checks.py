@@ -26,6 +26,7 @@ CLEAN_SOURCES = ("projected", "skinned", "mediapipe")
 CHOICES = {
     "render.backend": ("egl", "osmesa", "xvfb"),
     "render.appearance": ("fixed", "varied"),                           # = render.appearance.APPEARANCES
+    "video.augment": ("none", "scale", "colour", "scale+colour"),       # = encoders.augment.AUGMENTS
     "clean.backface_rule": ("literal", "corrected", "camera"),
     "clean.head_rule": ("literal", "ears"),
     "clean.landmarks": CLEAN_SOURCES,
@@ -192,6 +193,7 @@ def _check_video(c):
     c.divides("num_heads", "hidden_size")
     c.divides("decoder_num_heads", "decoder_hidden_size")
     c.divides("student_num_heads", "student_hidden_size")
+    c.choice("augment")
 
 
 def _check_text(c):

@@ -16,6 +16,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from . import trainer
+from .augment import augment
 from .video import VideoViT, preprocess
 
 
@@ -45,7 +46,7 @@ def distill(model: Distiller, videos, c, steps: int | None = None, ckpt=None, se
     def step_loss(step: int) -> Tensor:
         rng = np.random.default_rng((seed, step))
         frames, _, _ = videos.sample(c.batch_size, rng, clips)
-        return model.loss(preprocess(frames, c.image_size, c.num_frames))
+        return model.loss(preprocess(augment(frames, rng, c.augment), c.image_size, c.num_frames))
 
     return trainer.train(model, step_loss, steps, c.lr, ckpt=ckpt, desc="distill", on_log=on_log,
                          save_every=save_every)

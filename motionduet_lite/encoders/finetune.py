@@ -23,6 +23,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from . import trainer
+from .augment import augment
 from .data import resample_to_tokens
 from .video import VideoViT, preprocess
 
@@ -74,7 +75,7 @@ def finetune(model: MotionRegressor, videos, targets, c, steps: int | None = Non
     def step_loss(step: int) -> Tensor:
         rng = np.random.default_rng((seed, step))
         frames, ci, _ = videos.sample(c.batch_size, rng, clips)
-        return F.mse_loss(model(preprocess(frames, c.image_size, c.num_frames)), y[ci])
+        return F.mse_loss(model(preprocess(augment(frames, rng, c.augment), c.image_size, c.num_frames)), y[ci])
 
     return trainer.train(model, step_loss, steps, c.finetune_lr, ckpt=ckpt, desc="finetune", on_log=on_log,
                          save_every=save_every)
