@@ -193,6 +193,9 @@ class VAEConfig:
     kl_weight: float = 1e-4       # MLD
     kl_reduction: str = "mean"    # mean: KL averaged over every latent element (MLD) | sum: summed over n x d
     joint_weight: float = 1.0     # MLD LAMBDA_JOINT: SmoothL1 on joints rebuilt from the de-normalised features
+    # planted feet held still: SmoothL1 of the reconstructed ankles' and toes' velocity on the source's contact
+    # frames (models/vae.py contact_loss; MDM's foot-contact term); left out of the hash at 0
+    contact_weight: float = field(default=0.0, metadata={"hash": "omit_default"})
     precision: str = "fp32"       # fp32 | bf16 (autocast of the forward pass; benchmarks/bench_vae_flops.py)
     decoder_arch: str = "cross_attention"   # frames cross-attend to the latent | all_encoder (MLD) | film (models/vae.py)
     posterior_noise: float = 1.0  # reparameterisation noise scale in training: 1 a VAE, 0 the posterior mean

@@ -261,6 +261,7 @@ def _check_vae(c):
     c.prob("dropout", hi_open=True)
     c.range("kl_weight", 0)
     c.range("joint_weight", 0)
+    c.range("contact_weight", 0)
     c.range("posterior_noise", 0, 1)
     c.range("gait_weight", 0, 1000, lo_open=True)
     for entry in c.val("restarts"):

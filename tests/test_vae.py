@@ -55,7 +55,7 @@ def test_decoder_arch_is_checked_and_every_field_counts_in_the_hash():
     full = config.dataclasses.asdict(lite)
     # every field counts, except those added later (omit_default) while they hold their defaults
     assert mio.config_hash(lite) == mio.config_hash({k: v for k, v in full.items()
-                                                     if k not in ("gait_weight", "restarts")})
+                                                     if k not in ("gait_weight", "restarts", "contact_weight")})
     assert mio.config_hash(lite) != mio.config_hash(full)
     for k in ("decoder_arch", "finetune_balance"):                # no other field is left out of the hash
         assert mio.config_hash(lite) != mio.config_hash({x: v for x, v in full.items() if x != k})
@@ -221,3 +221,28 @@ def test_film_decoder_starts_as_cross_attention_and_then_modulates_the_queries()
     with torch.no_grad():
         film.film.weight.normal_()
     assert not torch.allclose(plain.decode(z, lengths), film.decode(z, lengths), atol=1e-3)
+
+
+def test_contact_term_is_zero_on_planted_feet_and_grows_with_their_slide():
+    """contact_weight: the reconstructed feet's velocity on the source's contact frames (MDM's foot-contact term)."""
+    import numpy as np
+
+    from motionduet_lite.features import features_to_joints, joints_to_features
+    from motionduet_lite.models.vae import contact_loss, vae_loss
+    from motionduet_lite.synth import clips
+    j, _ = clips.action_example("walk")
+    f = torch.from_numpy(joints_to_features(j).astype(np.float32))[None]          # (1, T, 263)
+    lengths = torch.tensor([f.shape[1]])
+    src = features_to_joints(f, check=False)
+    assert float(f[..., 259:263].gt(0.5).float().mean()) > 0.2                     # a walk plants its feet
+    assert float(contact_loss(src, f, lengths)) < 0.05                           # the source's own feet rest
+    slid = f.clone()
+    slid[..., 1] += 0.05                                                          # root forward +1 m/s: feet slide
+    assert float(contact_loss(features_to_joints(slid, check=False), f, lengths)) > 0.3
+    mean, std = torch.zeros(263), torch.ones(263)
+    z = torch.zeros(1, 1, 4)
+    base = vae_loss(slid, f, lengths, z, z, 0.0, joint_weight=0.0, mean=mean, std=std)
+    with_c = vae_loss(slid, f, lengths, z, z, 0.0, joint_weight=0.0, mean=mean, std=std, contact_weight=2.0)
+    assert "contact" not in base and float(with_c["loss"] - base["loss"]) == pytest.approx(2 * float(with_c["contact"]))
+    with pytest.raises(ValueError, match="contact_weight"):
+        config.load("smoke", ["vae.contact_weight=-1"])

@@ -16,6 +16,9 @@ Loss (MLD's `losses/mld.py` with its `base.yaml` weights; docs/paper_notes.md#ml
     does); `"sum"` sums it over the n x d latent elements of a sample, which multiplies the weight by n x d.
   - joints(.) rebuilds joint positions from the de-normalised features (features.features_to_joints, torch and
     differentiable); the VAE keeps the feature Mean/Std it was trained with as buffers (`set_feature_stats`).
+  - contact_weight > 0 (not MLD's; MDM's foot-contact term, Tevet et al. 2023): + contact_weight x SmoothL1 of the
+    reconstruction's ankle and toe velocities (m/s, from joints(recon)) on the frames whose SOURCE labels that
+    joint as in ground contact (features [259:263]), pulling planted feet to rest (contact_loss).
 
 Latent scale: the denoiser works on `to_diffusion(mu) = mu x latent_scale`, where latent_scale = 1 / std of
 the training latents (`set_latent_scale`, latent diffusion's scale_factor), and `from_diffusion` undoes it
@@ -155,6 +158,20 @@ def joint_loss(recon: Tensor, x: Tensor, lengths: Tensor, mean: Tensor, std: Ten
     return (err * valid).sum() / valid.sum()
 
 
+CONTACT_FEET = (7, 10, 8, 11)     # features [259:263]: left ankle, left toe, right ankle, right toe
+FPS = 20
+
+
+def contact_loss(j_rec: Tensor, x_raw: Tensor, lengths: Tensor) -> Tensor:
+    """SmoothL1 (beta 1) of the reconstructed feet's velocity (m/s), on the frames where the source's contact
+    label is on: the label at frame t says the joint does not move from t to t + 1 (features.foot_contacts).
+    j_rec (B, T, 22, 3) joints of the reconstruction; x_raw (B, T, 263) de-normalised source features."""
+    vel = (j_rec[:, 1:, list(CONTACT_FEET)] - j_rec[:, :-1, list(CONTACT_FEET)]) * FPS        # (B, T-1, 4, 3)
+    on = (x_raw[:, :-1, 259:263] > 0.5) & lengths_to_mask(lengths.to(x_raw.device) - 1, x_raw.shape[1] - 1)[..., None]
+    err = F.smooth_l1_loss(vel, torch.zeros_like(vel), reduction="none").sum(-1)                # (B, T-1, 4)
+    return (err * on).sum() / on.sum().clamp(min=1)
+
+
 def kl_divergence(mu: Tensor, logvar: Tensor, reduction: str = "mean") -> Tensor:
     """KL(N(mu, exp(logvar)) || N(0, I)): mean over every element (MLD) or sum over a sample's elements, mean
     over samples ("sum"). mu, logvar: (B, n, d)."""
@@ -168,10 +185,12 @@ def kl_divergence(mu: Tensor, logvar: Tensor, reduction: str = "mean") -> Tensor
 
 def vae_loss(recon: Tensor, x: Tensor, lengths: Tensor, mu: Tensor, logvar: Tensor, kl_weight: float,
              kl_reduction: str = "mean", joint_weight: float = 0.0, mean: Tensor | None = None,
-             std: Tensor | None = None) -> dict:
-    """SmoothL1 reconstruction on valid frames + kl_weight x KL + joint_weight x joint SmoothL1 (MLD).
+             std: Tensor | None = None, contact_weight: float = 0.0) -> dict:
+    """SmoothL1 reconstruction on valid frames + kl_weight x KL + joint_weight x joint SmoothL1 (MLD)
+    + contact_weight x the planted feet's velocity (contact_loss).
 
-    Returns loss (optimised) and its parts rec, kl, joint (detached; joint is 0 when joint_weight is 0).
+    Returns loss (optimised) and its parts rec, kl, joint (detached; joint is 0 when joint_weight is 0) and,
+    with contact_weight > 0, contact.
     """
     valid = lengths_to_mask(lengths.to(x.device), x.shape[1])[..., None].float()   # (B, T, 1)
     recon = recon.float()
@@ -179,12 +198,22 @@ def vae_loss(recon: Tensor, x: Tensor, lengths: Tensor, mu: Tensor, logvar: Tens
     kl = kl_divergence(mu.float(), logvar.float(), kl_reduction)
     loss = rec + kl_weight * kl
     joint = torch.zeros((), device=x.device)
-    if joint_weight > 0:
+    out = {}
+    if joint_weight > 0 or contact_weight > 0:
         if mean is None or std is None:
-            raise ValueError("vae_loss: joint_weight > 0 needs the feature mean and std (263,) to rebuild joints")
-        joint = joint_loss(recon, x, lengths, mean.to(x.device), std.to(x.device))
+            raise ValueError("vae_loss: joint_weight > 0 or contact_weight > 0 needs the feature mean and std (263,) "
+                             "to rebuild joints")
+        mean, std = mean.to(x.device), std.to(x.device)
+    if joint_weight > 0:
+        joint = joint_loss(recon, x, lengths, mean, std)
         loss = loss + joint_weight * joint
-    return {"loss": loss, "rec": rec.detach(), "kl": kl.detach(), "joint": joint.detach()}
+    if contact_weight > 0:
+        x_raw = x * std + mean
+        j_rec = features_to_joints((recon * std + mean).float(), check=False)
+        contact = contact_loss(j_rec, x_raw, lengths)
+        loss = loss + contact_weight * contact
+        out["contact"] = contact.detach()
+    return {"loss": loss, "rec": rec.detach(), "kl": kl.detach(), "joint": joint.detach(), **out}
 
 
 def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | None = None) -> dict:
@@ -215,4 +244,4 @@ def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | 
                           "vae.set_feature_stats(mean, std) or pass batch 'mean'/'std')", stacklevel=2)
             joint_weight = 0.0
     return vae_loss(recon, x, lengths, mu, logvar, cfg.kl_weight, cfg.kl_reduction,
-                    joint_weight, mean, std)
+                    joint_weight, mean, std, cfg.contact_weight if mean is not None else 0.0)
