@@ -292,7 +292,10 @@ def train(model: nn.Module, step_loss: Callable[[int], torch.Tensor | dict], ste
     start, history = 0, {"step": [], "loss": [], "seconds": 0.0}
     ckpt_dir = Path(ckpt_dir) if ckpt_dir else None
     if ckpt_dir is not None and (ckpt_dir / "state.json").is_file():
-        start, history = load_checkpoint(ckpt_dir, model, opt, config)
+        # a finished run kept without its optimiser state (a parked or shipped copy) still loads its weights
+        finished = not (ckpt_dir / "optimizer.safetensors").is_file() and \
+            W.field(ckpt_dir / "state.json", W.read_json(ckpt_dir / "state.json"), "step", int) >= steps
+        start, history = load_checkpoint(ckpt_dir, model, None if finished else opt, config)
     if world > 1:                                        # every rank starts from rank 0's weights
         for p in _bare(model).state_dict().values():
             torch.distributed.broadcast(p.data if isinstance(p, nn.Parameter) else p, src=0)

@@ -511,6 +511,35 @@ def test_a_lone_clip_restart_draws_one_actions_whole_clips_and_names_a_bad_entry
         C.load("smoke", ["vae.restarts=walk:400"])
 
 
+def test_a_parked_vae_chain_goes_on_in_a_fresh_cache_and_ships_whole(tmp_path, monkeypatch):
+    """park_vae_cycles commits a chain between sittings (states and losses of every cycle, weights of the latest);
+    a fresh cache goes on from the latest, training only the new cycle, and ship_vae ships the chain from the
+    parked folders."""
+    from motionduet_lite.repro import training
+    monkeypatch.setattr(training, "SHIPPED", tmp_path / "weights")
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "one"))
+    two = C.load("smoke", ["vae.restarts=run:4/2"])
+    vae, folder, _ = X.train_vae(two, progress=False)
+    parked = training.park_vae_cycles(two)
+    assert [p.name for p in parked] == [folder.name, training.vae_dir(C.load("smoke"), X.data_root(two)).name]
+    assert (parked[0] / "ckpt" / "model.safetensors").is_file() and not (parked[1] / "ckpt" / "model.safetensors").exists()
+    assert not (parked[0] / "ckpt" / "optimizer.safetensors").exists()           # finished: no optimiser state
+    monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path / "fresh"))
+    three = C.load("smoke", ["vae.restarts=run:4/2,3/1"])
+    vae3, folder3, hist = X.train_vae(three, progress=False)
+    assert len(hist["step"]) == 3
+    assert not training.vae_dir(C.load("smoke"), X.data_root(two)).exists()       # the first cycle not retrained
+    assert (training.vae_dir(two, X.data_root(two)) / "parked.json").is_file()
+    again = X.train_vae(two, progress=False)[0]
+    for k, t in vae.state_dict().items():
+        assert torch.equal(t, again.state_dict()[k]), k
+    assert len(training.park_vae_cycles(three)) == 2                             # the new cycle and the one it came from
+    earlier = [training.parked_vae_dir(c, X.data_root(three)) / "ckpt" for c in training.chain_configs(three)[1:]][::-1]
+    dst = training.ship_vae(three, folder3 / "ckpt", first_cycle=earlier)
+    assert json.loads((dst / "config.json").read_text())["steps"] == C.load("smoke").vae.steps + 7
+    assert (dst / "first_cycle_losses.csv").is_file() and (dst / "cycle2_losses.csv").is_file()
+
+
 def test_vae_restarts_extend_the_chain_as_a_study_restart_would(tmp_path, monkeypatch):
     """vae.restarts: each entry one more warm restart (its own length, annealed tail, gait weight), trained by the
     reproduce stage to the same weights as the VAE study's `train --init` from the cycle before, and shipped whole

@@ -329,6 +329,65 @@ def previous_cycle_config(cfg: C.Config) -> C.Config:
     return first_cycle_config(cfg)
 
 
+def parked_vae_dir(cfg: C.Config, root: Path) -> Path:
+    """weights/<profile>/vae_cycles/<key>/: a VAE cycle parked for the repository (park_vae_cycles), under its
+    cache folder's key."""
+    return SHIPPED / cfg.profile / "vae_cycles" / vae_dir(cfg, root).name
+
+
+def chain_configs(cfg: C.Config) -> list[C.Config]:
+    """cfg and the configs of the vae.restarts cycles before it, last first (previous_cycle_config), down to the
+    first one without restarts."""
+    out = [cfg]
+    while out[-1].vae.restarts:
+        out.append(previous_cycle_config(out[-1]))
+    return out
+
+
+def park_vae_cycles(cfg: C.Config) -> list[Path]:
+    """Commit a long VAE chain between sittings: copy each cycle of cfg's vae.restarts chain (chain_configs) that
+    has trained here (a
+    checkpoint in the cache that is not a shipped copy) to parked_vae_dir, its state, config and losses always
+    and its weights (and, while it is unfinished, its optimiser state) only for the latest such cycle, which is
+    all that a later run needs to go on (train_vae copies it back); the earlier cycles' losses are what
+    ship_vae keeps. Written beside and renamed; returns the parked folders, latest first."""
+    root = data_root(cfg)
+    out, latest = [], True
+    for c in chain_configs(cfg):
+        src = vae_dir(c, root)
+        if not (src / "ckpt" / "state.json").is_file() or (src / "shipped.json").is_file():
+            continue
+        finished = mio.load_json(src / "ckpt" / "state.json")["step"] >= cycle_schedule(c.vae)[0]
+        keep = ["state.json", "config.json", "losses.csv"] + (["model.safetensors"] if latest else []) \
+            + (["optimizer.safetensors", "ema.safetensors"] if latest and not finished else [])
+        dst = parked_vae_dir(c, root)
+        tmp = dst.with_name(dst.name + ".partial")
+        shutil.rmtree(tmp, ignore_errors=True)
+        (tmp / "ckpt").mkdir(parents=True)
+        for name in keep:
+            if (src / "ckpt" / name).is_file():
+                shutil.copy2(src / "ckpt" / name, tmp / "ckpt" / name)
+        mio.save_json(tmp / "restarts.json", list(c.vae.restarts))
+        shutil.rmtree(dst, ignore_errors=True)
+        tmp.rename(dst)
+        out.append(dst)
+        latest = False
+    return out
+
+
+def _unpark_vae(cfg: C.Config, root: Path, folder: Path) -> bool:
+    """Copy a parked cycle with weights (park_vae_cycles) into its empty cache folder; True when one was."""
+    parked = parked_vae_dir(cfg, root)
+    if (folder / "ckpt" / "state.json").is_file() or not (parked / "ckpt" / "model.safetensors").is_file():
+        return False
+    if rank() == 0:
+        copy_checkpoint(parked / "ckpt", folder / "ckpt")
+        mio.save_json(folder / "parked.json", {"source": str(parked.relative_to(paths.REPO_ROOT)
+                                                             if parked.is_relative_to(paths.REPO_ROOT) else parked)})
+    barrier()
+    return True
+
+
 def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     """Train (or resume, or load) the motion VAE. Returns (vae in eval mode, checkpoint folder, history).
 
@@ -343,7 +402,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
     vae.finetune_cycles = n > 1 repeats the restart: cycle n starts from cycle n - 1 (previous_cycle_config),
     each in its own folder, each reused when shipped. Each vae.restarts entry is one more such restart after
     those, with its own length, annealed tail and gait weight (cycle_schedule), or on one action's lone clips
-    (lone_clip_loss: constant rate, no warm-up)."""
+    (lone_clip_loss: constant rate, no warm-up). A cycle parked in the repository by an earlier sitting
+    (park_vae_cycles) is copied in and goes on from where it stopped."""
     root = data_root(cfg)
     folder = vae_dir(cfg, root)
     source = shipped_vae(cfg, root) if shipped else None
@@ -352,6 +412,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         rel = source.relative_to(paths.REPO_ROOT) if source.is_relative_to(paths.REPO_ROOT) else source
         mio.save_json(folder / "shipped.json", {"source": str(rel)})
     barrier()
+    if shipped and source is None:
+        _unpark_vae(cfg, root, folder)                                # a cycle parked by an earlier sitting
     v = cfg.vae
     done = (folder / "ckpt" / "state.json").is_file()
     if not done:

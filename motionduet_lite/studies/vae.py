@@ -871,6 +871,11 @@ def add_arguments(p) -> None:
     k = sub.add_parser("park", help="copy a run's checkpoint to weights/<profile>/vae_training/NAME to commit it")
     k.add_argument("name")
     k.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
+    pc = sub.add_parser("park-cycles", help="commit the reproduce stage's VAE chain of these settings between "
+                                            "sittings: weights/<profile>/vae_cycles/ (train_vae goes on from it)")
+    pc.add_argument("--set", nargs="*", default=[], help="the settings of the chain's last cycle, e.g. "
+                                                         "vae.restarts=walk:400/16,2000/1000/4")
+    pc.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     x = sub.add_parser("export", help="ship a study run's VAE as weights/<profile>/<folder>")
     x.add_argument("name")
     x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
@@ -897,6 +902,9 @@ def run(a) -> int:
         train_walks(a.name, a.ckpt, a.clips, a.profile)
     elif a.cmd == "park":
         print(f"parked {a.name} in {park(a.name, a.profile)}")
+    elif a.cmd == "park-cycles":
+        for f in training.park_vae_cycles(C.load(a.profile, a.set)):
+            print(f"parked {f}")
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder, a.profile)
     else:
