@@ -267,6 +267,25 @@ def longer_finetune_sentence(root: Path = REPO, base: str = "results/lite/encode
             f"pretraining: {probes(longer)}, against {probes(base)} at {c0['finetune_steps']:,} steps.")
 
 
+def augment_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied",
+                     augmented: str = "results/lite/encoders-varied-aug",
+                     one: str = "results/lite/encoders") -> str:
+    """docs/findings.md's sentence on the varied-appearance encoders fine-tuned and distilled on augmented clips
+    (`augmented`, video.augment, the same pretraining as `base`): the fine-tuned and distilled probes as rendered
+    and held out, the held-out share of the rendered score, beside `base`'s."""
+    kind = mio.load_json(root / augmented / "config.json")["video"]["augment"]
+
+    def probes(folder):
+        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
+        return ", ".join(f"{s} R² {seen[s]['r2']:.2f} as rendered and {held[s]['r2']:.2f} held out "
+                         f"({held[s]['r2'] / seen[s]['r2']:.2f} of it)" for s in ("finetuned", "distilled"))
+    pre = {f: mio.load_json(root / f / "probe.json")["pretrained"]["r2"] for f in (base, one)}
+    return (f"Fine-tuned and distilled on clips zoomed, shifted and recoloured (video.augment={kind}, "
+            f"encoders/augment.py; `{augmented}/`) from the same pretraining: {probes(augmented)}, against "
+            f"{probes(base)} without. The pretrained encoder's probe as rendered: R² {pre[base]:.2f} on the varied "
+            f"renders, {pre[one]:.2f} on one appearance (`{one}/`).")
+
+
 def varied_sentence(data: dict, conv: dict, key: str) -> str:
     """docs/findings.md's account of the model trained on the varied encoder's features: its convergence row `key`
     (lite protocol) and its unseen-appearance rows (`data`, the study JSON of that model)."""

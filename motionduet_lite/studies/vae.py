@@ -815,6 +815,28 @@ def gait_rows_sentence(d: dict, names: list[str]) -> str:
     return "; ".join(parts) + " (`results/lite/vae_study.json`)."
 
 
+def chain_sentence(d: dict, rounds: dict[str, str] | None = None) -> str:
+    """The docs' account of the walks-first chain trained by the reproduce stage (the study JSON's "chain": the
+    base VAE and, per cycle, its vae.restarts entries and test-split scores): stride ratio, skate and MPJPE
+    after each cycle on the whole data, beside the study round of the same recipe (`rounds`: {entries: study
+    row name})."""
+    c = d["chain"]
+    parts = []
+    for row in c["cycles"]:
+        last = row["restarts"].split(",")[-1]
+        if ":" in last:
+            continue
+        n = row["restarts"].count(":")
+        twin = (rounds or {}).get(row["restarts"])
+        other = (f" (the study's `{twin}`: {d['rows'][twin]['stride_ratio']:.3f}, {d['rows'][twin]['mpjpe_mm']:.1f} mm)"
+                 if twin else "")
+        parts.append(f"after round {n} (`{last}`): stride ratio {row['stride_ratio']:.3f}, skate "
+                     f"{row['skate_rec']:.3f}, MPJPE {row['mpjpe_mm']:.1f} mm{other}")
+    hours = sum(r["train_seconds"] for r in c["cycles"]) / 3600
+    return (f"From `{c['base']}`, {len(c['cycles'])} cycles ({hours:.1f} h on one thread): " + "; ".join(parts)
+            + f"; the sources' skate {c['cycles'][-1]['skate_src']:.3f} (`results/lite/vae_study.json`, \"chain\").")
+
+
 def train_walks_sentence(d: dict, names: list[str]) -> str:
     """The docs' account of `train-walks` (the study JSON's "train_walks"): each checkpoint's stride ratio and MPJPE
     on the training split's own lone walks and walk-then-other clips."""
