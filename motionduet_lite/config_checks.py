@@ -203,47 +203,55 @@ def _check_text(c):
 
 class Restart(NamedTuple):
     """One vae.restarts entry: its steps, annealed tail and locomotion draw weight; for a lone-clip restart the
-    generator action whose single-action clips it fits, and their batch ("" and 0 for a restart on the whole data)."""
+    generator action whose single-action clips it fits, and their batch ("" and 0 for a restart on the whole data);
+    the weight of the foot-contact term in that cycle's loss (None when the entry leaves it out: vae.contact_weight)."""
     steps: int
     decay: int
     gait: float
     action: str = ""
     batch: int = 0
+    contact: float | None = None
 
 
 def restart_spec(text: str) -> Restart:
     """One vae.restarts entry, read (Restart); ValueError naming the entry when it is not one.
 
-    "STEPS/DECAY" or "STEPS/DECAY/GAIT_WEIGHT": a warm restart on the whole training data (gait weight 1 when left
-    out). "ACTION:STEPS/BATCH", e.g. "walk:400/16": a warm restart on the training split's whole single-action
-    clips of that generator action only, BATCH of them a step, at a constant rate (a curriculum step: the walks
-    first, then everything again; docs/studies.md, "vae, walks first")."""
+    "STEPS/DECAY", "STEPS/DECAY/GAIT_WEIGHT" or "STEPS/DECAY/GAIT_WEIGHT/CONTACT_WEIGHT": a warm restart on the whole
+    training data (gait weight 1 when left out). "ACTION:STEPS/BATCH" or
+    "ACTION:STEPS/BATCH/CONTACT_WEIGHT", e.g. "walk:400/16": a warm restart on the training split's whole
+    single-action clips of that generator action only, BATCH of them a step, at a constant rate (a curriculum
+    step: the walks first, then everything again; docs/studies.md, "vae, walks first"). CONTACT_WEIGHT weights the
+    foot-contact term (models/vae.py contact_loss) in that cycle's loss; left out, vae.contact_weight does."""
     text = str(text)
     if ":" in text:
         action, _, rest = text.partition(":")
         parts = rest.split("/")
         try:
-            if len(parts) != 2 or not action.replace("_", "").isalpha():
+            if len(parts) not in (2, 3) or not action.replace("_", "").isalpha():
                 raise ValueError
             steps, batch = int(parts[0]), int(parts[1])
+            contact = float(parts[2]) if len(parts) == 3 else None
         except ValueError:
-            raise ValueError(f"vae.restarts entry {text!r}: expected ACTION:STEPS/BATCH, e.g. walk:400/16") from None
-        if steps < 1 or batch < 1:
-            raise ValueError(f"vae.restarts entry {text!r}: expected ACTION:STEPS/BATCH with STEPS >= 1 and BATCH >= 1")
-        return Restart(steps, 0, 1.0, action, batch)
+            raise ValueError(f"vae.restarts entry {text!r}: expected ACTION:STEPS/BATCH[/CONTACT_WEIGHT], "
+                             f"e.g. walk:400/16") from None
+        if steps < 1 or batch < 1 or not 0 <= (contact or 0.0) < 1000:
+            raise ValueError(f"vae.restarts entry {text!r}: expected ACTION:STEPS/BATCH[/CONTACT_WEIGHT] with "
+                             f"STEPS >= 1, BATCH >= 1 and 0 <= CONTACT_WEIGHT < 1000")
+        return Restart(steps, 0, 1.0, action, batch, contact)
     parts = text.split("/")
     try:
-        if len(parts) not in (2, 3):
+        if len(parts) not in (2, 3, 4):
             raise ValueError
         steps, decay = int(parts[0]), int(parts[1])
-        gait = float(parts[2]) if len(parts) == 3 else 1.0
+        gait = float(parts[2]) if len(parts) >= 3 else 1.0
+        contact = float(parts[3]) if len(parts) == 4 else None
     except ValueError:
-        raise ValueError(f"vae.restarts entry {text!r}: expected STEPS/DECAY or STEPS/DECAY/GAIT_WEIGHT, "
-                         f"e.g. 3000/1000/4, or ACTION:STEPS/BATCH, e.g. walk:400/16") from None
-    if steps < 1 or not 0 <= decay <= steps or not (gait > 0 and gait < 1000):
-        raise ValueError(f"vae.restarts entry {text!r}: expected STEPS >= 1, 0 <= DECAY <= STEPS "
-                         f"and 0 < GAIT_WEIGHT < 1000")
-    return Restart(steps, decay, gait)
+        raise ValueError(f"vae.restarts entry {text!r}: expected STEPS/DECAY[/GAIT_WEIGHT[/CONTACT_WEIGHT]], "
+                         f"e.g. 3000/1000/4, or ACTION:STEPS/BATCH[/CONTACT_WEIGHT], e.g. walk:400/16") from None
+    if steps < 1 or not 0 <= decay <= steps or not (gait > 0 and gait < 1000) or not 0 <= (contact or 0.0) < 1000:
+        raise ValueError(f"vae.restarts entry {text!r}: expected STEPS >= 1, 0 <= DECAY <= STEPS, "
+                         f"0 < GAIT_WEIGHT < 1000 and 0 <= CONTACT_WEIGHT < 1000")
+    return Restart(steps, decay, gait, contact=contact)
 
 
 def _check_vae(c):

@@ -505,8 +505,9 @@ def test_a_lone_clip_restart_draws_one_actions_whole_clips_and_names_a_bad_entry
     assert schedules == [(cfg.vae.steps, min(100, cfg.vae.steps // 10), cfg.vae.decay_steps), (6, 0, 0)]
     first = training.vae_dir(training.first_cycle_config(cfg), X.data_root(cfg))
     assert (first / "ckpt" / "state.json").is_file() and folder != first
-    label = RunKey.of("baseline", ["vae.restarts=walk:400/16,2000/1000/4"]).vae
-    assert "then 400 steps on the lone walk clips, 16 a batch" in label and "then 2,000 steps" in label
+    label = RunKey.of("baseline", ["vae.restarts=walk:400/16,2000/1000/4/1"]).vae
+    assert "then 400 steps on the lone walk clips, 16 a batch;" in label and "then 2,000 steps" in label
+    assert label.endswith("foot contact weighted 1)")
     with pytest.raises(ValueError, match="ACTION:STEPS/BATCH"):
         C.load("smoke", ["vae.restarts=walk:400"])
 
@@ -570,6 +571,17 @@ def test_vae_restarts_extend_the_chain_as_a_study_restart_would(tmp_path, monkey
         study.load_state_dict(load_file(str(vs.study_dir("chain", "smoke") / "ckpt" / "model.safetensors")))
         for k, t in vae.state_dict().items():
             assert torch.equal(t, study.state_dict()[k]), k
+        # a restart's own foot-contact weight is the study's vae.contact_weight for that run
+        feet = C.load("smoke", two + ["vae.restarts=8/3/4/1"])
+        vae_c, _, _ = X.train_vae(feet, progress=False)
+        vs.train("chain_c", ["vae.steps=8", "vae.decay_steps=3", "vae.gait_weight=4", "vae.contact_weight=1"], None,
+                 8, 8, init=str(second / "ckpt"), profile="smoke")
+        study_c = vs.study_dir("chain_c", "smoke") / "ckpt"
+        assert "contact" in open(study_c / "losses.csv").readline()
+        got = load_file(str(study_c / "model.safetensors"))
+        assert any(not torch.equal(t, vae.state_dict()[k]) for k, t in vae_c.state_dict().items())
+        for k, t in vae_c.state_dict().items():
+            assert torch.equal(t, got[k]), k
         # shipped: the two-cycle VAE as a shipped folder stands for its two cycles
         first = training.vae_dir(training.first_cycle_config(cfg), X.data_root(cfg))
         two_cfg = C.load("smoke", two)

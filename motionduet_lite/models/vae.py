@@ -216,11 +216,13 @@ def vae_loss(recon: Tensor, x: Tensor, lengths: Tensor, mu: Tensor, logvar: Tens
     return {"loss": loss, "rec": rec.detach(), "kl": kl.detach(), "joint": joint.detach(), **out}
 
 
-def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | None = None) -> dict:
+def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | None = None,
+                      contact_weight: float | None = None) -> dict:
     """One VAE loss from a batch {"motion": (B, T, 263), "lengths" (or dataset.collate's "length"): (B,)}.
 
     The joint term de-normalises with the VAE's stored feature stats (set_feature_stats; batch "mean"/"std"
     override them); without either it is off, with a warning. cfg.precision "bf16" runs the forward pass under CPU/GPU bf16 autocast (losses in fp32).
+    contact_weight: the foot-contact term's weight for this step (a vae.restarts cycle's own); None: cfg's.
     Call .backward() on out["loss"].
     """
     if "lengths" not in batch and "length" not in batch:
@@ -244,4 +246,5 @@ def vae_training_step(vae: MotionVAE, batch: dict, generator: torch.Generator | 
                           "vae.set_feature_stats(mean, std) or pass batch 'mean'/'std')", stacklevel=2)
             joint_weight = 0.0
     return vae_loss(recon, x, lengths, mu, logvar, cfg.kl_weight, cfg.kl_reduction,
-                    joint_weight, mean, std, cfg.contact_weight if mean is not None else 0.0)
+                    joint_weight, mean, std,
+                    (cfg.contact_weight if contact_weight is None else contact_weight) if mean is not None else 0.0)

@@ -250,11 +250,13 @@ class RunKey:
         what = ([f"{length:,}-step restarts" + (f", the last {decay:,} annealed" if decay else "")] if restarts else [])
         for entry in filter(None, s.pop("restarts", "").split(",")):        # vae.restarts: one cycle each
             r = restart_spec(entry)
+            feet = f", foot contact weighted {r.contact:g}" if r.contact is not None else ""
             if r.action:
-                what.append(f"then {r.steps:,} steps on the lone {r.action.replace('_', ' ')} clips, {r.batch} a batch")
+                what.append(f"then {r.steps:,} steps on the lone {r.action.replace('_', ' ')} clips, {r.batch} a batch"
+                            + feet)
             else:
                 what.append(f"then {r.steps:,} steps" + (f", the last {r.decay:,} annealed" if r.decay else "")
-                            + (f", locomotion drawn {r.gait:g}x" if r.gait != 1 else ""))
+                            + (f", locomotion drawn {r.gait:g}x" if r.gait != 1 else "") + feet)
             restarts += 1
         what += [f"vae.{k}={v}" for k, v in s.items()]
         name = f"{ORDINALS.get(1 + restarts, f'{1 + restarts}-cycle')} VAE" if restarts else "the profile's VAE"

@@ -147,7 +147,8 @@ def lone_clips(cfg: C.Config, action: str, what: str):
     return ds, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and acts.get(c) == [action]]
 
 
-def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what: str):
+def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what: str,
+                   contact_weight: float | None = None):
     """(step_loss, dataset, clips) of a lone-clip restart (restart_spec's "ACTION:STEPS/BATCH"): step s draws
     `batch` of the lone `action` clips without replacement (numpy, seeded by data.seed and s, so a resumed run
     draws the same), whole and zero-padded, this process's share under torchrun. ValueError naming the metadata
@@ -164,7 +165,8 @@ def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what:
         x = torch.zeros(len(idx), max(len(normed[i]) for i in idx), normed[0].shape[1])
         for k, i in enumerate(idx):
             x[k, :len(normed[i])] = normed[i]
-        return vae_training_step(vae, {"motion": x, "lengths": torch.tensor([len(normed[i]) for i in idx])})
+        return vae_training_step(vae, {"motion": x, "lengths": torch.tensor([len(normed[i]) for i in idx])},
+                                 contact_weight=contact_weight)
 
     return step_loss, ds, clips
 
@@ -428,7 +430,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         load_checkpoint(first / "ckpt", vae)
     steps, decay, _, _ = cycle_schedule(v)
     if last is not None and last.action:                              # a lone-clip restart: that action's clips only
-        step_loss, ds, _ = lone_clip_loss(cfg, vae, last.action, last.batch, f"vae.restarts entry {v.restarts[-1]!r}")
+        step_loss, ds, _ = lone_clip_loss(cfg, vae, last.action, last.batch, f"vae.restarts entry {v.restarts[-1]!r}",
+                                          contact_weight=last.contact)
         warmup = 0
     else:
         ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length,
@@ -441,7 +444,8 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
             ds.rng.seed(step)                                         # crops / captions follow the step
             idx = buckets.sample(step)[proc::world]                   # this process's share (torchrun)
             b = collate([ds[int(i)] for i in idx])
-            return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]})
+            return vae_training_step(vae, {"motion": b["motion"], "lengths": b["length"]},
+                                     contact_weight=None if last is None else last.contact)
     vae.set_feature_stats(ds.mean, ds.std)                            # de-normalisation for the joint loss
     history = train(vae, step_loss, steps, v.lr, folder / "ckpt", v, save_every=100,
                     seed=cfg.data.seed, warmup=warmup, desc="VAE", progress=progress, decay=decay)
