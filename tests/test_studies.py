@@ -329,6 +329,8 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     assert " ".join(vae.gait_rows_sentence(d, ["walks_then_all3"]).split()) in text
     assert " ".join(vae.fit_walks_more_sentence(d, ["walks_round4"]).split()) in text
     assert " ".join(vae.gait_rows_sentence(d, ["walks_then_all4"]).split()) in text
+    assert " ".join(vae.fit_walks_more_sentence(d, ["walks_round4c"]).split()) in text
+    assert " ".join(vae.contact_sentence(d, [("walks_then_all4c", "walks_then_all4")]).split()) in text
     parked = mio.load_json(vae.parked_dir("gait_long") / "ckpt" / "state.json")["step"]
     assert parked == d["curves"]["gait_long"][-1]["steps"]            # the parked run is the one last scored
 
