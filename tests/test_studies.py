@@ -331,6 +331,15 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     assert " ".join(vae.gait_rows_sentence(d, ["walks_then_all4"]).split()) in text
     assert " ".join(vae.fit_walks_more_sentence(d, ["walks_round4c"]).split()) in text
     assert " ".join(vae.contact_sentence(d, [("walks_then_all4c", "walks_then_all4")]).split()) in text
+    ents = [c["restarts"] for c in d["chain"]["cycles"]]
+    rounds = dict(zip(ents[1::2], ["walks_then_all", "walks_then_all2", "walks_then_all3", "walks_then_all4"]))
+    assert " ".join(vae.chain_sentence(d, rounds).split()) in text
+    from motionduet_lite import config as C
+    from motionduet_lite import repro as X
+    from motionduet_lite.repro import training
+    last = C.load("lite", d["chain"]["overrides"] + [f"vae.restarts={ents[-1]}"])
+    parked = training.parked_vae_dir(last, X.data_root(last)) / "ckpt"          # the parked chain is the one scored
+    assert parked.parent.name == d["chain"]["cycles"][-1]["key"] and (parked / "model.safetensors").is_file()
     parked = mio.load_json(vae.parked_dir("gait_long") / "ckpt" / "state.json")["step"]
     assert parked == d["curves"]["gait_long"][-1]["steps"]            # the parked run is the one last scored
 

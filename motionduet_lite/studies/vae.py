@@ -844,7 +844,9 @@ def chain_sentence(d: dict, rounds: dict[str, str] | None = None) -> str:
         parts.append(f"after round {n} (`{last}`): stride ratio {row['stride_ratio']:.3f}, skate "
                      f"{row['skate_rec']:.3f}, MPJPE {row['mpjpe_mm']:.1f} mm{other}")
     hours = sum(r["train_seconds"] for r in c["cycles"]) / 3600
-    return (f"From `{c['base']}`, {len(c['cycles'])} cycles ({hours:.1f} h on one thread): " + "; ".join(parts)
+    base_h = mio.load_json(REPO / c["base"] / "config.json")["train_seconds"] / 3600
+    return (f"From `{c['base']}` (itself {base_h:.1f} h of training), {len(c['cycles'])} cycles ({hours:.1f} h on one "
+            "thread): " + "; ".join(parts)
             + f"; the sources' skate {c['cycles'][-1]['skate_src']:.3f} (`results/lite/vae_study.json`, \"chain\").")
 
 
