@@ -331,6 +331,8 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     assert " ".join(vae.gait_rows_sentence(d, ["walks_then_all4"]).split()) in text
     assert " ".join(vae.fit_walks_more_sentence(d, ["walks_round4c"]).split()) in text
     assert " ".join(vae.contact_sentence(d, [("walks_then_all4c", "walks_then_all4")]).split()) in text
+    assert " ".join(vae.fit_walks_more_sentence(d, ["walks_round5c"]).split()) in text
+    assert " ".join(vae.contact_sentence(d, [("walks_then_all5c", "walks_then_all4c")], " the round before").split()) in text
     ents = [c["restarts"] for c in d["chain"]["cycles"]]
     rounds = dict(zip(ents[1::2], ["walks_then_all", "walks_then_all2", "walks_then_all3", "walks_then_all4"]))
     assert " ".join(vae.chain_sentence(d, rounds).split()) in text

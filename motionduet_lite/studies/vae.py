@@ -815,15 +815,16 @@ def gait_rows_sentence(d: dict, names: list[str]) -> str:
     return "; ".join(parts) + " (`results/lite/vae_study.json`)."
 
 
-def contact_sentence(d: dict, pairs: list[tuple[str, str]]) -> str:
+def contact_sentence(d: dict, pairs: list[tuple[str, str]], tail: str = " without") -> str:
     """The docs' comparison of study rows trained with the foot-contact term against the same round without it
-    (`pairs`: (with, without)): skate against the sources', stride ratio, MPJPE and root travel ratio."""
+    (`pairs`: (with, without); `tail` says what the second is): skate against the sources', stride ratio, MPJPE and
+    root travel ratio."""
     def part(n):
         r = d["rows"][n]
         return (f"`{n}`: skate {r['skate_rec']:.3f} ({r['skate_rec'] / r['skate_src']:.1f}x the sources' "
                 f"{r['skate_src']:.3f}), stride ratio {r['stride_ratio']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, root travel "
                 f"ratio {r['root_travel_ratio']:.2f}")
-    return "; ".join(f"{part(a)}, against {part(b)} without" for a, b in pairs) + " (`results/lite/vae_study.json`)."
+    return "; ".join(f"{part(a)}, against {part(b)}{tail}" for a, b in pairs) + " (`results/lite/vae_study.json`)."
 
 
 def chain_sentence(d: dict, rounds: dict[str, str] | None = None) -> str:
