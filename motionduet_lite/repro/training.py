@@ -154,9 +154,7 @@ def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what:
     draws the same), whole and zero-padded, this process's share under torchrun. ValueError naming the metadata
     when the split holds fewer such clips than a batch."""
     ds, clips = lone_clips(cfg, action, what)
-    if len(clips) < batch:
-        raise ValueError(f"{data_root(cfg) / 'metadata.json'}: the training split holds {len(clips)} single-action "
-                         f"{action!r} clips; {what} needs at least {batch} (its BATCH)")
+    _check_enough(cfg, len(clips), action, batch, what)
     normed = [torch.from_numpy(((m - ds.mean) / ds.std).astype(np.float32)) for _, m in clips]
     proc, world = rank_and_world()
 
@@ -171,16 +169,23 @@ def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what:
     return step_loss, ds, clips
 
 
+def _check_enough(cfg: C.Config, n: int, action: str, batch: int, what: str) -> None:
+    if n < batch:
+        raise ValueError(f"{data_root(cfg) / 'metadata.json'}: the training split holds {n} single-action "
+                         f"{action!r} clips; {what} needs at least {batch} (its BATCH)")
+
+
 def check_lone_restarts(cfg: C.Config) -> None:
-    """Before any VAE cycle trains: every lone-clip restart of vae.restarts finds enough clips of its action."""
+    """Before any VAE cycle trains: every lone-clip restart of vae.restarts finds enough clips of its action
+    (the clips of each action counted once)."""
+    counts: dict[str, int] = {}
     for entry in cfg.vae.restarts:
         r = C.restart_spec(entry)
         if r.action:
             what = f"vae.restarts entry {entry!r}"
-            n = len(lone_clips(cfg, r.action, what)[1])
-            if n < r.batch:
-                raise ValueError(f"{data_root(cfg) / 'metadata.json'}: the training split holds {n} single-action "
-                                 f"{r.action!r} clips; {what} needs at least {r.batch} (its BATCH)")
+            if r.action not in counts:
+                counts[r.action] = len(lone_clips(cfg, r.action, what)[1])
+            _check_enough(cfg, counts[r.action], r.action, r.batch, what)
 
 
 def vae_total_steps(v: C.VAEConfig) -> int:
@@ -369,7 +374,6 @@ def park_vae_cycles(cfg: C.Config) -> list[Path]:
         for name in keep:
             if (src / "ckpt" / name).is_file():
                 shutil.copy2(src / "ckpt" / name, tmp / "ckpt" / name)
-        mio.save_json(tmp / "restarts.json", list(c.vae.restarts))
         shutil.rmtree(dst, ignore_errors=True)
         tmp.rename(dst)
         out.append(dst)
@@ -390,7 +394,7 @@ def _unpark_vae(cfg: C.Config, root: Path, folder: Path) -> bool:
     return True
 
 
-def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
+def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True, _checked: bool = False):
     """Train (or resume, or load) the motion VAE. Returns (vae in eval mode, checkpoint folder, history).
 
     shipped=True: when this run has no checkpoint yet and weights/<profile>/vae/ holds one trained with the same
@@ -418,11 +422,11 @@ def train_vae(cfg: C.Config, progress: bool = True, shipped: bool = True):
         _unpark_vae(cfg, root, folder)                                # a cycle parked by an earlier sitting
     v = cfg.vae
     done = (folder / "ckpt" / "state.json").is_file()
-    if not done:
+    if not done and not _checked:
         check_lone_restarts(cfg)                                      # a chain's bad entry fails before any cycle
     first = None
     if (v.finetune_steps or v.restarts) and not done:
-        _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped)
+        _, first, _ = train_vae(previous_cycle_config(cfg), progress, shipped, _checked=True)
     last = C.restart_spec(v.restarts[-1]) if v.restarts else None
     torch.manual_seed(cfg.data.seed)                                  # the same init in any process
     vae = MotionVAE(v)
