@@ -180,6 +180,14 @@ class TextEncoderConfig:
     PROFILES: ClassVar[dict] = {"smoke": dict(), "lite": dict(), "paper": dict(name="clip", max_tokens=77)}
 
 
+# The lite VAE's rounds after its four whole-data cycles (results/lite/vae_study.json, "chain"): each round fits the
+# lone training walks (walk:400/16: 400 steps of 16 whole clips) and then the whole data with walks drawn four
+# times as often (2000/1000/4); the first fit is longer, the last round adds the foot-contact term (/1). Later
+# rounds and larger contact weights were measured and not kept: they cost the jumps and kicks (docs/studies.md)
+LITE_VAE_RESTARTS = ("walk:2000/16", "3000/1000/4", "walk:400/16", "2000/1000/4", "walk:400/16", "2000/1000/4",
+                     "walk:400/16", "2000/1000/4", "walk:400/16/1", "2000/1000/4/1")
+
+
 @dataclass
 class VAEConfig:
     """MLD motion VAE (models/vae.py). MLD: 9 skip layers, width 256, 4 heads, ff 1024, latent 1 x 256."""
@@ -219,9 +227,10 @@ class VAEConfig:
     PROFILES: ClassVar[dict] = {
         "smoke": dict(n_layers=3, d_model=32, n_heads=2, ff_dim=64, latent_dim=32, steps=20, batch_size=8),
         # lite: 3 layers, no dropout, batch 32 (1 CPU thread: 5 layers at batch 64 cost 6.5 s a step, these ~0.6 s);
-        # lr 5e-4 for ~1/100 of MLD's steps; 4,000 steps, the last 1,600 annealed (results/lite/vae_study.json);
-        # shipped in weights/lite/vae/, other VAE studies' settings in vae-*/ (docs/paper_notes.md)
-        "lite": dict(n_layers=3, dropout=0.0, steps=4000, decay_steps=1600, batch_size=32, lr=5e-4),
+        # lr 5e-4 for ~1/100 of MLD's steps; 4,000 steps, the last 1,600 annealed, three 6,000-step warm restarts,
+        # then the walks-first rounds (LITE_VAE_RESTARTS); shipped in weights/lite/vae/ (docs/studies.md, the VAE)
+        "lite": dict(n_layers=3, dropout=0.0, steps=4000, decay_steps=1600, batch_size=32, lr=5e-4,
+                     finetune_steps=6000, finetune_decay=1600, finetune_cycles=3, restarts=LITE_VAE_RESTARTS),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, latent_dim=256, steps=0, batch_size=256,
                       scale_latents=False),
     }

@@ -205,6 +205,12 @@ def _hash_view(obj: Any) -> Any:
     return _to_jsonable(obj)
 
 
+def hash_view(cfg: Any) -> Any:
+    """The config as config_hash sees it (JSON values, omit_default fields at their default left out): what a
+    shipped config.json stores, so the stored dict hashes as the config does."""
+    return _hash_view(cfg)
+
+
 def config_hash(cfg: Any, n: int = 12) -> str:
     """Short stable hash of a config (dataclass or dict), used to key caches: every field counts (except one
     declared omit_default while at its default, _hash_view)."""

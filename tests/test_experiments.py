@@ -355,10 +355,8 @@ def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path
     assert moved < 0.5 * (fresh.state_dict()[w] - start.state_dict()[w]).norm()
     with pytest.raises(ValueError, match="first cycle"):
         training.ship_vae(cfg, folder / "ckpt")
-    with pytest.raises(ValueError, match="vae-<something>"):
-        training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt", name="other")
-    dst = training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt", name="vae-two")   # beside weights/smoke/vae
-    assert dst == tmp_path / "weights" / "smoke" / "vae-two"
+    dst = training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt")       # the profile's one shipped VAE
+    assert dst == tmp_path / "weights" / "smoke" / "vae"
     meta = json.loads((dst / "config.json").read_text())
     assert meta["steps"] == cfg.vae.steps + 10 and (dst / "first_cycle_losses.csv").is_file()
     assert meta["config_hash"] == mio.config_hash(cfg.vae) != mio.config_hash(first_cfg.vae)
@@ -379,9 +377,8 @@ def test_a_second_vae_cycle_starts_from_the_first_and_ships_both_losses(tmp_path
     assert (again_folder / "ckpt" / "state.json").is_file()              # the second cycle: copied, not retrained
     assert any(not torch.equal(t, again.state_dict()[k]) for k, t in third.state_dict().items())
     with pytest.raises(ValueError, match="2 in all"):
-        training.ship_vae(third_cfg, third_folder / "ckpt", first_cycle=first / "ckpt", name="vae-three")
-    dst3 = training.ship_vae(third_cfg, third_folder / "ckpt", first_cycle=[first / "ckpt", again_folder / "ckpt"],
-                             name="vae-three")
+        training.ship_vae(third_cfg, third_folder / "ckpt", first_cycle=first / "ckpt")
+    dst3 = training.ship_vae(third_cfg, third_folder / "ckpt", first_cycle=[first / "ckpt", again_folder / "ckpt"])
     meta3 = json.loads((dst3 / "config.json").read_text())
     assert meta3["steps"] == cfg.vae.steps + 20 and (dst3 / "cycle2_losses.csv").is_file()
     with pytest.raises(ValueError, match="finetune_cycles"):
@@ -545,6 +542,8 @@ def test_vae_restarts_extend_the_chain_as_a_study_restart_would(tmp_path, monkey
     """vae.restarts: each entry one more warm restart (its own length, annealed tail, gait weight), trained by the
     reproduce stage to the same weights as the VAE study's `train --init` from the cycle before, and shipped whole
     (a shipped VAE folder standing for its own cycles)."""
+    import shutil
+
     from safetensors.torch import load_file
 
     from motionduet_lite.models import MotionVAE
@@ -585,7 +584,8 @@ def test_vae_restarts_extend_the_chain_as_a_study_restart_would(tmp_path, monkey
         # shipped: the two-cycle VAE as a shipped folder stands for its two cycles
         first = training.vae_dir(training.first_cycle_config(cfg), X.data_root(cfg))
         two_cfg = C.load("smoke", two)
-        shipped_two = training.ship_vae(two_cfg, second / "ckpt", first_cycle=first / "ckpt", name="vae-two")
+        shipped_two = shutil.copytree(training.ship_vae(two_cfg, second / "ckpt", first_cycle=first / "ckpt"),
+                                      tmp_path / "shipped_two")                   # a VAE shipped before the chain
         with pytest.raises(ValueError, match="2 in all"):
             training.ship_vae(cfg, folder / "ckpt", first_cycle=first / "ckpt")
         dst = training.ship_vae(cfg, vs.study_dir("chain", "smoke") / "ckpt", first_cycle=[shipped_two])

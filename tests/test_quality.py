@@ -120,11 +120,19 @@ def test_run_folders_name_every_length_and_prediction_of_one_run(tmp_path, monke
 
 
 def test_the_reconstruction_row_must_come_from_the_configs_vae(tmp_path, monkeypatch):
-    """The shipped lite model was trained on the three-cycle VAE: the lite profile's ladder (single-cycle VAE) may
-    not take its VAE row from it unless told so, and the error names the settings that select that VAE."""
+    """A lite pipeline trained on another VAE than the lite profile's may not give the profile's ladder its VAE row
+    unless told so, and the error names the settings that select that VAE."""
+    import dataclasses
+    import json
+
+    from motionduet_lite import config
     from motionduet_lite.studies import quality
     monkeypatch.setenv("MOTIONDUET_CACHE", str(tmp_path))
+    other = dataclasses.replace(config.load("lite").vae, finetune_cycles=2, restarts=())
+    shipped = tmp_path / "ours_filtered"
+    shipped.mkdir()
+    (shipped / "config.json").write_text(json.dumps({"profile": "lite", "vae": dataclasses.asdict(other)}))
     with pytest.raises(ValueError, match=r"ours_filtered/config\.json: its VAE is not this config's "
-                                         r"\(vae\.finetune_steps=6000, vae\.finetune_decay=1600, "
-                                         r"vae\.finetune_cycles=2 there\)"):
-        quality.build("lite", [], protocol=False, include_runs=False, progress=False, out=tmp_path / "q.json")
+                                         r"\(vae\.finetune_cycles=2, vae\.restarts=\"\" there\)"):
+        quality.build("lite", [], shipped=shipped, protocol=False, include_runs=False, progress=False,
+                      out=tmp_path / "q.json")

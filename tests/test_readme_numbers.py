@@ -236,6 +236,16 @@ def test_quality_ladder_sentences_are_the_committed_ladders():
             f"global MPJPE {a['global_mpjpe_mm']:.0f} → {b['global_mpjpe_mm']:.0f} mm") in text
 
 
+def test_the_walks_first_vaes_ladder_is_quoted_from_its_json():
+    from motionduet_lite.studies import quality
+    text = " ".join(findings().split())
+    d = mio.load_json(REPO / "results" / "lite" / "quality_lite_vae.json")
+    assert quality.gait_sentence(d, ["vae_reconstruction", "baseline_text_only", "ours_filtered_text_only"]) in text
+    assert quality.by_check_sentence(d, "baseline_text_only", ["jump_count", "kick_count", "squat_count",
+                                                               "jacks_count"]) in text
+    assert d["config"]["profile"] == "lite" and d["config"]["overrides"] == []   # the lite profile, whose VAE it is
+
+
 def test_first_model_in_both_ladders_is_quoted_from_them():
     text = findings()
     b, a = (mio.load_json(REPO / "results" / "lite" / f)["rows"]["ours_filtered_text_only"]
@@ -282,17 +292,6 @@ def test_the_removed_seed_grid_studys_sentence_is_its_committed_json():
     from motionduet_lite.studies import recorded
     data = mio.load_json(REPO / "results" / "lite" / "seed_grid.json")
     assert recorded.seed_grid_sentence(data) in findings()
-
-
-def test_the_later_shipped_vaes_are_selected_by_their_overrides_and_carry_the_studys_scores():
-    from motionduet_lite import config
-    rows = mio.load_json(REPO / "results" / "lite" / "vae_study.json")["rows"]
-    for folder in ("vae-two-cycle", "vae-three-cycle", "vae-four-cycle"):
-        meta = mio.load_json(REPO / "weights" / "lite" / folder / "config.json")
-        assert meta["config_hash"] == mio.config_hash(config.load("lite", meta["overrides"]).vae), folder
-        if "study_run" in meta:
-            row = rows[meta["study_run"]]
-            assert meta["scores"] == {k: row[k] for k in meta["scores"]}, folder
 
 
 def test_reproducibility_doc_quotes_the_two_processor_files():

@@ -336,14 +336,15 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     ents = [c["restarts"] for c in d["chain"]["cycles"]]
     rounds = dict(zip(ents[1::2], ["walks_then_all", "walks_then_all2", "walks_then_all3", "walks_then_all4"]))
     assert " ".join(vae.chain_sentence(d, rounds).split()) in text
+    assert " ".join(vae.shipped_sentence(d).split()) in text
     from motionduet_lite import config as C
     from motionduet_lite import repro as X
     from motionduet_lite.repro import training
-    last = C.load("lite", d["chain"]["overrides"] + [f"vae.restarts={ents[-1]}"])
-    parked = training.parked_vae_dir(last, X.data_root(last)) / "ckpt"          # the parked chain is the one scored
-    assert parked.parent.name == d["chain"]["cycles"][-1]["key"] and (parked / "model.safetensors").is_file()
-    parked = mio.load_json(vae.parked_dir("gait_long") / "ckpt" / "state.json")["step"]
-    assert parked == d["curves"]["gait_long"][-1]["steps"]            # the parked run is the one last scored
+    lite = C.load("lite")                                      # the chain's last cycle is the lite profile's VAE
+    assert ",".join(lite.vae.restarts) == ents[-1]
+    assert training.vae_dir(lite, X.data_root(lite)).name == d["chain"]["cycles"][-1]["key"]
+    shipped = mio.load_json(training.SHIPPED / "lite" / "vae" / "config.json")
+    assert shipped["config_hash"] == mio.config_hash(lite.vae)                 # and it is the one shipped
 
 
 def test_the_recipe_table_in_the_docs_is_the_committed_convergence_rows():

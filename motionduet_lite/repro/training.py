@@ -238,33 +238,29 @@ def copy_checkpoint(src: Path, dst: Path, config=None, extra: dict | None = None
 
 
 def shipped_vae(cfg: C.Config, root: Path) -> Path | None:
-    """The VAE checkpoint shipped in weights/<profile>/vae/ckpt (the profile's VAE), or in another shipped
-    weights/<profile>/vae-<name>/ckpt (a VAE of other settings, e.g. one selected with --set), trained with
+    """The VAE checkpoint shipped in weights/<profile>/vae/ckpt (the profile's one VAE) when it was trained with
     exactly this VAE config on exactly this data (config hash over every field and data hash in its config.json),
     else None. A shipped folder of an older weights format stops with the command that converts it."""
-    here = SHIPPED / cfg.profile
-    for folder in [here / "vae", *sorted(here.glob("vae-*"))]:
-        meta = folder / "config.json"
-        if not meta.is_file() or not (folder / "ckpt" / "state.json").is_file():
-            continue
-        m = W.read_json(meta)
-        W.check_format(meta, m, folder)
-        if m.get("config_hash") == mio.config_hash(cfg.vae) and m.get("data") == root_hash(root):
-            return folder / "ckpt"
+    folder = SHIPPED / cfg.profile / "vae"
+    meta = folder / "config.json"
+    if not meta.is_file() or not (folder / "ckpt" / "state.json").is_file():
+        return None
+    m = W.read_json(meta)
+    W.check_format(meta, m, folder)
+    if m.get("config_hash") == mio.config_hash(cfg.vae) and m.get("data") == root_hash(root):
+        return folder / "ckpt"
     return None
 
 
-def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: Path | list[Path] | None = None,
-             name: str = "vae") -> Path:
-    """Copy a finished VAE checkpoint of this config to weights/<profile>/<name>/ (name "vae": the profile's VAE;
-    "vae-<something>": another shipped one, see shipped_vae): ckpt/ (weights, optimiser,
+def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: Path | list[Path] | None = None) -> Path:
+    """Copy a finished VAE checkpoint of this config to weights/<profile>/vae/ (the profile's VAE): ckpt/ (weights, optimiser,
     history, config, losses.csv) and config.json with the VAE config, its hash, the data hash, the steps, the
     training seconds and `extra` (its quality scores). train_vae reuses it for the same config and data.
 
     With warm restarts (vae.finetune_steps > 0, vae.restarts), `ckpt` is the last cycle's checkpoint and
     `first_cycle` the list of every earlier cycle's, first cycle first: the first one's losses are kept as
     first_cycle_losses.csv, the k-th's as cycle<k>_losses.csv, and their seconds are counted. An entry of that list
-    may be a shipped VAE folder (weights/<profile>/vae-<name>/), which stands for all of its own cycles."""
+    may be a VAE folder shipped this way (ckpt/ and config.json), which stands for all of its own cycles."""
     v = cfg.vae
     state = mio.load_json(Path(ckpt) / "state.json")
     want_steps = cycle_schedule(v)[0]
@@ -301,16 +297,15 @@ def ship_vae(cfg: C.Config, ckpt: Path, extra: dict | None = None, first_cycle: 
                          f"(first_cycle=), {n_earlier} in all (finetune_cycles="
                          f"{v.finetune_cycles if v.finetune_steps else 0}, {len(v.restarts)} vae.restarts), "
                          f"got {len(losses)}")
-    if name != "vae" and not name.startswith("vae-"):
-        raise ValueError(f"ship_vae: name must be 'vae' or 'vae-<something>', got {name!r}")
-    dst = SHIPPED / cfg.profile / name
+    dst = SHIPPED / cfg.profile / "vae"
     tmp = dst.with_name(dst.name + ".partial")
     if tmp.exists():
         shutil.rmtree(tmp)
     copy_checkpoint(ckpt, tmp / "ckpt", v)                 # with losses.csv; config: the steps it reached
     for k, src in enumerate(losses, start=1):
         shutil.copyfile(src, tmp / ("first_cycle_losses.csv" if k == 1 else f"cycle{k}_losses.csv"))
-    mio.save_json(tmp / "config.json", {"format_version": W.FORMAT_VERSION, "vae": v, "config_hash": mio.config_hash(v),
+    mio.save_json(tmp / "config.json", {"format_version": W.FORMAT_VERSION, "vae": mio.hash_view(v),
+                                        "config_hash": mio.config_hash(v),
                                         "data": root_hash(data_root(cfg)), "steps": vae_total_steps(v),
                                         "train_seconds": round(seconds, 1), **(extra or {})})
     if dst.exists():

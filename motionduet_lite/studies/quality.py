@@ -323,7 +323,8 @@ def build(profile: str = "lite", overrides=(), shipped: str | Path | None = None
         # beside them (another profile's weights, the smoke fallback, are a demonstration and are not checked)
         saved = C.section_from_dict("vae", saved_cfg["vae"], where=str(vae_folder / "config.json"), profile=profile)
         if mio.config_hash(saved) != mio.config_hash(cfg.vae):
-            diff = ", ".join(f"vae.{k}={v}" for k, v in dataclasses.asdict(saved).items()
+            show = lambda v: (",".join(map(str, v)) or '""') if isinstance(v, (tuple, list)) else v  # as --set takes it
+            diff = ", ".join(f"vae.{k}={show(v)}" for k, v in dataclasses.asdict(saved).items()
                              if getattr(cfg.vae, k) != v)
             raise ValueError(f"{vae_folder / 'config.json'}: its VAE is not this config's ({diff} there); pass "
                              f"--vae a pipeline decoded by this config's VAE, or --set {diff.replace(', ', ' ')} "
@@ -512,6 +513,32 @@ def _row_part(r: dict) -> str:
 def rows_sentence(result: dict, names) -> str:
     """Several model rows of one ladder for the README, "`row`: R@3 .., FID .., ..." joined by "; "."""
     return "; ".join(f"`{n}`: {_row_part(result['rows'][n])}" for n in names)
+
+
+def gait_sentence(result: dict, names) -> str:
+    """The gait measures of a ladder's rows against the real motions' (the docs quote it): median stride of the
+    gait captions' items, foot skate, the fast-over-slow pace ratio, attribute accuracy and the protocol's
+    FID and R@3 where the row has them."""
+    rows = result["rows"]
+    real = rows["real"]
+
+    def part(r):
+        out = (f"stride {r['stride_m']:.2f} m, skate {r['skate_ratio']:.3f}, pace ratio {r['pace_ratio']:.2f}, "
+               f"attribute accuracy {r['attribute_accuracy']:.3f}")
+        if r.get("mpjpe_mm") is not None:
+            out += f", MPJPE {r['mpjpe_mm']:.1f} mm"
+        if r.get("fid") is not None:
+            out += f", FID {r['fid']:.2f} (± {r['fid_ci']:.2f}), R@3 {r['r3']:.3f}"
+        return out
+    return (f"real motions: stride {real['stride_m']:.2f} m, skate {real['skate_ratio']:.3f}, pace ratio "
+            f"{real['pace_ratio']:.2f}, attribute accuracy {real['attribute_accuracy']:.3f}; "
+            + "; ".join(f"`{n}`: {part(rows[n])}" for n in names))
+
+
+def by_check_sentence(result: dict, row: str, checks) -> str:
+    """One row's accuracy on the named attribute checks, "check 0.33, ..." (the docs quote it)."""
+    a = result["rows"][row]["attribute_by_check"]
+    return ", ".join(f"{k} {a[k]:.2f}" for k in checks)
 
 
 def checks_sentence(before: dict, after: dict, row: str = "vae_reconstruction", checks=None) -> str:

@@ -2,15 +2,13 @@
 
     motionduet-lite study vae train NAME [--until 07:30] [--max-steps 20000] [--set vae.kl_reduction=sum ...]
                                          [--init weights/lite/ours_filtered]   # start from a saved VAE
-                                         [--init weights/lite/vae-four-cycle/ckpt]   # or a VAE checkpoint
+                                         [--init weights/lite/vae/ckpt]   # or a VAE checkpoint
     motionduet-lite study vae eval NAME [NAME ...]          # -> results/lite/vae_study.json (one row each)
     motionduet-lite study vae eval-weights NAME FOLDER      # score a saved pipeline's VAE (e.g. weights/lite/...)
     motionduet-lite study vae stride-figure                 # -> figures/vae_stride.png (walk steps, source vs VAE)
     motionduet-lite study vae train-walks NAME CKPT         # does it glide on its own training walks too?
-    motionduet-lite study vae export NAME                   # -> weights/lite/vae/ (checkpoint, config, losses)
+    motionduet-lite study vae export NAME --set ... --first-cycle ...  # -> weights/lite/vae/ (the profile's VAE)
     motionduet-lite study vae park NAME                     # -> weights/lite/vae_training/NAME/ (to commit)
-    motionduet-lite study vae export NAME --folder vae-two-cycle --set vae.finetune_steps=4000 \
-        vae.finetune_decay=1600 --first-cycle weights/lite/vae/ckpt   # a second cycle, shipped beside
 
 Training uses the reproduce stage's pieces (repro.training.vae_buckets, the training split, the same step loss)
 in <cache>/lite/runs/vae_study/NAME/ckpt, one torch thread, in chunks of `--chunk` steps, each a resumed
@@ -168,7 +166,7 @@ def train(name: str, overrides: list[str], until: str | None, max_steps: int, ch
     ckpt = folder / "ckpt"
     if init and not (ckpt / "state.json").is_file():                 # warm start (the step count restarts at 0)
         src = REPO / init
-        # a saved pipeline (vae.safetensors) or a training checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt
+        # a saved pipeline (vae.safetensors) or a training checkpoint folder, e.g. weights/lite/vae/ckpt
         got = vae.load_state_dict(load_file(str(_vae_weights(src))), strict=False)
         # a film decoder from a cross-attention VAE: its zero-initialised film map is new, nothing else may be
         new = [k for k in got.missing_keys if not (cfg.vae.decoder_arch == "film" and k.startswith("film."))]
@@ -380,7 +378,7 @@ def restart_sentence(d: dict, control: str, other: str) -> str:
 
 
 def scratch_sentence(d: dict, other: str, control: str = "final_rescored", control_breakdown: str = "one_cycle",
-                     reference: str = "weights/lite/vae/ckpt") -> str:
+                     reference: str = "weights/lite/vae/first_cycle_losses.csv") -> str:
     """A VAE trained from scratch on the shipped first cycle's schedule and batches with one setting changed,
     against the shipped first cycle (`control`, its test row; `control_breakdown`, its breakdown; `reference`, its
     committed losses.csv): test scores, stride ratios and the training reconstruction loss over the last 10% of
@@ -399,10 +397,10 @@ def scratch_sentence(d: dict, other: str, control: str = "final_rescored", contr
 
 
 def _last_tenth(steps: int, reference: str) -> tuple[int, float]:
-    """The first step of the last 10% of `steps`, and the committed run `reference`'s (losses.csv) mean
+    """The first step of the last 10% of `steps`, and the committed losses file `reference`'s mean
     reconstruction loss over those steps."""
     first = steps - max(1, steps // 10)
-    return first, _window_mean(REPO / reference / "losses.csv", first, steps)
+    return first, _window_mean(REPO / reference, first, steps)
 
 
 def _window_mean(losses_csv: Path, first: int, last: int, key: str = "rec") -> float:
@@ -414,12 +412,12 @@ def _window_mean(losses_csv: Path, first: int, last: int, key: str = "rec") -> f
     return float(np.mean(vals))
 
 
-def network_sentence(d: dict, names: list[str], reference: str = "weights/lite/vae/ckpt") -> str:
-    """The README's account of larger networks trained from scratch on the shipped VAE's schedule and batches,
-    stopped early: each one's training reconstruction loss over its last 10% of steps against the shipped
-    run's (`reference`'s committed losses.csv) over the same steps, and its time a step."""
+def network_sentence(d: dict, names: list[str], reference: str = "weights/lite/vae/first_cycle_losses.csv") -> str:
+    """The README's account of larger networks trained from scratch on the first cycle of the shipped VAE (its
+    schedule and batches), stopped early: each one's training reconstruction loss over its last 10% of steps
+    against that cycle's (`reference`, its committed losses) over the same steps, and its time a step."""
     rows = d["rows"]
-    ref = mio.load_json(REPO / reference / "config.json")
+    ref = mio.load_json(REPO / "weights" / "lite" / "vae" / "ckpt" / "config.json")
     parts = []
     for n in names:
         r = rows[n]
@@ -428,11 +426,11 @@ def network_sentence(d: dict, names: list[str], reference: str = "weights/lite/v
         changed = ", ".join(f"{k} {r['vae_config'][k]}" for k in ("n_layers", "d_model", "ff_dim")
                             if r["vae_config"][k] != ref[k])
         parts.append(f"{changed} (`{n}`, stopped at step {steps:,}): training reconstruction loss "
-                     f"{r['train_rec_last10pct']:.3f} over steps {first:,}-{steps:,} against the shipped run's "
+                     f"{r['train_rec_last10pct']:.3f} over steps {first:,}-{steps:,} against that cycle's "
                      f"{shipped:.3f}, {r['seconds_per_step']:.2f} s a step")
-    return ("Larger networks from scratch, on the shipped VAE's schedule and batches (its "
+    return ("Larger networks from scratch, on the schedule and batches of the shipped VAE's first cycle (its "
             f"{ref['n_layers']} layers, width {ref['d_model']}, feed-forward {ref['ff_dim']}): " + "; ".join(parts)
-            + " (`results/lite/vae_study.json`, the shipped run's `" + reference + "/losses.csv`; trained beside "
+            + " (`results/lite/vae_study.json`, that cycle's `" + reference + "`; trained beside "
             "other jobs on two cores).")
 
 
@@ -642,7 +640,7 @@ def stride_figure(ckpts: dict[str, str], path: Path, n_clips: int = 3, profile: 
 
 def evaluate_weights(name: str, folder: str, profile: str = "lite") -> None:
     """Score the VAE of the saved pipeline in `folder` (its vae.safetensors), or of a VAE training checkpoint
-    folder (model.safetensors, e.g. weights/lite/vae-four-cycle/ckpt), on the test split: row `name` of the study
+    folder (model.safetensors, e.g. weights/lite/vae/ckpt), on the test split: row `name` of the study
     JSON."""
     torch.set_num_threads(1)
     cfg = C.load(profile)
@@ -662,10 +660,10 @@ def evaluate_weights(name: str, folder: str, profile: str = "lite") -> None:
     print(name, json.dumps({k: row[k] for k in ("rec_mse", "mpjpe_mm", "root_travel_ratio")}))
 
 
-def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] | None, profile: str = "lite") -> Path:
-    """The study run's VAE as weights/lite/<folder>/ (repro.training.ship_vae: the checkpoint, losses.csv
-    and config.json with the hashes and this run's scores), which `reproduce --profile lite` (with `overrides`,
-    for a folder other than "vae") then reuses. The lite profile plus `overrides` must be this run's config
+def export(name: str, overrides: list[str], first_cycle: list[str] | None, profile: str = "lite") -> Path:
+    """The study run's VAE as weights/<profile>/vae/ (repro.training.ship_vae: the checkpoint, losses.csv
+    and config.json with the hashes and this run's scores), which `reproduce --profile <profile>` then reuses
+    when the profile is this run's config (move the profile to it first). The profile plus `overrides` must be this run's config
     (vae.steps, or vae.finetune_steps for a second cycle, = the steps it reached). A second cycle (a run started
     with --init) also needs `first_cycle`, the first cycle's checkpoint folder (its losses are shipped beside);
     a later restart (vae.finetune_cycles > 1, vae.restarts) every earlier cycle's, first cycle first, where a
@@ -676,7 +674,7 @@ def export(name: str, overrides: list[str], folder: str, first_cycle: list[str] 
     scores = {k: row.get(k) for k in ("rec_mse", "mpjpe_mm", "global_mpjpe_mm", "root_travel_ratio", "side_gain")}
     dst = training.ship_vae(cfg, study_dir(name, profile) / "ckpt", {"study_run": name, "overrides": overrides,
                                                             "scores": scores},
-                            first_cycle=[REPO / f for f in first_cycle] if first_cycle else None, name=folder)
+                            first_cycle=[REPO / f for f in first_cycle] if first_cycle else None)
     print(f"exported {name} to {dst}")
     return dst
 
@@ -691,7 +689,7 @@ def readme_sentence(d: dict) -> str:
     def part(r):
         return (f"MSE {r['rec_mse']:.3f}, MPJPE {r['mpjpe_mm']:.1f} mm, global MPJPE {r['global_mpjpe_mm']:.0f} mm, "
                 f"side gain {r['side_gain']:.2f}")
-    out = [f"The shipped VAE (4,000 steps) keeps almost none of a motion's left/right difference: {part(first)}"]
+    out = [f"The first cycle of the shipped VAE (4,000 steps) keeps almost none of a motion's left/right difference: {part(first)}"]
     for name in spec["second_cycles"]:
         r = d["rows"][name]
         out.append(f"a second cycle of {r['steps']:,} steps from it (`{name}`): {part(r)}")
@@ -827,28 +825,60 @@ def contact_sentence(d: dict, pairs: list[tuple[str, str]], tail: str = " withou
     return "; ".join(f"{part(a)}, against {part(b)}{tail}" for a, b in pairs) + " (`results/lite/vae_study.json`)."
 
 
+def _attrs(row: dict) -> str:
+    """", attributes 0.90 (jump count 0.67, kick count 1.00)" of a chain cycle with the ladder's checks, else ""."""
+    a = row.get("attributes")
+    return (f", attribute accuracy {a['accuracy']:.3f} (jump count {a['jump_count']:.2f}, kick count "
+            f"{a['kick_count']:.2f}, kicking foot {a['kick_foot']:.2f})" if a else "")
+
+
 def chain_sentence(d: dict, rounds: dict[str, str] | None = None) -> str:
     """The docs' account of the walks-first chain trained by the reproduce stage (the study JSON's "chain": the
     base VAE and, per cycle, its vae.restarts entries and test-split scores): stride ratio, skate and MPJPE
     after each cycle on the whole data, beside the study round of the same recipe (`rounds`: {entries: study
     row name})."""
     c = d["chain"]
-    parts = []
+    parts, before = [], None
     for row in c["cycles"]:
-        last = row["restarts"].split(",")[-1]
+        entries = row["restarts"].split(",")
+        last = entries[-1]
         if ":" in last:
             continue
         n = row["restarts"].count(":")
         twin = (rounds or {}).get(row["restarts"])
         other = (f" (the study's `{twin}`: {d['rows'][twin]['stride_ratio']:.3f}, {d['rows'][twin]['mpjpe_mm']:.1f} mm)"
                  if twin else "")
-        parts.append(f"after round {n} (`{last}`): stride ratio {row['stride_ratio']:.3f}, skate "
-                     f"{row['skate_rec']:.3f}, MPJPE {row['mpjpe_mm']:.1f} mm{other}")
+        after = (f"after round {n}" if before is None or ":" in entries[-2] else
+                 "then one more whole-data cycle, without a walk fit before it")   # a cycle straight after another
+        parts.append(f"{after} (`{last}`): stride ratio {row['stride_ratio']:.3f}, skate "
+                     f"{row['skate_rec']:.3f}, MPJPE {row['mpjpe_mm']:.1f} mm{_attrs(row)}{other}")
+        before = row
+    tried = [r for r in c.get("tried", []) if ":" not in r["restarts"].split(",")[-1]]
+    for k, row in enumerate(tried):                       # cycles measured after the shipped one, not shipped
+        parts.append(f"{'tried after it, not shipped' if k == 0 else 'then'}: `{row['restarts'].split(',')[-1]}`"
+                     f"{' (after one more walk fit)' if ':' in row['restarts'].split(',')[-2] else ''}: stride ratio "
+                     f"{row['stride_ratio']:.3f}, skate {row['skate_rec']:.3f}, MPJPE {row['mpjpe_mm']:.1f} mm, root "
+                     f"travel ratio {row['root_travel_ratio']:.2f}{_attrs(row)}")
     hours = sum(r["train_seconds"] for r in c["cycles"]) / 3600
-    base_h = mio.load_json(REPO / c["base"] / "config.json")["train_seconds"] / 3600
-    return (f"From `{c['base']}` (itself {base_h:.1f} h of training), {len(c['cycles'])} cycles ({hours:.1f} h on one "
+    base_h = c["base_train_seconds"] / 3600
+    return (f"From {c['base']} (itself {base_h:.1f} h of training{_attrs({'attributes': c.get('base_attributes')})}), {len(c['cycles'])} cycles ({hours:.1f} h on one "
             "thread): " + "; ".join(parts)
             + f"; the sources' skate {c['cycles'][-1]['skate_src']:.3f} (`results/lite/vae_study.json`, \"chain\").")
+
+
+def shipped_sentence(d: dict, row: str = "lite_vae") -> str:
+    """The docs' account of the shipped lite VAE (weights/lite/vae/, the chain's last cycle): its test-split row of
+    the study JSON against the goals, and what `--retrain vae` costs (its config.json's training seconds)."""
+    r = d["rows"][row]
+    meta = mio.load_json(REPO / "weights" / "lite" / "vae" / "config.json")
+    skate = r["skate_rec"] / r["skate_src"]
+    return (f"The shipped VAE (`weights/lite/vae/`, `{row}`): stride ratio {r['stride_ratio']:.3f} over the "
+            f"{r['n_stepping']} stepping test clips (goal 0.8), skate {r['skate_rec']:.3f}, {skate:.1f}x the sources' "
+            f"{r['skate_src']:.3f} (goal 1.5x), MPJPE {r['mpjpe_mm']:.1f} mm (goal 30), root travel ratio "
+            f"{r['root_travel_ratio']:.2f}, side gain {r['side_gain']:.2f}; {meta['steps']:,} steps in "
+            f"{len(meta['vae']['restarts']) + meta['vae']['finetune_cycles'] + 1} cycles, "
+            f"{meta['train_seconds'] / 3600:.1f} h of training on one thread, which is what `reproduce --retrain vae` "
+            f"costs (`results/lite/vae_study.json`, `weights/lite/vae/config.json`).")
 
 
 def train_walks_sentence(d: dict, names: list[str]) -> str:
@@ -878,8 +908,7 @@ def add_arguments(p) -> None:
     e.add_argument("names", nargs="+")
     e.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     sf = sub.add_parser("stride-figure", help="the walk-stride figure: source against each VAE")
-    sf.add_argument("--ckpt", nargs="+", default=["one cycle=weights/lite/vae/ckpt",
-                                                  "four cycles=weights/lite/vae-four-cycle/ckpt"],
+    sf.add_argument("--ckpt", nargs="+", default=["the lite VAE=weights/lite/vae/ckpt"],
                     help="LABEL=FOLDER of each VAE checkpoint to draw")
     sf.add_argument("--out", default=str(REPO / "figures" / "vae_stride.png"))
     sf.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
@@ -896,12 +925,12 @@ def add_arguments(p) -> None:
     f.add_argument("--every", type=int, default=200)
     f.add_argument("--action", default="walk", help="fit the lone clips of this generator action")
     f.add_argument("--init", default=None, help="start from this VAE checkpoint folder or saved pipeline "
-                                                "(e.g. weights/lite/vae-four-cycle/ckpt) instead of a fresh VAE")
+                                                "(e.g. weights/lite/vae/ckpt) instead of a fresh VAE")
     f.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     tw = sub.add_parser("train-walks", help="score a VAE checkpoint on the training split's own walks: "
                                             "does it glide there too (underfitting) or only on unseen walks?")
     tw.add_argument("name")
-    tw.add_argument("ckpt", help="a VAE checkpoint folder, e.g. weights/lite/vae-four-cycle/ckpt")
+    tw.add_argument("ckpt", help="a VAE checkpoint folder, e.g. weights/lite/vae/ckpt")
     tw.add_argument("--clips", type=int, default=40)
     tw.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     k = sub.add_parser("park", help="copy a run's checkpoint to weights/<profile>/vae_training/NAME to commit it")
@@ -912,10 +941,9 @@ def add_arguments(p) -> None:
     pc.add_argument("--set", nargs="*", default=[], help="the settings of the chain's last cycle, e.g. "
                                                          "vae.restarts=walk:400/16,2000/1000/4")
     pc.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
-    x = sub.add_parser("export", help="ship a study run's VAE as weights/<profile>/<folder>")
+    x = sub.add_parser("export", help="ship a study run's VAE as weights/<profile>/vae")
     x.add_argument("name")
     x.add_argument("--set", nargs="*", default=[], help="the lite overrides that give this run's config")
-    x.add_argument("--folder", default="vae", help="weights/lite/<folder>: vae (the profile's) or vae-<name>")
     x.add_argument("--first-cycle", nargs="+", default=None,
                    help="a second cycle's first-cycle checkpoint folder (a later restart: every earlier cycle's)")
     x.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
@@ -944,5 +972,5 @@ def run(a) -> int:
     elif a.cmd == "eval-weights":
         evaluate_weights(a.name, a.folder, a.profile)
     else:
-        export(a.name, a.set, a.folder, a.first_cycle, a.profile)
+        export(a.name, a.set, a.first_cycle, a.profile)
     return 0
