@@ -40,7 +40,8 @@ def test_committed_report_regenerates_from_the_committed_result_files():
     committed = json.loads((control.FOLDER / "control.json").read_text())
     again = json.loads(json.dumps(control.report(control.FOLDER / "results", "lite")))
     assert again == committed
-    assert committed["config"]["hash"] == config.section_hash(config.load("lite"), *control.TRAINED_BY)
+    assert committed["config"]["hash"] == config.section_hash(config.load("lite", list(control.TRAINED_ON)),
+                                                              *control.TRAINED_BY)   # the VAE they were trained on
     assert all(len(seeds) >= 3 for seeds in committed["rows"].values())          # three training seeds per arm
 
 

@@ -54,8 +54,10 @@ def test_decoder_arch_is_checked_and_every_field_counts_in_the_hash():
     assert lite.decoder_arch == "cross_attention"
     full = config.dataclasses.asdict(lite)
     # every field counts, except those added later (omit_default) while they hold their defaults
+    later = mio.omit_default_fields(type(lite))
+    assert set(later) == {"gait_weight", "restarts", "contact_weight"}
     assert mio.config_hash(lite) == mio.config_hash({k: v for k, v in full.items()
-                                                     if k not in ("gait_weight", "restarts", "contact_weight")})
+                                                     if not (k in later and v == later[k])})
     assert mio.config_hash(lite) != mio.config_hash(full)
     for k in ("decoder_arch", "finetune_balance"):                # no other field is left out of the hash
         assert mio.config_hash(lite) != mio.config_hash({x: v for x, v in full.items() if x != k})

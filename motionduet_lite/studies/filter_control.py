@@ -29,6 +29,9 @@ from .clean_rules import filter_composition
 ARMS = ("baseline", "baseline_filtered", "baseline_random_drop")
 METRICS = ("FID", "MM_Dist", "R_precision_top3")
 TRAINED_BY = ("data", "text", "vae", "denoiser", "diffusion", "guidance", "eval")   # the sections the arms depend on
+# the committed arms were trained on the lite profile's VAE of their time, its first cycle alone; the report keys
+# them by that config until they are retrained on the walks-first VAE (pass () to key a run on the profile as it is)
+TRAINED_ON = ("vae.finetune_steps=0", "vae.finetune_decay=0", "vae.finetune_cycles=1", "vae.restarts=")
 FOLDER = paths.REPO_ROOT / "results" / "lite" / "filter_control"
 
 
@@ -75,7 +78,7 @@ def collect(profile: str = "lite", out: Path = FOLDER) -> list[str]:
     return got
 
 
-def report(results_dir: Path = FOLDER / "results", profile: str = "lite") -> dict:
+def report(results_dir: Path = FOLDER / "results", profile: str = "lite", trained_on=TRAINED_ON) -> dict:
     """The verdict of "filtering helps" against the random drop (and, beside it, against the unfiltered baseline,
     the paper's reading), with every seed's numbers and what each split removes."""
     res = load_results(results_dir)
@@ -95,7 +98,7 @@ def report(results_dir: Path = FOLDER / "results", profile: str = "lite") -> dic
         return {"verdict": o.verdict, "numbers": o.ours, "why": o.why,
                 "comparisons": [c.to_dict() for c in o.comparisons]}
 
-    cfg = config_mod.load(profile)
+    cfg = config_mod.load(profile, list(trained_on))
     return {"claim": "filtering helps the baseline (lower FID and MM Dist)",
             "against_random_drop": outcome("baseline_filtered", "baseline_random_drop"),
             "against_unfiltered": outcome("baseline_filtered", "baseline"),

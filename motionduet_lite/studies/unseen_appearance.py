@@ -286,6 +286,27 @@ def augment_sentence(root: Path = REPO, base: str = "results/lite/encoders-varie
             f"renders, {pre[one]:.2f} on one appearance (`{one}/`).")
 
 
+def patch_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied-aug",
+                   finer: str = "results/lite/encoders-varied-aug-p8") -> str:
+    """docs/findings.md's sentence on the capacity measurement: the varied-appearance teacher with finer patches
+    (`finer`, video.patch_size, the same augmentation, pretrained and fine-tuned as long, not distilled) against
+    `base`: the pretrained and fine-tuned probes as rendered and held out, and the training seconds."""
+    def cfg(folder):
+        return mio.load_json(root / folder / "config.json")["video"]
+
+    def probes(folder):
+        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
+        return ", ".join(f"{st} R² {seen[st]['r2']:.2f} as rendered and {held[st]['r2']:.2f} held out"
+                         for st in ("pretrained", "finetuned"))
+    secs = mio.load_json(root / finer / "training.json")["stages"]
+    p, q = cfg(finer)["patch_size"], cfg(base)["patch_size"]
+    side = cfg(finer)["image_size"]
+    return (f"The same teacher with {p}-pixel patches ({(side // p) ** 2} a frame instead of {(side // q) ** 2}; "
+            f"`{finer}/`, video.patch_size={p}, the same augmentation and lengths, not distilled; pretraining "
+            f"{secs['pretrained']['seconds'] / 60:.0f} min and fine-tuning {secs['finetuned']['seconds'] / 60:.0f} min on "
+            f"one thread): {probes(finer)}, against {probes(base)} with {q}-pixel patches.")
+
+
 def varied_sentence(data: dict, conv: dict, key: str) -> str:
     """docs/findings.md's account of the model trained on the varied encoder's features: its convergence row `key`
     (lite protocol) and its unseen-appearance rows (`data`, the study JSON of that model)."""
