@@ -383,6 +383,7 @@ def test_the_docs_quote_the_varied_encoder_and_its_model_from_the_committed_file
     assert " ".join(u.encoder_probe_sentence().split()) in text
     assert " ".join(u.longer_finetune_sentence().split()) in text
     assert " ".join(u.augment_sentence().split()) in text
+    assert " ".join(u.patch_sentence().split()) in text
     said = u.varied_sentence(mio.load_json(res / "unseen_appearance_varied.json"),
                              mio.load_json(res / "convergence.json"), key)
     assert " ".join(said.split()) in text
