@@ -826,7 +826,8 @@ def contact_sentence(d: dict, pairs: list[tuple[str, str]], tail: str = " withou
 
 
 def _attrs(row: dict) -> str:
-    """", attributes 0.90 (jump count 0.67, kick count 1.00)" of a chain cycle with the ladder's checks, else ""."""
+    """", attribute accuracy 0.904 (jump count 0.67, kick count 1.00, kicking foot 1.00)" of a chain cycle scored
+    with the ladder's checks, else ""."""
     a = row.get("attributes")
     return (f", attribute accuracy {a['accuracy']:.3f} (jump count {a['jump_count']:.2f}, kick count "
             f"{a['kick_count']:.2f}, kicking foot {a['kick_foot']:.2f})" if a else "")
@@ -838,21 +839,17 @@ def chain_sentence(d: dict, rounds: dict[str, str] | None = None) -> str:
     after each cycle on the whole data, beside the study round of the same recipe (`rounds`: {entries: study
     row name})."""
     c = d["chain"]
-    parts, before = [], None
+    parts = []
     for row in c["cycles"]:
-        entries = row["restarts"].split(",")
-        last = entries[-1]
+        last = row["restarts"].split(",")[-1]
         if ":" in last:
             continue
         n = row["restarts"].count(":")
         twin = (rounds or {}).get(row["restarts"])
         other = (f" (the study's `{twin}`: {d['rows'][twin]['stride_ratio']:.3f}, {d['rows'][twin]['mpjpe_mm']:.1f} mm)"
                  if twin else "")
-        after = (f"after round {n}" if before is None or ":" in entries[-2] else
-                 "then one more whole-data cycle, without a walk fit before it")   # a cycle straight after another
-        parts.append(f"{after} (`{last}`): stride ratio {row['stride_ratio']:.3f}, skate "
+        parts.append(f"after round {n} (`{last}`): stride ratio {row['stride_ratio']:.3f}, skate "
                      f"{row['skate_rec']:.3f}, MPJPE {row['mpjpe_mm']:.1f} mm{_attrs(row)}{other}")
-        before = row
     tried = [r for r in c.get("tried", []) if ":" not in r["restarts"].split(",")[-1]]
     for k, row in enumerate(tried):                       # cycles measured after the shipped one, not shipped
         parts.append(f"{'tried after it, not shipped' if k == 0 else 'then'}: `{row['restarts'].split(',')[-1]}`"
