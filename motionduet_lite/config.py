@@ -97,7 +97,9 @@ class RenderConfig:
     backgrounds: tuple[str, ...] = ("plain", "gradient", "textured")   # background kinds drawn from
     PROFILES: ClassVar[dict] = {
         "smoke": dict(resolution=32, n_frames=8, workers=1),
-        "lite": dict(),
+        # lite: each clip's look drawn from the ranges above, and the test clips also under the held-out looks, so
+        # the video encoder learns motion across appearances and is judged on looks it never saw
+        "lite": dict(appearance="varied", held_out=True),
         "paper": dict(resolution=224, n_frames=16),
     }
 
@@ -157,13 +159,19 @@ class VideoEncoderConfig:
     # framing and colour augmentation of the fine-tuning and distillation clips (encoders/augment.py): none | scale
     # | colour | scale+colour; left out of the config hash at "none", so encoders trained before it keep their keys
     augment: str = field(default="none", metadata={"hash": "omit_default"})
+    # what the encoder reads (encoders/video.py): rgb, the frames as rendered (VideoMAE), or delta, each frame minus
+    # the clip's mean frame; left out of the config hash at "rgb"
+    frames: str = field(default="rgb", metadata={"hash": "omit_default"})
     PROFILES: ClassVar[dict] = {
         "smoke": dict(image_size=32, patch_size=8, num_frames=8, hidden_size=32, num_layers=2, num_heads=2,
                       decoder_hidden_size=32, decoder_num_layers=1, decoder_num_heads=2,
                       student_hidden_size=16, student_num_layers=1, student_num_heads=2,
                       pretrain_steps=40, finetune_steps=40, distill_steps=20, student_finetune_steps=20,
                       batch_size=8),
-        "lite": dict(),
+        # lite: on renders of many appearances the encoder reads frame differences and is fine-tuned and distilled
+        # on zoomed, shifted and recoloured clips (results/lite/encoders-varied-delta/ against the RGB encoders;
+        # docs/findings.md)
+        "lite": dict(augment="scale+colour", frames="delta"),
         "paper": dict(image_size=224, hidden_size=1408, num_layers=40, num_heads=16,  # ViT-g/14-ish sizes
                       decoder_hidden_size=512, decoder_num_layers=4, decoder_num_heads=8,
                       student_hidden_size=768, student_num_layers=12, student_num_heads=12,  # ViT-B
@@ -252,6 +260,10 @@ class DenoiserConfig:
     dmm_reading: str = "closer"   # closer (the text) | literal (the equation); docs/paper_notes.md#dmm
     cond_drop: float = 0.1        # MLD: condition dropped with p = 0.1 (needed by CFG)
     video_drop: float = 0.1       # video alone dropped, so text-only inference is in distribution
+    # what the fusion reads of the video tokens (models/denoiser.py): "tokens" as the encoder gives them (the
+    # paper), or "centred", each clip's tokens minus their mean over time, so what stays still over a clip (its
+    # look) cannot name it; left out of the config hash at "tokens"
+    video_input: str = field(default="tokens", metadata={"hash": "omit_default"})
     dash_layer: int = 2           # which denoiser layer's hidden states DASH reads (paper: "layer d")
     dash_weight: float = 0.1      # paper best lambda_DASH = 0.1
     dash_loss: str = "dash"       # dash | token | infonce | none
@@ -272,7 +284,9 @@ class DenoiserConfig:
                       video_tokens=4, dash_layer=1),
         # lite: 27 runs x 2,000 steps fit the budget (~65 core-minutes; not converged: results/lite/convergence.json);
         # lr 5e-4 for the short runs; view_centred: the paper's reading is met by a constant head (probe_guidance_dash.json)
-        "lite": dict(steps=2000, lr=5e-4, dash_reading="view_centred"),
+        # video_input centred: on renders of many looks the raw tokens name the clip by its look, and the full model
+        # learnt that instead of the motion (docs/findings.md, motion from videos of unseen appearance)
+        "lite": dict(steps=2000, lr=5e-4, dash_reading="view_centred", video_input="centred"),
         "paper": dict(n_layers=9, d_model=256, ff_dim=1024, steps=0, batch_size=256, text_dim=768,
                       video_dim=1408, dash_layer=4, dash_reading="paper"),
     }

@@ -27,6 +27,8 @@ CHOICES = {
     "render.backend": ("egl", "osmesa", "xvfb"),
     "render.appearance": ("fixed", "varied"),                           # = render.appearance.APPEARANCES
     "video.augment": ("none", "scale", "colour", "scale+colour"),       # = encoders.augment.AUGMENTS
+    "video.frames": ("rgb", "delta"),                                    # = encoders.video.FRAMES
+    "denoiser.video_input": ("tokens", "centred"),                       # models/denoiser.py encode_condition
     "clean.backface_rule": ("literal", "corrected", "camera"),
     "clean.head_rule": ("literal", "ears"),
     "clean.landmarks": CLEAN_SOURCES,
@@ -194,6 +196,7 @@ def _check_video(c):
     c.divides("decoder_num_heads", "decoder_hidden_size")
     c.divides("student_num_heads", "student_hidden_size")
     c.choice("augment")
+    c.choice("frames")
 
 
 def _check_text(c):
@@ -291,7 +294,7 @@ def _check_denoiser(c):
     c.divides("n_heads", "d_model")
     c.prob("dropout", hi_open=True)
     c.prob("cond_drop", "video_drop")
-    for n in ("fusion", "dmm_reading", "dash_loss", "dash_reading", "schedule"):
+    for n in ("fusion", "dmm_reading", "dash_loss", "dash_reading", "schedule", "video_input"):
         c.choice(n)
     c.range("warmup", 0, max(0, c.val("steps")))
     c.range("ema", 0, 1, hi_open=True)

@@ -66,3 +66,22 @@ def test_bad_inputs():
         den(z, torch.tensor([1, 2]), H)
     with pytest.raises(ValueError, match="NaN"):
         den.encode_condition(torch.full((2, c.text_dim), float("nan")))
+
+
+def test_centred_video_input_ignores_what_stays_still_over_the_clip():
+    """denoiser.video_input=centred: the fusion reads each clip's video tokens minus their mean over time, so a
+    clip-wide offset (a look, on renders of many looks) changes nothing, while tokens that change over time do."""
+    den, c = _den(video_input="centred")
+    text = torch.randn(2, c.text_dim)
+    video = torch.randn(2, c.video_tokens, c.video_dim)
+    still = torch.randn(2, 1, c.video_dim)
+    z, t = torch.randn(2, 1, 32), torch.tensor([100, 100])
+    with torch.no_grad():
+        a = den(z, t, den.encode_condition(text, video)[0])
+        torch.testing.assert_close(den(z, t, den.encode_condition(text, video + still)[0]), a)
+        assert not torch.allclose(den(z, t, den.encode_condition(text, video.flip(1) * 2)[0]), a)
+        raw, _ = _den()
+        assert not torch.allclose(raw(z, t, raw.encode_condition(text, video + still)[0]),
+                                  raw(z, t, raw.encode_condition(text, video)[0]))
+    with pytest.raises(ValueError, match="denoiser.video_input"):
+        config.load("smoke", ["denoiser.video_input=mean"])

@@ -156,3 +156,34 @@ def test_hf_errors():
         hf.mae_from_hf(cfg, ref.state_dict())
     with pytest.raises(ValueError, match="does not fit"):
         hf.encoder_from_hf(_hf_config(num_hidden_layers=3), ref.state_dict())
+
+
+def test_delta_frames_read_motion_not_a_still_colouring(c, tmp_path):
+    """video.frames=delta: the encoder reads each frame minus the clip's mean frame, so adding a still image (a
+    background, a colouring that does not move) to every frame changes nothing, while moving pixels do; the
+    choice travels with saved weights, and the MAE reconstructs what the encoder reads."""
+    from dataclasses import replace
+
+    from motionduet_lite.encoders import store
+    d = replace(c, frames="delta")
+    enc = VideoViT.from_config(d).eval()
+    assert enc.arch["frames"] == "delta" and "frames" not in VideoViT.from_config(c).arch
+    x = torch.randn(2, c.num_frames, 3, c.image_size, c.image_size)
+    still = torch.randn(2, 1, 3, c.image_size, c.image_size)
+    with torch.no_grad():
+        torch.testing.assert_close(enc(x + still), enc(x), atol=1e-5, rtol=1e-5)
+        assert not torch.allclose(enc(x), enc(x.roll(1, dims=1) * 2))
+        rgb = VideoViT.from_config(c).eval()
+        assert not torch.allclose(rgb(x + still), rgb(x))
+    store.save_encoder(tmp_path / "e", enc)
+    back = store.load_encoder(tmp_path / "e")
+    assert back.frames == "delta"
+    with torch.no_grad():
+        torch.testing.assert_close(back(x), enc(x))
+    mae = build_mae(d, enc)
+    moving = mae.seen(x)
+    assert moving.shape == x.shape and moving.min() >= -1 and torch.allclose(mae.seen(x + still), moving, atol=1e-5)
+    with pytest.raises(ValueError, match="frames must be one of"):
+        VideoViT(image_size=c.image_size, patch_size=c.patch_size, num_frames=c.num_frames, frames="flow")
+    with pytest.raises(ValueError, match="video.frames"):
+        config.load("smoke", ["video.frames=flow"])

@@ -143,11 +143,11 @@ def test_convergence_sentence_is_the_committed_studys():
     data = mio.load_json(REPO / "results" / "lite" / "convergence.json")
     assert " ".join(conv.readme_sentence(data).split()) in findings()
     # the recipe runs are quoted as docs/reproduce.md's time-to-quality table (tests/test_studies.py checks it)
-    recipe = (REPO / "docs" / "reproduce.md").read_text().split("<!-- generated:time_to_quality -->")[1]
-    recipe = recipe.split("<!-- /generated:time_to_quality -->")[0]
-    tabled = {line.split(" | ")[0].lstrip("| ") for line in recipe.strip().splitlines()[2:]}
     for key in data["rows"]:                   # the stages on other settings (another VAE) the README quotes
-        if data["rows"][key]["overrides"] and "vae." in key and conv.RunKey.from_key(key).label not in tabled:
+        k = conv.RunKey.from_key(key)
+        # the recipe curve on the four-cycle VAE, superseded by results/lite/time_to_quality.json (docs/reproduce.md)
+        earlier_recipe = k.base_run == "baseline" and "vae.finetune_cycles=3" in k.tag and k.steps <= 4000
+        if data["rows"][key]["overrides"] and "vae." in key and not earlier_recipe:
             say = conv.sweep_sentence if key.startswith("sweep:") else conv.row_sentence
             assert say(data, key) in findings(), key
     # the full model against the baseline, paired by training seed, on the two-cycle VAE
@@ -298,15 +298,17 @@ def test_reproducibility_doc_quotes_the_two_processor_files():
     """docs/reproducibility.md's two-processor table: each number from the committed files it names."""
     doc = " ".join((REPO / "docs" / "reproducibility.md").read_text().split())
     amd = REPO / "results" / "lite" / "cross_machine_amd_epyc_avx2"
-    here, there = (json.loads((d / "probe.json").read_text()) for d in (amd, REPO / "results" / "lite" / "encoders"))
+    one = REPO / "results" / "lite" / "encoders-one-appearance"      # the encoders of the one-appearance renders
+    here, there = (json.loads((d / "probe.json").read_text()) for d in (amd, one))
     for probe in (here, there):
         assert " / ".join(f"{probe[s]['r2']:.4f}" for s in ("pretrained", "finetuned", "distilled")) in doc
         assert " / ".join(f"{probe[s]['r_at_1']:.4f}" for s in ("pretrained", "finetuned", "distilled")) in doc
     assert json.loads((amd / "videos_sha256.json").read_text())["digest"][:8] in doc
-    assert json.loads((REPO / "results" / "lite" / "renders" / "videos_sha256.json").read_text())["digest"][:8] in doc
+    rendered = REPO / "results" / "lite" / "renders-one-appearance" / "videos_sha256.json"
+    assert json.loads(rendered.read_text())["digest"][:8] in doc
     stages = json.loads((amd / "stages.json").read_text())
     assert f"{stages['encoders']['seconds']:.0f} s" in doc and "avx512f" not in stages["encoders"]["machine"]["cpu_flags"]["simd"]
-    seconds = json.loads((REPO / "weights" / "lite" / "encoders" / "shipped.json").read_text())["seconds"]
+    seconds = json.loads((one / "shipped.json").read_text())["seconds"]
     assert f"{sum(seconds.values()):,.0f}" in doc
 
 

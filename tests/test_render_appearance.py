@@ -110,20 +110,20 @@ def test_body_colours_follow_the_clothes_pattern_and_sleeves():
     assert solid.dtype == np.uint8 and solid.shape == body.colors.shape
 
 
-def test_default_config_keeps_the_fixed_render_settings():
-    for profile in ("smoke", "lite"):
-        cfg = C.load(profile)
-        assert cfg.render.appearance == "fixed" and not cfg.render.held_out
-        settings = job.render_settings(cfg)
-        assert sorted(settings["render"]) == sorted(["resolution", "n_frames", "views", "camera_distance",
-                                                     "camera_height", "fov_deg", "track_root", "sole", "backend"])
-        assert "appearance_code" not in settings
+def test_the_smoke_profile_renders_one_look_and_the_lite_profile_many():
+    cfg = C.load("smoke")
+    assert cfg.render.appearance == "fixed" and not cfg.render.held_out
+    settings = job.render_settings(cfg)
+    assert sorted(settings["render"]) == sorted(["resolution", "n_frames", "views", "camera_distance",
+                                                 "camera_height", "fov_deg", "track_root", "sole", "backend"])
+    assert "appearance_code" not in settings
+    lite = C.load("lite")
+    assert lite.render.appearance == "varied" and lite.render.held_out
     shipped = mio.load_json(REPO / "weights" / "lite" / "encoders" / "shipped.json")["inputs"]["render"]
-    assert mio.config_hash(job.render_settings(C.load("lite"))) == shipped   # shipped encoders still match
-    varied = C.load("lite", ["render.appearance=varied"])
-    assert mio.config_hash(job.render_settings(varied)) != shipped
-    assert job.job_config(C.load("lite", ["render.held_out=true"]), Path(".")) == job.job_config(C.load("lite"),
-                                                                                                 Path("."))
+    assert mio.config_hash(job.render_settings(lite)) == shipped          # the shipped encoders match the profile
+    fixed = C.load("lite", ["render.appearance=fixed"])
+    assert mio.config_hash(job.render_settings(fixed)) != shipped
+    assert job.job_config(C.load("smoke", ["render.held_out=true"]), Path(".")) == job.job_config(cfg, Path("."))
 
 
 def test_bad_appearance_settings_are_one_line_errors():

@@ -347,18 +347,24 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     assert shipped["config_hash"] == mio.config_hash(lite.vae)                 # and it is the one shipped
 
 
-def test_the_recipe_table_in_the_docs_is_the_committed_convergence_rows():
+def test_the_recipe_table_in_the_docs_is_the_committed_time_to_quality_rows():
+    """docs/reproduce.md's time-to-quality table is every baseline row of results/lite/time_to_quality.json (the
+    rows on the lite profile's present VAE), and its account of the full model is that file's ours_filtered rows."""
     from motionduet_lite import io as mio
     from motionduet_lite.studies import convergence as conv
     text = (paths.REPO_ROOT / "docs" / "reproduce.md").read_text()
     block = text.split("<!-- generated:time_to_quality -->\n")[1].split("<!-- /generated:time_to_quality -->")[0]
-    keys = []
-    for line in block.splitlines()[2:]:
-        label = line.split(" | ")[0].lstrip("| ")
-        keys += [k for k, r in mio.load_json(conv.RESULTS)["rows"].items()
-                 if r["run"] == "baseline" and conv.RunKey.from_key(k).label == label]
-    assert len(keys) == len(block.splitlines()) - 2
-    assert conv.time_to_quality_table(mio.load_json(conv.RESULTS), keys) == block
+    data = mio.load_json(conv.TIME_TO_QUALITY)
+    keys = conv.recipe_keys(data)
+    assert len(keys) == len(block.splitlines()) - 2 and "baseline@2000" in keys
+    assert conv.time_to_quality_table(data, keys) == block
+    assert " ".join(conv.full_model_sentence(data).split()) in " ".join(text.split())
+    from motionduet_lite import config
+    lite = config.load("lite")                        # every row decodes with the lite profile's VAE
+    from motionduet_lite import repro as X
+    from motionduet_lite.repro import training
+    vae = training.vae_dir(lite, X.data_root(lite)).name
+    assert {r["vae"] for r in data["rows"].values()} == {vae}
 
 
 def test_the_recipe_attributes_in_the_docs_are_the_committed_quality_rows():
@@ -366,15 +372,15 @@ def test_the_recipe_attributes_in_the_docs_are_the_committed_quality_rows():
     from motionduet_lite.studies import convergence as conv
     text = (paths.REPO_ROOT / "docs" / "reproduce.md").read_text()
     said = text.split("<!-- generated:recipe_attributes -->\n")[1].split("\n<!-- /generated:recipe_attributes -->")[0]
-    data = mio.load_json(conv.RESULTS)
-    quality = mio.load_json(paths.REPO_ROOT / "results" / "lite" / "quality_recipe.json")
+    data = mio.load_json(conv.TIME_TO_QUALITY)
+    quality = mio.load_json(paths.REPO_ROOT / "results" / "lite" / "quality_lite_vae.json")
     labels = [part.rsplit(": ", 1)[0] for part in said.rstrip(".").split("; ")[:-1]]
-    keys = [next(k for k, r in data["rows"].items() if r["run"] == "baseline" and conv.RunKey.from_key(k).label == lab)
-            for lab in labels]
-    assert conv.recipe_attributes_sentence(data, quality, keys) + "." == said
+    keys = [next(k for k in conv.recipe_keys(data) if conv.RunKey.from_key(k).label == lab) for lab in labels]
+    assert keys and conv.recipe_attributes_sentence(data, quality, keys) + "." == said
 
 
 def test_the_docs_quote_the_varied_encoder_and_its_model_from_the_committed_files():
+    from motionduet_lite import config
     from motionduet_lite import io as mio
     from motionduet_lite.studies import unseen_appearance as u
     text = " ".join((paths.REPO_ROOT / "docs" / "findings.md").read_text().split())
@@ -387,3 +393,13 @@ def test_the_docs_quote_the_varied_encoder_and_its_model_from_the_committed_file
     said = u.varied_sentence(mio.load_json(res / "unseen_appearance_varied.json"),
                              mio.load_json(res / "convergence.json"), key)
     assert " ".join(said.split()) in text
+    # the encoders of frame differences (the lite profile's), and the full model on them, raw and centred tokens
+    assert " ".join(u.delta_sentence().split()) in text
+    models = "results/lite/unseen_appearance_models.json"
+    for key, study in (("ours_filtered[denoiser.video_input=tokens]@2000", "unseen_appearance_delta.json"),
+                       ("ours_filtered@2000", "unseen_appearance_centred.json")):
+        said = u.varied_sentence(mio.load_json(res / study), mio.load_json(paths.REPO_ROOT / models), key, models,
+                                 f"results/lite/{study}")
+        assert " ".join(said.split()) in text
+    lite = config.load("lite")
+    assert lite.video.frames == "delta" and lite.denoiser.video_input == "centred"

@@ -77,10 +77,17 @@ class MaskedAutoencoder(nn.Module):
             x = blk(x)
         return self.head(self.decoder_norm(x[:, -hid.shape[1]:]))           # (B, N_hidden, patch_dim)
 
+    def seen(self, pixels: Tensor) -> Tensor:
+        """The frames the encoder reads, in [0, 1]: the pixels as rendered, or for an encoder of frame differences
+        (frames="delta") each frame minus the clip's mean frame, centred on mid-grey; the reconstruction target."""
+        if self.encoder.frames == "delta":
+            return (to_unit(self.encoder.inputs(pixels)) - to_unit(torch.zeros_like(pixels[:, :1]))) / 2 + 0.5
+        return to_unit(pixels)
+
     def targets(self, pixels: Tensor) -> Tensor:
         """Per-token pixel targets (B, N, tubelet*P*P*C); standardised per patch and channel if norm_pix_loss."""
         e = self.encoder
-        p = patchify(to_unit(pixels), e.tubelet_size, e.patch_size)          # (B, N, ts*P*P, C)
+        p = patchify(self.seen(pixels), e.tubelet_size, e.patch_size)        # (B, N, ts*P*P, C)
         if self.norm_pix_loss:
             p = (p - p.mean(dim=-2, keepdim=True)) / (p.var(dim=-2, unbiased=True, keepdim=True).sqrt() + 1e-6)
         return p.flatten(2)
@@ -98,7 +105,7 @@ class MaskedAutoencoder(nn.Module):
         statistics, as in the VideoMAE figures): (B, F, H, W, 3) in [0, 1]."""
         e = self.encoder
         B = pixels.shape[0]
-        unit = patchify(to_unit(pixels), e.tubelet_size, e.patch_size)       # (B, N, ts*P*P, C)
+        unit = patchify(self.seen(pixels), e.tubelet_size, e.patch_size)     # (B, N, ts*P*P, C)
         pred = self(pixels, mask).view(B, -1, *unit.shape[2:])               # (B, N_hidden, ts*P*P, C)
         if self.norm_pix_loss:
             hidden = unit[mask].view(B, -1, *unit.shape[2:])

@@ -8,6 +8,11 @@ is kept exactly (query and value carry a bias, the key does not), so public Vide
     encode(pixels).tokens   (B, Tv, D)   Tv = F / tubelet: tokens averaged over space, one per time step
     encode(pixels).pooled   (B, D)       mean of all tokens (VideoMAE mean pooling) = tokens.mean(1)
 
+frames="delta" (config video.frames) makes the encoder read each frame minus the clip's mean frame, pixel by
+pixel, instead of the frames as rendered: what stays still over the clip (the background, the floor, most of a
+body's colouring) cancels, and what moves remains. VideoMAE reads RGB; this is the lite option for renders of
+many appearances (docs/findings.md).
+
 Paper Eq. 1: V = E_Vim(I), the visual feature sequence. Walkthrough: notebooks/04_video_encoder.ipynb
 """
 from __future__ import annotations
@@ -23,6 +28,7 @@ from torch import Tensor, nn
 # ImageNet statistics: VideoMAE normalises pixels with them, so public weights expect them too.
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
+FRAMES = ("rgb", "delta")          # what the encoder reads (VideoViT.inputs); = config_checks CHOICES["video.frames"]
 
 
 def sinusoid_table(n_positions: int, dim: int) -> Tensor:
@@ -126,14 +132,17 @@ class VideoViT(nn.Module):
 
     def __init__(self, image_size: int = 64, patch_size: int = 16, num_frames: int = 16, tubelet_size: int = 2,
                  hidden_size: int = 192, num_layers: int = 6, num_heads: int = 3, mlp_dim: int | None = None,
-                 qv_bias: bool = True, layer_norm_eps: float = 1e-6, final_norm: bool = False, in_channels: int = 3):
+                 qv_bias: bool = True, layer_norm_eps: float = 1e-6, final_norm: bool = False, in_channels: int = 3,
+                 frames: str = "rgb"):
         super().__init__()
+        if frames not in FRAMES:
+            raise ValueError(f"video encoder frames must be one of {FRAMES}, got {frames!r}")
         if image_size % patch_size or num_frames % tubelet_size:
             raise ValueError(f"image_size {image_size} must be a multiple of patch_size {patch_size} and "
                              f"num_frames {num_frames} a multiple of tubelet_size {tubelet_size}")
         self.image_size, self.patch_size = image_size, patch_size
         self.num_frames, self.tubelet_size = num_frames, tubelet_size
-        self.hidden_size, self.in_channels = hidden_size, in_channels
+        self.hidden_size, self.in_channels, self.frames = hidden_size, in_channels, frames
         self.grid = (num_frames // tubelet_size, image_size // patch_size, image_size // patch_size)  # (Tv, h, w)
         self.num_patches = math.prod(self.grid)
         mlp_dim = mlp_dim or 4 * hidden_size
@@ -141,6 +150,8 @@ class VideoViT(nn.Module):
                          tubelet_size=tubelet_size, hidden_size=hidden_size, num_layers=num_layers,
                          num_heads=num_heads, mlp_dim=mlp_dim, qv_bias=qv_bias, layer_norm_eps=layer_norm_eps,
                          final_norm=final_norm, in_channels=in_channels)
+        if frames != "rgb":                      # left out at the default, so encoders saved before it load as they were
+            self.arch["frames"] = frames
         # Tubelet embedding: one Conv3d whose kernel = stride = (tubelet, P, P).
         self.patch_embed = nn.Conv3d(in_channels, hidden_size, kernel_size=(tubelet_size, patch_size, patch_size),
                                      stride=(tubelet_size, patch_size, patch_size))
@@ -158,7 +169,8 @@ class VideoViT(nn.Module):
         return cls(image_size=c.image_size, patch_size=c.patch_size, num_frames=c.num_frames,
                    tubelet_size=c.tubelet_size, hidden_size=width,
                    num_layers=c.student_num_layers if student else c.num_layers,
-                   num_heads=c.student_num_heads if student else c.num_heads, mlp_dim=int(c.mlp_ratio * width))
+                   num_heads=c.student_num_heads if student else c.num_heads, mlp_dim=int(c.mlp_ratio * width),
+                   frames=c.frames)
 
     def check_input(self, pixels: Tensor) -> None:
         want = (self.num_frames, self.in_channels, self.image_size, self.image_size)
@@ -168,10 +180,15 @@ class VideoViT(nn.Module):
         if not torch.isfinite(pixels).all():
             raise ValueError("pixels contain NaN or inf values")
 
+    def inputs(self, pixels: Tensor) -> Tensor:
+        """What the tubelet embedding reads: the pixels themselves ("rgb"), or each frame minus the clip's mean
+        frame ("delta"). (B, F, C, H, W) -> the same shape."""
+        return pixels - pixels.mean(1, keepdim=True) if self.frames == "delta" else pixels
+
     def embed(self, pixels: Tensor) -> Tensor:
         """Tubelet embedding plus positions: (B, F, C, H, W) -> (B, N, D), tokens ordered (t, h, w)."""
         self.check_input(pixels)
-        x = self.patch_embed(pixels.transpose(1, 2))                         # (B, D, Tv, h, w)
+        x = self.patch_embed(self.inputs(pixels).transpose(1, 2))            # (B, D, Tv, h, w)
         return x.flatten(2).transpose(1, 2) + self.pos_embed                 # (B, N, D)
 
     def forward(self, pixels: Tensor, mask: Tensor | None = None) -> Tensor:

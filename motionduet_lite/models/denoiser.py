@@ -96,6 +96,8 @@ class Denoiser(nn.Module):
             video = text.new_zeros(shape)                                     # missing video: V = 0
         else:
             check_tensor("video features", video, shape)
+            if self.cfg.video_input == "centred":                             # the clip's still part removed
+                video = video - video.mean(1, keepdim=True)
         if video_mask is not None:
             video = video * torch.as_tensor(video_mask, device=video.device).reshape(B, 1, 1).to(video.dtype)
         return self.fusion(text, video)

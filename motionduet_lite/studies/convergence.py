@@ -4,6 +4,7 @@ evaluated with the T2M protocol, the loss slope of its last 20% of steps recorde
     motionduet-lite study convergence baseline --steps 2000 4000 8000 16000
     motionduet-lite study convergence baseline --steps 2000 4000 8000 16000 --set diffusion.prediction=epsilon
     motionduet-lite study convergence --report     # rewrite the JSON's summary from the rows it holds
+    motionduet-lite study convergence baseline --steps 2000 4000 --out results/lite/time_to_quality.json
 
 Each stage is the grid's own run (repro.run_task, the lite profile with denoiser.steps = the stage's
 length) in its own cache folder. A stage starts from the previous stage's checkpoint when the learning rate is
@@ -14,7 +15,11 @@ finished stage is read back, a started one resumes.
 
 Writes results/lite/convergence.json: {"rows": {"<run key>": {run, overrides, steps, folder, training (loss
 slope, seconds), trained_s, metrics of each evaluated row (mean, interval)}}}, each row named by its
-repro.keys.RunKey, <run>[<section.field=value>]...@<steps>. The lite rule for "converged": the loss falls by
+repro.keys.RunKey, <run>[<section.field=value>]...@<steps>, and holding the key of the VAE it decodes with ("vae",
+the VAE's cache folder). A key's overrides are relative to the profile of the day the row was written: the
+rows of results/lite/convergence.json were trained before the lite profile's VAE became the walks-first one, so
+there `baseline@2000` decodes with the one-cycle VAE; results/lite/time_to_quality.json (`--out`) holds the
+rows on the profile's present VAE. The lite rule for "converged": the loss falls by
 under 2% per 1,000 steps over the last 20% of its steps (train.loss_slope).
 """
 from __future__ import annotations
@@ -33,6 +38,7 @@ from ..repro.runs import find_run
 from ..repro.training import copy_checkpoint, plan_run
 
 RESULTS = paths.REPO_ROOT / "results" / "lite" / "convergence.json"
+TIME_TO_QUALITY = paths.REPO_ROOT / "results" / "lite" / "time_to_quality.json"   # the rows on the present lite VAE
 METRICS = ("R_precision_top3", "FID", "MM_Dist", "Diversity", "MultiModality")
 
 
@@ -41,7 +47,7 @@ def _folder(cfg: C.Config, name: str):
     bank = X.build_bank(cfg, vae, vae_folder, progress=False)
     run, weights = find_run(cfg, name)
     den_cfg, folder, _video, _stats = plan_run(cfg, weights, bank)      # the grid's own folder and config
-    return folder, den_cfg
+    return folder, den_cfg, Path(vae_folder).name
 
 
 def _seed_from(prev: Path, folder: Path, den_cfg) -> None:
@@ -62,13 +68,13 @@ def grows(den_cfg) -> bool:
     return den_cfg.schedule == "constant" and not den_cfg.warmup
 
 
-def study(name: str, steps: list[int], overrides: list[str], profile: str = "lite") -> dict:
+def study(name: str, steps: list[int], overrides: list[str], profile: str = "lite", out: Path | None = None) -> dict:
     torch.set_num_threads(1)
-    out_file = results_file(profile)
+    out_file = Path(out) if out is not None else results_file(profile)
     data, prev = {"rows": {}}, None
     for n in sorted(steps):
         cfg = C.load(profile, [*overrides, f"denoiser.steps={n}", f"exp.runs={name}"])
-        folder, den_cfg = _folder(cfg, name)
+        folder, den_cfg, vae_key = _folder(cfg, name)
         if prev is not None and grows(den_cfg):
             _seed_from(prev, folder, den_cfg)
         stage = RunKey.of(name, overrides, n)
@@ -82,7 +88,7 @@ def study(name: str, steps: list[int], overrides: list[str], profile: str = "lit
                              for m in METRICS if m in res["metrics"]}
         data = mio.load_json(out_file) if out_file.is_file() else {"rows": {}}   # another study may have written
         data["rows"][stage.key] = {
-            "run": name, "overrides": overrides, "steps": n, "folder": folder.name,
+            "run": name, "overrides": overrides, "steps": n, "folder": folder.name, "vae": vae_key,
             "training": training_summary(folder), "trained_s": out.get("trained_s"), "rows": rows}
         mio.save_json(out_file, _summarise(data))
         prev = folder
@@ -117,18 +123,41 @@ def readme_sentence(data: dict, run: str = "baseline", row: str = "baseline_auto
     return "; ".join(out)
 
 
+def recipe_keys(data: dict, run: str = "baseline") -> list[str]:
+    """The rows of `run` (any training seed) in a time-to-quality JSON, in the docs' order: the grid's own recipe
+    first, then each other recipe, shorter runs first, the training seeds of one recipe and length together."""
+    def order(k):
+        key = RunKey.from_key(k)
+        return (key.tag != "", key.tag, key.steps, key.seed)
+    return sorted((k for k, v in data["rows"].items() if RunKey.from_key(k).base_run == run), key=order)
+
+
 def time_to_quality_table(data: dict, keys: list[str], row: str = "baseline") -> str:
     """The docs' time-to-quality table: for each convergence row of `keys` (RunKey strings, one training recipe
     and length each), its training seconds on this machine and the result row `row`'s R@3 and FID (mean and
     Student-t interval over the protocol's replications), from the convergence JSON."""
     lines = ["| run (recipe, length) | training s | R@3 | FID |", "|---|---|---|---|"]
     for k in keys:
-        r = data["rows"][k]
-        m = r["rows"][row]
+        r, seed = data["rows"][k], RunKey.from_key(k).seed
+        m = r["rows"][f"{row}@seed{seed}" if seed else row]              # a training-seed replica's own row
         lines.append(f"| {RunKey.from_key(k).label} | {r['training']['seconds']:,.0f} | "
                      f"{m['R_precision_top3']['mean']:.3f} ± {m['R_precision_top3']['interval']:.3f} | "
                      f"{m['FID']['mean']:.3f} ± {m['FID']['interval']:.3f} |")
     return "\n".join(lines) + "\n"
+
+
+def full_model_sentence(data: dict, run: str = "ours_filtered") -> str:
+    """The docs' account of the full model in a time-to-quality JSON: each recipe's FID and R@3 with video and
+    from text alone (the protocol's mean and interval), from the JSON."""
+    def fmt(m):
+        return (f"FID {m['FID']['mean']:.3f} ± {m['FID']['interval']:.3f}, "
+                f"R@3 {m['R_precision_top3']['mean']:.3f}")
+    parts = []
+    for k in recipe_keys(data, run):
+        r = data["rows"][k]["rows"]
+        parts.append(f"{RunKey.from_key(k).label}: {fmt(r[run])} with video, {fmt(r[run + '_text_only'])} "
+                     f"from text alone")
+    return "; ".join(parts)
 
 
 def recipe_attributes_sentence(data: dict, quality: dict, keys: list[str]) -> str:
@@ -248,11 +277,14 @@ def add_arguments(p) -> None:
     p.add_argument("--set", nargs="*", default=[], help="config overrides, e.g. diffusion.prediction=epsilon")
     p.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)
     p.add_argument("--report", action="store_true", help="only rewrite the summary of the committed JSON")
+    p.add_argument("--out", type=Path, default=None, help="the JSON to add the rows to (default: "
+                                                          "results/lite/convergence.json for the lite profile)")
 
 
 def run(args) -> int:
     if args.report:
-        mio.save_json(RESULTS, _summarise(mio.load_json(RESULTS)))
+        out = args.out or RESULTS
+        mio.save_json(out, _summarise(mio.load_json(out)))
         return 0
-    study(args.run, args.steps, args.set, args.profile)
+    study(args.run, args.steps, args.set, args.profile, args.out)
     return 0

@@ -29,9 +29,11 @@ from .clean_rules import filter_composition
 ARMS = ("baseline", "baseline_filtered", "baseline_random_drop")
 METRICS = ("FID", "MM_Dist", "R_precision_top3")
 TRAINED_BY = ("data", "text", "vae", "denoiser", "diffusion", "guidance", "eval")   # the sections the arms depend on
-# the committed arms were trained on the lite profile's VAE of their time, its first cycle alone; the report keys
-# them by that config until they are retrained on the walks-first VAE (pass () to key a run on the profile as it is)
-TRAINED_ON = ("vae.finetune_steps=0", "vae.finetune_decay=0", "vae.finetune_cycles=1", "vae.restarts=")
+# the committed arms were trained on the lite profile of their time: its VAE's first cycle alone, the denoiser reading
+# the video tokens raw (the arms read no video, but the setting is part of the config they are keyed by); the report
+# keys them by that config until they are retrained (pass () to key a run on the profile as it is)
+TRAINED_ON = ("vae.finetune_steps=0", "vae.finetune_decay=0", "vae.finetune_cycles=1", "vae.restarts=",
+              "denoiser.video_input=tokens")
 FOLDER = paths.REPO_ROOT / "results" / "lite" / "filter_control"
 
 

@@ -226,7 +226,7 @@ def held_out_videos(renders: Path, ids: list[str]) -> list[np.ndarray] | None:
     return [np.load(folder / "videos" / f"{i}.npy") for i in ids]
 
 
-PROBES = {"one appearance": "results/lite/encoders", "varied appearances": "results/lite/encoders-varied"}
+PROBES = {"one appearance": "results/lite/encoders-one-appearance", "varied appearances": "results/lite/encoders-varied"}
 
 
 def encoder_probe_sentence(root: Path = REPO) -> str:
@@ -269,7 +269,7 @@ def longer_finetune_sentence(root: Path = REPO, base: str = "results/lite/encode
 
 def augment_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied",
                      augmented: str = "results/lite/encoders-varied-aug",
-                     one: str = "results/lite/encoders") -> str:
+                     one: str = "results/lite/encoders-one-appearance") -> str:
     """docs/findings.md's sentence on the varied-appearance encoders fine-tuned and distilled on augmented clips
     (`augmented`, video.augment, the same pretraining as `base`): the fine-tuned and distilled probes as rendered
     and held out, the held-out share of the rendered score, beside `base`'s."""
@@ -307,14 +307,33 @@ def patch_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied-
             f"one thread): {probes(finer)}, against {probes(base)} with {q}-pixel patches.")
 
 
-def varied_sentence(data: dict, conv: dict, key: str) -> str:
-    """docs/findings.md's account of the model trained on the varied encoder's features: its convergence row `key`
-    (lite protocol) and its unseen-appearance rows (`data`, the study JSON of that model)."""
+def delta_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied-aug",
+                   delta: str = "results/lite/encoders") -> str:
+    """docs/findings.md's sentence on the encoders that read frame differences (`delta`, video.frames=delta, the
+    lite profile's encoders) against those that read the frames as rendered (`base`), with the same augmentation
+    and lengths: each stage's probe as rendered and held out, and the held-out share of the rendered score."""
+    c = mio.load_json(root / delta / "config.json")["video"]
+
+    def probes(folder):
+        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
+        return ", ".join(f"{st} R² {seen[st]['r2']:.2f} as rendered and {held[st]['r2']:.2f} held out "
+                         f"({held[st]['r2'] / seen[st]['r2']:.2f} of it)" for st in store.STAGES)
+    return (f"Reading frame differences (video.frames={c['frames']}: each frame minus the clip's mean frame, "
+            f"encoders/video.py; the lite profile's encoders, `{delta}/`), with the same augmentation "
+            f"(video.augment={c['augment']}) and lengths, pretrained afresh: {probes(delta)}, against "
+            f"{probes(base)} reading the frames as rendered.")
+
+
+def varied_sentence(data: dict, conv: dict, key: str, conv_file: str = "results/lite/convergence.json",
+                    study_file: str = "results/lite/unseen_appearance_varied.json") -> str:
+    """docs/findings.md's account of a model trained on a varied-appearance encoder's features: its row `key` of
+    the convergence-study JSON `conv` (`conv_file`; lite protocol) and its unseen-appearance rows (`data`, the
+    study JSON of that model, `study_file`)."""
     r = conv["rows"][key]["rows"]
     grid = "; ".join(f"{k.replace('_', ' ')} FID {v['FID']['mean']:.2f}, R@3 {v['R_precision_top3']['mean']:.3f}"
                      for k, v in r.items())
-    return (f"`{key}` (`results/lite/convergence.json`): {grid}. From its unseen-appearance study "
-            f"(`results/lite/unseen_appearance_varied.json`): {readme_sentence(data)}.")
+    return (f"`{key}` (`{conv_file}`): {grid}. From its unseen-appearance study "
+            f"(`{study_file}`): {readme_sentence(data)}.")
 
 
 def readme_sentence(data: dict) -> str:

@@ -197,7 +197,7 @@ def probe_draw(n: Mapping, path: Path) -> None:
             floor = -0.45 if m == "r2" else 0.0               # a negative R^2 (worse than the mean) is cut here
             ax.bar(x + w / 2, [max(v, floor) for v in vals], w, color="#8c8c8c", label="held-out appearances")
             for xi, v in zip(x, vals):
-                ax.annotate(f"{v:.2f}", (xi + w / 2, max(v, floor)), ha="center", fontsize=7,
+                ax.annotate(f"{v:.2f}" if m == "r2" else f"{v:.3f}", (xi + w / 2, max(v, floor)), ha="center", fontsize=7,
                             va="top" if v < 0 else "bottom", xytext=(0, -2 if v < 0 else 2),
                             textcoords="offset points")
         ax.set_xticks(x, labels)
