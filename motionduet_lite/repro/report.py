@@ -44,6 +44,14 @@ def _text_encoder(cfg) -> str:
         f", {cfg.text.max_tokens} tokens"
 
 
+def _video_path(cfg) -> str:
+    looks = {"fixed": "one look", "varied": "a look per clip"}.get(cfg.render.appearance, cfg.render.appearance)
+    frames = {"rgb": "the frames (RGB)", "delta": "frame differences"}.get(cfg.video.frames, cfg.video.frames)
+    tokens = {"tokens": "as they are", "centred": "centred over the clip"}.get(cfg.denoiser.video_input,
+                                                                              cfg.denoiser.video_input)
+    return f"{looks}{' + a held-out set' if cfg.render.held_out else ''}; {frames}; {tokens}"
+
+
 def protocol_rows(profiles=PROFILES) -> list[tuple[str, list[str]]]:
     """(what, [value per profile]) for every setting in which the runs' evaluation differs."""
     cfgs = [config.load(p) for p in profiles]
@@ -63,6 +71,7 @@ def protocol_rows(profiles=PROFILES) -> list[tuple[str, list[str]]]:
                                                   c.eval.movement_latent, c.eval.embed_dim))),
         row("evaluator word vectors", _word_vectors),
         row("text encoder (conditioning)", _text_encoder),
+        row("renders; what the video encoder reads; what the fusion reads of its tokens", _video_path),
         row("R-precision batch; Diversity pairs", lambda c: f"{c.eval.r_precision_batch}; {c.eval.diversity_pairs}"),
         row("MultiModality texts × generations × pairs",
             lambda c: f"{c.eval.mm_texts} × {c.eval.mm_repeats} × {c.eval.mm_pairs}"),
