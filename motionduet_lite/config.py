@@ -169,8 +169,8 @@ class VideoEncoderConfig:
                       pretrain_steps=40, finetune_steps=40, distill_steps=20, student_finetune_steps=20,
                       batch_size=8),
         # lite: on renders of many appearances the encoder reads frame differences and is fine-tuned and distilled
-        # on zoomed, shifted and recoloured clips (results/lite/encoders-varied-delta/ against the RGB encoders;
-        # docs/findings.md)
+        # on zoomed, shifted and recoloured clips (results/lite/encoders/ against the RGB ones of
+        # results/lite/encoders-varied-aug/; docs/findings.md)
         "lite": dict(augment="scale+colour", frames="delta"),
         "paper": dict(image_size=224, hidden_size=1408, num_layers=40, num_heads=16,  # ViT-g/14-ish sizes
                       decoder_hidden_size=512, decoder_num_layers=4, decoder_num_heads=8,

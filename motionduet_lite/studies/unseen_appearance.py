@@ -251,6 +251,14 @@ def encoder_probe_sentence(root: Path = REPO) -> str:
     return out
 
 
+def _probes(root: Path, folder: str, stages, share: bool = False) -> str:
+    """"<stage> R² x as rendered and y held out[ (y/x of it)]" for each of `stages`, from `folder`'s probe.json and
+    probe_held_out.json (the findings' encoder sentences)."""
+    seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
+    return ", ".join(f"{st} R² {seen[st]['r2']:.2f} as rendered and {held[st]['r2']:.2f} held out"
+                     + (f" ({held[st]['r2'] / seen[st]['r2']:.2f} of it)" if share else "") for st in stages)
+
+
 def longer_finetune_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied",
                              longer: str = "results/lite/encoders-varied-ft3600") -> str:
     """docs/findings.md's sentence on the varied-appearance encoders fine-tuned longer (`longer`, the same
@@ -259,9 +267,7 @@ def longer_finetune_sentence(root: Path = REPO, base: str = "results/lite/encode
     t1 = mio.load_json(root / longer / "training.json")["stages"]["finetuned"]["seconds"]
 
     def probes(folder):
-        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
-        return ", ".join(f"{s} R² {seen[s]['r2']:.2f} as rendered and {held[s]['r2']:.2f} held out"
-                         for s in ("finetuned", "distilled"))
+        return _probes(root, folder, ("finetuned", "distilled"))
     return (f"Fine-tuned {c1['finetune_steps'] / c0['finetune_steps']:.0f} times as long ({c1['finetune_steps']:,} "
             f"steps, {t1 / 60:.0f} min; the student's {c1['student_finetune_steps']:,}; `{longer}/`) from the same "
             f"pretraining: {probes(longer)}, against {probes(base)} at {c0['finetune_steps']:,} steps.")
@@ -276,9 +282,7 @@ def augment_sentence(root: Path = REPO, base: str = "results/lite/encoders-varie
     kind = mio.load_json(root / augmented / "config.json")["video"]["augment"]
 
     def probes(folder):
-        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
-        return ", ".join(f"{s} R² {seen[s]['r2']:.2f} as rendered and {held[s]['r2']:.2f} held out "
-                         f"({held[s]['r2'] / seen[s]['r2']:.2f} of it)" for s in ("finetuned", "distilled"))
+        return _probes(root, folder, ("finetuned", "distilled"), share=True)
     pre = {f: mio.load_json(root / f / "probe.json")["pretrained"]["r2"] for f in (base, one)}
     return (f"Fine-tuned and distilled on clips zoomed, shifted and recoloured (video.augment={kind}, "
             f"encoders/augment.py; `{augmented}/`) from the same pretraining: {probes(augmented)}, against "
@@ -295,9 +299,7 @@ def patch_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied-
         return mio.load_json(root / folder / "config.json")["video"]
 
     def probes(folder):
-        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
-        return ", ".join(f"{st} R² {seen[st]['r2']:.2f} as rendered and {held[st]['r2']:.2f} held out"
-                         for st in ("pretrained", "finetuned"))
+        return _probes(root, folder, ("pretrained", "finetuned"))
     secs = mio.load_json(root / finer / "training.json")["stages"]
     p, q = cfg(finer)["patch_size"], cfg(base)["patch_size"]
     side = cfg(finer)["image_size"]
@@ -315,9 +317,7 @@ def delta_sentence(root: Path = REPO, base: str = "results/lite/encoders-varied-
     c = mio.load_json(root / delta / "config.json")["video"]
 
     def probes(folder):
-        seen, held = (mio.load_json(root / folder / n) for n in ("probe.json", "probe_held_out.json"))
-        return ", ".join(f"{st} R² {seen[st]['r2']:.2f} as rendered and {held[st]['r2']:.2f} held out "
-                         f"({held[st]['r2'] / seen[st]['r2']:.2f} of it)" for st in store.STAGES)
+        return _probes(root, folder, store.STAGES, share=True)
     return (f"Reading frame differences (video.frames={c['frames']}: each frame minus the clip's mean frame, "
             f"encoders/video.py; the lite profile's encoders, `{delta}/`), with the same augmentation "
             f"(video.augment={c['augment']}) and lengths, pretrained afresh: {probes(delta)}, against "
