@@ -102,3 +102,30 @@ def test_the_command_checks(capsys):
     assert cli.main(["figures", "--check", "04_probe"]) == 0
     assert "match their committed sources" in capsys.readouterr().out
     assert cli.main(["figures", "--check", "no_such_figure"]) == 2
+
+
+def _stage(seconds, config="c1", **extra):
+    return {"seconds": seconds, "overrides": [], "config": config, "machine": {"cpu": "CPU X", "cores": 2}, **extra}
+
+
+def test_a_merged_stage_log_counts_each_shards_grid_and_refuses_a_mismatched_shard(tmp_path):
+    """A grid trained in shards (reproduce --shard i/n, then --merge): the README's total adds the shards'
+    denoisers stages to the merged log, whose own denoisers stage only copied their files."""
+    log = {"data": _stage(60), "denoisers": _stage(30, merge=True, summary={"shards": 2, "runs": 5})}
+    (tmp_path / "results" / "lite" / "reproduce").mkdir(parents=True)
+    (tmp_path / "results" / "lite" / "reproduce" / "stages.json").write_text(json.dumps(log))
+    shards = tmp_path / "results" / "lite" / "shards"
+    shards.mkdir()
+    for i, s in enumerate((1200, 1800)):
+        (shards / f"stages-shard-{i}-of-2.json").write_text(json.dumps({"data": _stage(5), "denoisers": _stage(s)}))
+    m = K.main_job(tmp_path)
+    assert m["grid_s"] == 3000 and m["total_s"] == 3090 and list(m["shards"]) == [
+        "stages-shard-0-of-2.json", "stages-shard-1-of-2.json"]
+    assert K.main_job_sentence(tmp_path).endswith(
+        "adds up to 52 min, on CPU X, 2 cores (its grid in 2 shards run one after another, 20 + 30 min).\n")
+    (shards / "stages-shard-1-of-2.json").write_text(json.dumps({"denoisers": _stage(1800, config="c2")}))
+    with pytest.raises(ValueError, match="stages-shard-1-of-2.json: config c2 is not the merged run's c1"):
+        K.main_job(tmp_path)
+    (shards / "stages-shard-1-of-2.json").unlink()
+    with pytest.raises(ValueError, match="1 shard logs with a denoisers stage, but .* read 2 shards"):
+        K.main_job(tmp_path)

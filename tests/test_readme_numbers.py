@@ -259,17 +259,22 @@ def _duration(seconds: float) -> str:
 
 def test_stage_times_are_the_committed_stage_logs():
     """Each stage row of docs/reproduce.md's table quotes the time of the committed stage log (results/lite/
-    reproduce/stages.json), the log of the last lite run; the README quotes its total; the grid's size is the lite
-    profile's (repro/runs.py)."""
+    reproduce/stages.json), the log of the last lite run; the README quotes its total, which counts each shard's
+    denoisers stage when the grid ran in shards (results/lite/shards/stages-shard-*.json); the grid's size is the
+    lite profile's (repro/runs.py)."""
     from motionduet_lite import config
     from motionduet_lite.repro import runs
+    from motionduet_lite.teach import key_figures
     log = mio.load_json(REPO / "results" / "lite" / "reproduce" / "stages.json")
     text = REPRODUCE.read_text()
     for stage, entry in log.items():
         row = next((ln for ln in text.splitlines() if ln.startswith(f"| `{stage}` |")), None)
         assert row is not None, f"docs/reproduce.md's stage table has no row for {stage}"
         assert _duration(entry["seconds"]) in row, (stage, _duration(entry["seconds"]), row)
-    total = sum(e["seconds"] for e in log.values())
+    shards = key_figures.shard_logs(REPO, log)
+    for name, entry in shards.items():
+        assert _duration(entry["seconds"]) in text, (name, _duration(entry["seconds"]))
+    total = sum(e["seconds"] for e in log.values()) + sum(e["seconds"] for e in shards.values())
     assert f"{total / 60:.0f} min in all" in text
     assert f"adds up to {total / 60:.0f} min" in README.read_text()
     grid = runs.grid(config.load("lite"))
@@ -337,3 +342,9 @@ def test_every_number_of_the_readme_comes_from_a_committed_file():
     found = re.findall(r"\d+(?:[.,]\d+)*", _prose(README.read_text()))
     stray = sorted(set(found) - allowed)
     assert not stray, f"numbers in README.md without a committed source: {stray}"
+
+
+def test_the_punch_and_lean_fit_is_quoted_from_its_json():
+    text = " ".join(findings().split())
+    study = mio.load_json(REPO / "results" / "lite" / "vae_study.json")
+    assert " ".join(_study("vae").fit_checks_sentence(study, "punch_lean_fit").split()) in text

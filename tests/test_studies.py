@@ -320,6 +320,7 @@ def test_the_docs_quote_the_vae_long_run_and_the_fits_from_the_committed_json():
     assert " ".join(vae.gait_rows_sentence(d, ["four_cycle_gait", "gait4_3000"]).split()) in text
     assert " ".join(vae.train_walks_sentence(d, ["one_cycle", "four_cycle"]).split()) in text
     assert " ".join(vae.fit_walks_more_sentence(d, ["walks_from4"]).split()) in text
+    assert " ".join(vae.fit_checks_sentence(d, "punch_lean_fit").split()) in text       # punches and leans
     assert " ".join(vae.gait_rows_sentence(d, ["four_cycle_gait", "walks_fit_only", "walks_then_all"]).split()) in text
     assert " ".join(vae.long_run_sentence(d, "walks_then_all").split()) in text
     assert " ".join(vae.gait_rows_sentence(d, ["walks_then_all_lr1e4", "walks_then_all_g20", "loco100_1000"]).split()) in text

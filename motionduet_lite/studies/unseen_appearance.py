@@ -4,10 +4,12 @@
         [--out results/lite/unseen_appearance.json] [--png figures/unseen_appearance.png]
         [--checks results/lite/attribute_checks.json]
 
-Every render of the lite data uses one body (left limbs red, right blue, light chest, dark back) and cameras at
-0.9 m. Here the first `--clips` test clips are rendered again, four views each as in the data, with
-  recoloured      another palette for every part (left limbs orange, right limbs green, a teal chest, a grey back)
-  camera_high     the cameras at 1.4 m instead of 0.9 (still looking horizontally: the body sits lower in frame)
+The first `--clips` test clips are rendered again, four views each as in the data, with
+  recoloured      one palette for every part (left limbs orange, right limbs green, a teal chest, a grey back):
+                  against the fixed look (left red, right blue, light chest, dark back) a new one, and greens
+                  and teals are hues the varied looks (render.appearance=varied) never draw
+  camera_high     the cameras at 1.4 m instead of the fixed look's 0.9, looking horizontally (the body sits lower
+                  in frame; inside the varied looks' camera heights, though those look down at the body)
   both            the two together
 beside the clip's own cached render ("seen"), and, when the render stage drew them (`render.held_out=True`), the
 test clips under its held-out appearances ("held_out": colourings and cameras outside the training ranges of

@@ -56,6 +56,7 @@ from ..dataset import HumanML3D, collate
 from ..features import features_to_joints
 from ..models import MotionVAE, vae_training_step
 from ..repro import training
+from ..repro import attributes as AT
 from ..repro.attributes import stride
 from ..skeleton import LEFT_JOINTS, RIGHT_JOINTS
 from ..synth.checks import foot_skating
@@ -465,6 +466,25 @@ def _walk_scores(vae, clips, mean: np.ndarray, std: np.ndarray) -> dict:
     return {"stride_ratio": float(np.median(ratios)) if ratios else None, "mpjpe_mm": err / n if n else None}
 
 
+def _check_scores(vae, clips, mean: np.ndarray, std: np.ndarray, root: Path) -> list[int]:
+    """[passed, checked]: the attribute checks (repro/attributes.py, all of them: each passes >= 95% of ground truth,
+    results/lite/attribute_checks.json) that the first caption of each clip states, run on its posterior-mean
+    reconstruction."""
+    m_t, s_t = torch.from_numpy(mean).float(), torch.from_numpy(std).float()
+    passed = checked = 0
+    with torch.no_grad():
+        for cid, m in clips:
+            caption = (root / "texts" / f"{cid}.txt").read_text(encoding="utf-8").split("\n")[0].split("#")[0]
+            stated = AT.parse_caption(caption)
+            if not stated:
+                continue
+            x = ((torch.from_numpy(m).float() - m_t) / s_t)[None]
+            joints = features_to_joints(_reconstruct(vae, x) * s_t + m_t, check=False)[0].numpy()
+            got = AT.score(joints, stated)
+            passed, checked = passed + sum(got.values()), checked + len(got)
+    return [passed, checked]
+
+
 def _training_clips(cfg: C.Config, what: str):
     """(dataset, {clip id: its generator actions}, [(id, features cut to the unit length)]) for the whole clips
     of the training split that the generator's metadata describes (the actions cover every clip it lists, so
@@ -492,12 +512,17 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     init: a VAE checkpoint folder (or saved pipeline) to start from instead of a fresh VAE: does a VAE trained on
     everything learn the steps from the walks alone, and sooner? The fitted weights are kept as a checkpoint
     folder, study_dir(name)/fit (model.safetensors, config.json), which `train --init` can continue on the whole
-    data (a curriculum: walks first). action: fit the lone clips of another generator action (run, jog, ...)."""
+    data (a curriculum: walks first). action: fit the lone clips of another generator action (run, jog, ...), or
+    of several at once ("punch+stretch"). Each scoring also runs the attribute checks on the reconstructions of the
+    fitted clips and of the test split's (_check_scores: "checks", "test_checks", [passed, checked]), from step 0
+    (the starting VAE) when there is `init`."""
     cfg = C.load(profile, overrides)
     ds, acts, whole = _training_clips(cfg, "fit-walks")
     meta_path = X.data_root(cfg) / "metadata.json"
-    clips = [(c, m) for c, m in whole if acts[c] == [action]][:n_clips]
-    test_walks = [(c, m) for c, m in _test_clips(cfg)[0] if acts.get(c) == [action]]
+    wanted = set(action.split("+"))
+    lone = lambda c: acts.get(c) is not None and len(acts[c]) == 1 and acts[c][0] in wanted
+    clips = [(c, m) for c, m in whole if lone(c)][:n_clips]
+    test_walks = [(c, m) for c, m in _test_clips(cfg)[0] if lone(c)]
     if len(clips) < n_clips:
         print(f"{name}: the training split holds {len(clips)} single-action {action} clips; fitting all of them "
               f"(--clips {n_clips})", flush=True)
@@ -514,6 +539,27 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     rng = np.random.default_rng(cfg.data.seed)
     normed = [torch.from_numpy(((m - ds.mean) / ds.std).astype(np.float32)) for _, m in clips]
     curve, t0 = [], time.perf_counter()
+    root = X.data_root(cfg)
+
+    def scores(step, out=None):
+        vae.eval()
+        sc = _walk_scores(vae, clips, ds.mean, ds.std)
+        held = _walk_scores(vae, test_walks, ds.mean, ds.std) if test_walks else {}
+        sc.update({f"test_{k}": v for k, v in held.items()})
+        sc["checks"] = _check_scores(vae, clips, ds.mean, ds.std, root)
+        if test_walks:
+            sc["test_checks"] = _check_scores(vae, test_walks, ds.mean, ds.std, root)
+        vae.train()
+        loss = {"rec": float(out["rec"]), "joint": float(out["joint"])} if out is not None else {}
+        curve.append({"step": step, **loss, **sc})
+        ratio = "-" if sc["stride_ratio"] is None else f"{sc['stride_ratio']:.3f}"
+        print(f"{name}: step {step}, stride ratio {ratio}, MPJPE {sc['mpjpe_mm']:.1f} mm, checks passed "
+              f"{sc['checks'][0]}/{sc['checks'][1]}"
+              + (f" ({sc['test_checks'][0]}/{sc['test_checks'][1]} on the test clips)" if test_walks else ""),
+              flush=True)
+
+    if init:
+        scores(0)
     for step in range(1, steps + 1):
         idx = rng.choice(len(clips), batch, replace=False)
         T = max(len(normed[i]) for i in idx)
@@ -525,14 +571,7 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
         out["loss"].backward()
         opt.step()
         if step % every == 0 or step == steps:
-            vae.eval()
-            sc = _walk_scores(vae, clips, ds.mean, ds.std)
-            held = _walk_scores(vae, test_walks, ds.mean, ds.std) if test_walks else {}
-            sc.update({f"test_{k}": v for k, v in held.items()})
-            vae.train()
-            curve.append({"step": step, "rec": float(out["rec"]), "joint": float(out["joint"]), **sc})
-            print(f"{name}: step {step}, rec {curve[-1]['rec']:.4f}, stride ratio {sc['stride_ratio']:.3f}, "
-                  f"MPJPE {sc['mpjpe_mm']:.1f} mm", flush=True)
+            scores(step, out)
     res = {"overrides": list(overrides), **({"action": action} if action != "walk" else {}), "clips": len(clips), "test_walks": len(test_walks), "steps": steps, "batch": batch,
            "seconds": round(time.perf_counter() - t0, 1), "curve": curve, **({"init": init} if init else {})}
     fit = study_dir(name, profile) / "fit"
@@ -799,6 +838,23 @@ def fit_walks_more_sentence(d: dict, names: list[str]) -> str:
     return "; ".join(parts) + " (`results/lite/vae_study.json`)."
 
 
+def fit_checks_sentence(d: dict, name: str) -> str:
+    """The docs' account of a fit-walks run scored with the attribute checks (its curve's "checks" and
+    "test_checks", [passed, checked] by step): what the reconstructions of the fitted clips, and of the test
+    split's clips of the same actions, show of what their captions state."""
+    r = d["fit_walks"][name]
+    fmt = lambda key: ", ".join(f"{c['step']:,}: {c[key][0]}/{c[key][1]}" for c in r["curve"] if key in c)
+    over = ", ".join(r["overrides"])
+    start = f"from {r['init']}" if r.get("init") else "from scratch"
+    acts = r.get("action", "walk").replace("+", ", ")
+    return (f"`{name}` ({over + ', ' if over else ''}{start}; the training split's {r['clips']} lone clips of "
+            f"{acts}, batch {r['batch']}): attribute checks passed on their reconstructions by step {fmt('checks')}; "
+            f"on the test split's {r['test_walks']} lone clips of those actions {fmt('test_checks')}; the median "
+            "stride ratio of the fitted clips by step "
+            + ", ".join(f"{c['step']:,}: {c['stride_ratio']:.2f}" for c in r["curve"] if c.get("stride_ratio") is not None)
+            + " (`results/lite/vae_study.json`).")
+
+
 def gait_rows_sentence(d: dict, names: list[str]) -> str:
     """The docs' gait comparison of study rows `names` (each scored with stride_ratio): stride ratio, foot skate
     against the sources' and MPJPE on the test split."""
@@ -920,7 +976,8 @@ def add_arguments(p) -> None:
     f.add_argument("--batch", type=int, default=16)
     f.add_argument("--clips", type=int, default=64)
     f.add_argument("--every", type=int, default=200)
-    f.add_argument("--action", default="walk", help="fit the lone clips of this generator action")
+    f.add_argument("--action", default="walk", help="fit the lone clips of this generator action, or of several "
+                   "joined by + (punch+stretch)")
     f.add_argument("--init", default=None, help="start from this VAE checkpoint folder or saved pipeline "
                                                 "(e.g. weights/lite/vae/ckpt) instead of a fresh VAE")
     f.add_argument("--profile", default="lite", choices=C.PROFILE_NAMES)

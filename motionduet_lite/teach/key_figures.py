@@ -723,6 +723,7 @@ def figures_block(root: Path | None = None) -> str:
 
 
 STAGES_LOG = "results/lite/reproduce/stages.json"
+SHARD_LOGS = "results/lite/shards"            # stages-shard-<i>-of-<n>.json of a grid run in shards, then merged
 STAGE_WHAT = {
     "data": "procedural motions in HumanML3D's format",
     "render": "the skinned body from four cameras, headless pyvista",
@@ -748,26 +749,63 @@ def _logged_runs(entry: Mapping) -> list[str]:
     return []
 
 
+def shard_logs(root: Path, log: Mapping) -> dict[str, dict]:
+    """{file name: its denoisers entry} of the shard logs a merged stage log's grid came from: when the log's
+    denoisers stage merged shards (reproduce --merge), the grid was trained by `reproduce --shard i/n`, each shard's
+    log in SHARD_LOGS; they must hold as many shards as the merge read and the same config hash."""
+    den = log.get("denoisers", {})
+    if not den.get("merge"):
+        return {}
+    found = {}
+    for f in sorted((root / SHARD_LOGS).glob("stages-shard-*-of-*.json")):
+        entry = json.loads(f.read_text()).get("denoisers")
+        if entry is not None:
+            found[f.name] = entry
+    want = den.get("summary", {}).get("shards")
+    if want is not None and len(found) != want:
+        raise ValueError(f"{SHARD_LOGS}: {len(found)} shard logs with a denoisers stage, but {STAGES_LOG}'s merge "
+                         f"read {want} shards")
+    other = sorted(n for n, e in found.items() if e.get("config") != den.get("config"))
+    if other:
+        raise ValueError(f"{SHARD_LOGS}/{other[0]}: config {found[other[0]].get('config')} is not the merged "
+                         f"run's {den.get('config')}")
+    return found
+
+
 def main_job(root: Path | None = None) -> dict:
-    """The committed stage log's total and the lite grid's size (repro/runs.py `grid` on the lite profile)."""
+    """The committed stage log's total and the lite grid's size (repro/runs.py `grid` on the lite profile). A log
+    whose grid was trained in shards counts each shard's denoisers stage (`shards`, `grid_s`) with the merge."""
     root = paths.REPO_ROOT if root is None else Path(root)
     log = _json(root, STAGES_LOG)
     grid = grid_runs.grid(config.load("lite"))
     logged = _logged_runs(log.get("denoisers", {}))
-    return {"log": log, "total_s": sum(e["seconds"] for e in log.values()),
-            "grid": len(grid), "grid_sweeps": sum(r.name.startswith("sweep:") for r in grid),
+    shards = shard_logs(root, log)
+    grid_s = sum(e["seconds"] for e in shards.values())
+    return {"log": log, "total_s": sum(e["seconds"] for e in log.values()) + grid_s, "shards": shards,
+            "grid_s": grid_s, "grid": len(grid), "grid_sweeps": sum(r.name.startswith("sweep:") for r in grid),
             "grid_replicas": sum("@seed" in r.name for r in grid),
             "logged": logged, "logged_sweeps": sum(r.startswith("sweep:") for r in logged)}
+
+
+def _machines(m: Mapping) -> set:
+    entries = [*m["log"].values(), *m["shards"].values()]
+    return {(e["machine"].get("cpu"), e["machine"].get("cores")) for e in entries if "machine" in e}
+
+
+def _shards_phrase(m: Mapping) -> str:
+    times = " + ".join(f"{e['seconds'] / 60:.0f}" for e in m["shards"].values())
+    return f"its grid in {len(m['shards'])} shards run one after another, {times} min"
 
 
 def main_job_sentence(root: Path | None = None) -> str:
     """The README's one sentence on what the main job costs, from the committed stage log."""
     m = main_job(root)
-    machines = {(e["machine"].get("cpu"), e["machine"].get("cores")) for e in m["log"].values() if "machine" in e}
+    machines = _machines(m)
     on = (", on " + "; ".join(f"{cpu}, {cores} cores" for cpu, cores in sorted(machines, key=str)) if machines
           else "; that run's log names no machine")
+    sharded = f" ({_shards_phrase(m)})" if m["shards"] else ""
     return (f"The committed stage log of the last lite run (`{STAGES_LOG}`) adds up to "
-            f"{m['total_s'] / 60:.0f} min{on}.\n")
+            f"{m['total_s'] / 60:.0f} min{on}{sharded}.\n")
 
 
 def stages_block(root: Path | None = None) -> str:
@@ -780,12 +818,20 @@ def stages_block(root: Path | None = None) -> str:
                "encoders": f"; `--retrain encoders`: {sum(enc.values()):,.0f} s of training "
                            f"(`weights/lite/encoders/shipped.json`)"}
     lines = ["| stage | what | time in the committed log |", "|---|---|---|"]
+    if m["shards"]:
+        each = ", ".join(duration(e["seconds"]) for e in m["shards"].values())
+        retrain["denoisers"] = (f" (the merge; the {len(m['shards'])} shards' own denoisers stages: {each}, "
+                                f"`{SHARD_LOGS}/stages-shard-*.json`)")
     for stage, entry in m["log"].items():
         lines.append(f"| `{stage}` | {STAGE_WHAT.get(stage, '')} | {duration(entry['seconds'])}"
                      f"{retrain.get(stage, '')} |")
-    lines += ["", f"That is {m['total_s'] / 60:.0f} min in all (`{STAGES_LOG}`). "
+    sharded = (f", counting the shards' denoisers stages ({_shards_phrase(m)}; the stages before the grid, which "
+               f"each shard also ran from its cache, are not counted twice)" if m["shards"] else "")
+    lines += ["", f"That is {m['total_s'] / 60:.0f} min in all (`{STAGES_LOG}`{sharded}). "
               + (f"Its denoisers stage ran {len(m['logged'])} runs of the grid, {m['logged_sweeps']} of them "
                  f"guidance sweeps that sample another run's weights (`exp.runs` in the log). " if m["logged"] else "")
+              + (f"Its shards ran {m['log']['denoisers'].get('summary', {}).get('runs', '?')} runs of the grid. "
+                 if m["shards"] else "")
               + f"The lite profile's own grid has {m['grid']} runs: {m['grid_replicas']} training-seed replicas "
               f"and {m['grid_sweeps']} guidance sweeps among them (`repro/runs.py` `grid`)."]
     return "\n".join(lines) + "\n"
