@@ -282,7 +282,10 @@ def test_vae_fit_walks_trains_on_training_walks_and_scores_their_steps(cache, mo
     assert res["action"] == "run" and res["clips"] == min(4, len(runs)) and (fit / "model.safetensors").is_file()
     again = vae.fit_walks("runs2", [], n_clips=4, steps=1, batch=2, every=1, profile="smoke", action="run",
                           init=str(fit))
-    assert again["init"] == str(fit) and [p["step"] for p in again["curve"]] == [1]
+    assert again["init"] == str(fit) and [p["step"] for p in again["curve"]] == [0, 1]   # 0: the checkpoint
+    assert all(0 <= p["checks"][0] <= p["checks"][1] for p in res["curve"] + again["curve"])
+    mixed = vae.fit_walks("mixed", [], n_clips=100, steps=1, batch=2, every=1, profile="smoke", action="run+walk")
+    assert mixed["action"] == "run+walk" and mixed["clips"] >= res["clips"]          # lone runs and walks together
     assert cli.main(["study", "vae", "train", "after_fit", "--profile", "smoke", "--max-steps", "1",
                      "--set", "vae.steps=1", "--init", str(fit)]) == 0
     if len(walks) < 2:                                            # too few walks to fit: named in one line
