@@ -229,7 +229,8 @@ class VAEConfig:
     gait_weight: float = field(default=1.0, metadata={"hash": "omit_default"})
     # further warm restarts after the finetune cycles, each from the one before: "STEPS/DECAY" or
     # "STEPS/DECAY/GAIT_WEIGHT" (its own length, annealed tail and locomotion weight), or "ACTION:STEPS/BATCH" (on
-    # one generator action's lone clips only, e.g. walk:400/16), each with an optional "/CONTACT_WEIGHT" (that
+    # one generator action's lone clips only, e.g. walk:400/16, or several: walk+punch:400/16), each with an
+    # optional "/CONTACT_WEIGHT" (that
     # cycle's foot-contact term; restart_spec); out of the hash while empty
     restarts: tuple[str, ...] = field(default=(), metadata={"hash": "omit_default"})
     PROFILES: ClassVar[dict] = {

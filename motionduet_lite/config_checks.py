@@ -223,14 +223,15 @@ def restart_spec(text: str) -> Restart:
     training data (gait weight 1 when left out). "ACTION:STEPS/BATCH" or
     "ACTION:STEPS/BATCH/CONTACT_WEIGHT", e.g. "walk:400/16": a warm restart on the training split's whole
     single-action clips of that generator action only, BATCH of them a step, at a constant rate (a curriculum
-    step: the walks first, then everything again; docs/studies.md, "vae, walks first"). CONTACT_WEIGHT weights the
+    step: the walks first, then everything again; docs/studies.md, "vae, walks first"); ACTION may join several
+    with "+" (walk+punch+stretch:400/16: the lone clips of any of them). CONTACT_WEIGHT weights the
     foot-contact term (models/vae.py contact_loss) in that cycle's loss; left out, vae.contact_weight does."""
     text = str(text)
     if ":" in text:
         action, _, rest = text.partition(":")
         parts = rest.split("/")
         try:
-            if len(parts) not in (2, 3) or not action.replace("_", "").isalpha():
+            if len(parts) not in (2, 3) or not all(a.replace("_", "").isalpha() for a in action.split("+")):
                 raise ValueError
             steps, batch = int(parts[0]), int(parts[1])
             contact = float(parts[2]) if len(parts) == 3 else None

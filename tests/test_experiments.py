@@ -476,6 +476,12 @@ def test_a_lone_clip_restart_draws_one_actions_whole_clips_and_names_a_bad_entry
     _, clips = training.lone_clips(cfg, "run", "test")
     assert len(clips) == 4 and all([s["action"] for s in meta[c]["segments"]] == ["run"] for c, _ in clips)
     assert all(len(m) % cfg.data.unit_length == 0 for _, m in clips)
+    _, walks = training.lone_clips(cfg, "walk", "test")
+    _, both = training.lone_clips(cfg, "run+walk", "test")                 # several actions joined by "+"
+    assert sorted(c for c, _ in both) == sorted(c for c, _ in clips + walks)
+    assert C.restart_spec("run+walk:6/3").action == "run+walk"
+    with pytest.raises(ValueError, match="ACTION:STEPS/BATCH"):
+        C.restart_spec("run+:6/3")
     for bad, msg in (("walkk:4/2", "holds 0 single-action 'walkk' clips"), ("run:4/9", "needs at least 9")):
         with pytest.raises(ValueError, match=msg) as e:
             X.train_vae(C.load("smoke", [f"vae.restarts={bad}"]), progress=False)

@@ -133,8 +133,9 @@ def cycle_schedule(v: C.VAEConfig) -> tuple[int, int, float, float]:
 
 def lone_clips(cfg: C.Config, action: str, what: str):
     """(dataset, [(clip id, features cut to the unit length)]) of the training split's whole clips whose generator
-    segments are all one `action` (a lone walk, a lone jog, ...), in the split's order. Needs the generator's
-    metadata.json; `what` names the setting that asked, for the errors."""
+    segments are all one `action` (a lone walk, a lone jog, ...), in the split's order; `action` may name several
+    joined by "+" (walk+punch+stretch: a clip of any one of them). Needs the generator's metadata.json; `what`
+    names the setting that asked, for the errors."""
     root = data_root(cfg)
     meta_path = root / "metadata.json"
     if not meta_path.is_file():
@@ -144,7 +145,9 @@ def lone_clips(cfg: C.Config, action: str, what: str):
     acts = {c: [sg["action"] for sg in v["segments"]] for c, v in meta.items()}
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
     u = cfg.data.unit_length
-    return ds, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and acts.get(c) == [action]]
+    wanted = set(action.split("+"))
+    return ds, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items
+                if "#" not in c and len(acts.get(c, ())) == 1 and acts[c][0] in wanted]
 
 
 def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what: str,
