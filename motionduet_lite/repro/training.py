@@ -145,9 +145,14 @@ def lone_clips(cfg: C.Config, action: str, what: str):
     acts = {c: [sg["action"] for sg in v["segments"]] for c, v in meta.items()}
     ds = HumanML3D(root, "train", cfg.data.min_frames, cfg.data.max_frames, cfg.data.unit_length, random_crop=False)
     u = cfg.data.unit_length
-    wanted = set(action.split("+"))
-    return ds, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items
-                if "#" not in c and len(acts.get(c, ())) == 1 and acts[c][0] in wanted]
+    return ds, [(c, m[:len(m) // u * u]) for c, m, _ in ds.items if "#" not in c and is_lone(acts, c, action)]
+
+
+def is_lone(acts: dict, clip_id: str, action: str) -> bool:
+    """Whether clip `clip_id` ({id: its generator actions}) is a lone clip of `action`: one segment, of that action
+    or of any of several joined by "+" (walk+punch+stretch)."""
+    a = acts.get(clip_id, ())
+    return len(a) == 1 and a[0] in action.split("+")
 
 
 def lone_clip_loss(cfg: C.Config, vae: MotionVAE, action: str, batch: int, what: str,

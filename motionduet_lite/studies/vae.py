@@ -519,8 +519,7 @@ def fit_walks(name: str, overrides: list[str], n_clips: int = 64, steps: int = 8
     cfg = C.load(profile, overrides)
     ds, acts, whole = _training_clips(cfg, "fit-walks")
     meta_path = X.data_root(cfg) / "metadata.json"
-    wanted = set(action.split("+"))
-    lone = lambda c: acts.get(c) is not None and len(acts[c]) == 1 and acts[c][0] in wanted
+    lone = lambda c: training.is_lone(acts, c, action)
     clips = [(c, m) for c, m in whole if lone(c)][:n_clips]
     test_walks = [(c, m) for c, m in _test_clips(cfg)[0] if lone(c)]
     if len(clips) < n_clips:
